@@ -1,0 +1,97 @@
+"""The `meco` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+
+
+def _sim_check(args: argparse.Namespace) -> int:
+    from sim.check import check_seeds, parse_seeds, progress, report
+
+    seeds = parse_seeds(args.seeds)
+    results = []
+    for r in progress(check_seeds(args.family, seeds, args.workers), len(seeds), args.family):
+        results.append(r)
+        if not args.json:
+            status = "success" if r.success else f"FAILED: {r.reason}"
+            print(f"seed {r.seed:3d}  steps {r.steps:2d}  {r.time_s:6.1f} s  {status}", flush=True)
+    out = report(args.family, results)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        times = [r.time_s for r in results]
+        print(f"{args.family}: {sum(r.success for r in results)}/{len(results)} succeeded "
+              f"(success_rate {out['success_rate']:.2f}), median {statistics.median(times):.1f} s per task")
+    return 0
+
+
+def _sim_render(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from sim.families import load
+    from sim.render import render, save_png
+    from sim.runner import Cell
+
+    cell = Cell(load(args.family))
+    task = cell.family.sample(args.seed)
+    if args.after:
+        outcome = cell.run_expert(task, np.random.default_rng(args.seed))
+        print(f"expert plan: {len(outcome.plan.steps)} steps, success {outcome.success}", file=sys.stderr)
+    else:
+        cell.reset(task)
+    path = save_png(render(cell.twin, args.camera, args.width, args.height), args.out)
+    print(path)
+    return 0
+
+
+def _sim_bench(args: argparse.Namespace) -> int:
+    from sim.bench import run_bench
+
+    print(json.dumps(run_bench(args.repeat, args.tasks), indent=2) if args.json else run_bench(
+        args.repeat, args.tasks, text=True))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from sim.families import ALL
+
+    parser = argparse.ArgumentParser(prog="meco", description="MeCo planning service for multi-robot cells")
+    sub = parser.add_subparsers(dest="command", required=True)
+    sim = sub.add_parser("sim", help="the MuJoCo twin").add_subparsers(dest="sim_command", required=True)
+
+    check = sim.add_parser("check", help="run each seed's expert plan through validation, planning and physics")
+    check.add_argument("--family", required=True, choices=sorted(ALL))
+    check.add_argument("--seeds", default="0-9", help="e.g. 0-29 or 1,4,7-9")
+    check.add_argument("--json", action="store_true")
+    check.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    check.set_defaults(func=_sim_check)
+
+    rend = sim.add_parser("render", help="write a PNG of a seeded scene")
+    rend.add_argument("--family", required=True, choices=sorted(ALL))
+    rend.add_argument("--seed", type=int, default=0)
+    rend.add_argument("--out", default="scene.png")
+    rend.add_argument("--after", action="store_true", help="render after running the expert plan")
+    rend.add_argument("--camera", default="teaser")
+    rend.add_argument("--width", type=int, default=960)
+    rend.add_argument("--height", type=int, default=720)
+    rend.set_defaults(func=_sim_render)
+
+    bench = sim.add_parser("bench", help="medians of the twin's hot paths")
+    bench.add_argument("--repeat", type=int, default=200, help="samples per micro-benchmark")
+    bench.add_argument("--tasks", type=int, default=3, help="whole tasks per family")
+    bench.add_argument("--json", action="store_true")
+    bench.set_defaults(func=_sim_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,154 @@
+"""Collision checking of robot configurations, with explicit allowed contacts and reasons that name bodies.
+
+It runs on its own copy of the model whose robot geoms carry a planning margin, so physics is untouched;
+a contact counts when its distance is below `threshold` (the margin while planning, 0 for the dense re-check).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from sim.geometry import compose, relative_pose
+from sim.twin import Twin
+
+PLAN_MARGIN = 0.01  # [m] clearance the planner keeps from everything it may not touch
+
+
+@dataclass(frozen=True)
+class Held:
+    """An object carried rigidly by an agent's tcp: its pose in the tcp frame."""
+
+    obj: str
+    p_tcp_obj: np.ndarray
+    q_tcp_obj: np.ndarray
+
+
+class CollisionChecker:
+    """Sets all robots to a configuration (carrying held objects) and reports the disallowed contacts."""
+
+    def __init__(self, twin: Twin, margin: float = PLAN_MARGIN) -> None:
+        self.twin = twin
+        self.margin = margin
+        self.model = copy.copy(twin.model)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        names: list[str] = []
+        index: dict[tuple[str, str], int] = {}
+
+        def entity(key: tuple[str, str], display: str) -> int:
+            if key not in index:
+                index[key] = len(names)
+                names.append(display)
+            return index[key]
+
+        self.arm_entity = {a: entity(("arm", a), a) for a in twin.robots}
+        self.ee_entity = {a: entity(("ee", a), a) for a in twin.robots}
+        self.object_entity = {o: entity(("obj", o), o) for o in twin.objects}
+        geom_entity = np.empty(m.ngeom, dtype=int)
+        robot_geoms = []
+        for g in range(m.ngeom):
+            b = int(m.geom_bodyid[g])
+            for a, r in twin.robots.items():
+                if b in r.bodies:
+                    geom_entity[g] = self.ee_entity[a] if b in r.ee_bodies else self.arm_entity[a]
+                    robot_geoms.append(g)
+                    break
+            else:
+                name = twin.entity_name(b)
+                geom_entity[g] = (self.object_entity[name] if name in self.object_entity
+                                  else entity(("fixed", name), name))
+        self.geom_entity = geom_entity
+        self.names = names
+        m.geom_margin[robot_geoms] = margin
+        n = len(names)
+        base = np.zeros((n, n), dtype=bool)
+        fixed = [i for (kind, _), i in index.items() if kind == "fixed"]
+        base[np.ix_(fixed, fixed)] = True
+        for a in twin.robots:
+            base[self.ee_entity[a], self.ee_entity[a]] = True
+        objs = list(self.object_entity.values())
+        supports = [index[("fixed", s)] for s in twin.family.support_bodies if ("fixed", s) in index]
+        base[np.ix_(objs, supports)] = True
+        base[np.ix_(supports, objs)] = True
+        if twin.family.objects_may_touch:
+            base[np.ix_(objs, objs)] = True
+        self.base_allowed = base
+        self.held: dict[str, Held] = {}
+
+    def sync(self) -> None:
+        """Take the physics state (object poses, held objects) as the starting point for checks."""
+        d, td = self.data, self.twin.data
+        d.qpos[:] = td.qpos
+        mujoco.mj_kinematics(self.model, d)
+        self.held = {}
+        for agent, obj in self.twin.held.items():
+            if obj is not None:
+                self.held[agent] = self.hold(agent, obj)
+
+    def hold(self, agent: str, obj: str) -> Held:
+        """The grasp of `obj` by `agent` as the checker's current configuration has them."""
+        d = self.data
+        tcp, body = self.twin.robots[agent].tcp_body, self.twin.objects[obj].body
+        p, q = relative_pose(d.xpos[tcp], d.xquat[tcp], d.xpos[body], d.xquat[body])
+        return Held(obj, p, q)
+
+    def allowed(self, held: dict[str, Held] | None = None,
+                grasping: dict[str, set[str]] | None = None) -> np.ndarray:
+        """The allowed-contact matrix of a phase: base rules plus each agent with what it holds or grasps."""
+        allowed = self.base_allowed.copy()
+        pairs = {a: {h.obj} for a, h in (self.held if held is None else held).items()}
+        for a, objs in (grasping or {}).items():
+            pairs.setdefault(a, set()).update(objs)
+        for a, objs in pairs.items():
+            for o in objs:
+                for e in (self.arm_entity[a], self.ee_entity[a]):
+                    allowed[e, self.object_entity[o]] = allowed[self.object_entity[o], e] = True
+        return allowed
+
+    def set_configuration(self, q: np.ndarray, held: dict[str, Held] | None = None) -> None:
+        m, d = self.model, self.data
+        d.qpos[self.twin.qadr] = q
+        mujoco.mj_kinematics(m, d)
+        held = self.held if held is None else held
+        if held:
+            for agent, h in held.items():
+                tcp = self.twin.robots[agent].tcp_body
+                oh = self.twin.objects[h.obj]
+                p, quat = compose(d.xpos[tcp], d.xquat[tcp], h.p_tcp_obj, h.q_tcp_obj)
+                d.qpos[oh.qadr:oh.qadr + 3] = p
+                d.qpos[oh.qadr + 3:oh.qadr + 7] = quat
+            mujoco.mj_kinematics(m, d)
+
+    def _bad(self, allowed: np.ndarray, threshold: float) -> np.ndarray:
+        d = self.data
+        mujoco.mj_collision(self.model, d)
+        n = d.ncon
+        if n == 0:
+            return np.zeros((0, 2), dtype=int)
+        geom = d.contact.geom[:n]
+        dist = d.contact.dist[:n]
+        e = self.geom_entity[geom]
+        bad = ~allowed[e[:, 0], e[:, 1]] & (dist < threshold)
+        return e[bad]
+
+    def is_free(self, q: np.ndarray, allowed: np.ndarray, threshold: float | None = None,
+                held: dict[str, Held] | None = None) -> bool:
+        self.set_configuration(q, held)
+        return len(self._bad(allowed, self.margin if threshold is None else threshold)) == 0
+
+    def collisions(self, q: np.ndarray, allowed: np.ndarray, threshold: float = 0.0,
+                   held: dict[str, Held] | None = None) -> list[tuple[str, str]]:
+        """The disallowed contacts at `q` as sorted (name, name) pairs, e.g. ("Alice", "Bob"), ("Bob", "table")."""
+        self.set_configuration(q, held)
+        pairs = {tuple(sorted((self.names[a], self.names[b]))) for a, b in self._bad(allowed, threshold)}
+        return sorted(pairs)
+
+    def place(self, obj: str, p_world: np.ndarray, q_world: np.ndarray) -> None:
+        """Move a (released) object in the checker's world, e.g. where a planned place leaves it."""
+        oh = self.twin.objects[obj]
+        self.data.qpos[oh.qadr:oh.qadr + 3] = p_world
+        self.data.qpos[oh.qadr + 3:oh.qadr + 7] = q_world

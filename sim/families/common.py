@@ -1,0 +1,61 @@
+"""Helpers that several families share: geometry of objects, top grasps, generic PICK/PLACE rules."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from sim.geometry import angle_between, quat_from_yaw, yaw_from_quat
+from sim.plan import Step
+from sim.state import SceneState
+
+
+def add_free_object(spec: mujoco.MjSpec, name: str, pos: list[float], geoms: list[dict],
+                    visuals: list[dict] = ()) -> mujoco.MjsBody:
+    """A movable object: one body with a free joint named like it, colliders and visual-only geoms."""
+    body = spec.worldbody.add_body(name=name, pos=pos)
+    body.add_freejoint(name=name)
+    for g in geoms:
+        body.add_geom(**g)
+    for g in visuals:
+        body.add_geom(contype=0, conaffinity=0, density=0, group=1, **g)
+    return body
+
+
+def top_grasp_quats(yaw: float, symmetry: int, preferred_quat: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    """End-effector orientations that grasp an object of yaw `yaw` from above, one per symmetric yaw,
+    closest to the end effector's current orientation first (least wrist turn)."""
+    quats = [quat_from_yaw(yaw + 2 * math.pi * k / symmetry) for k in range(symmetry)]
+    quats.sort(key=lambda q: angle_between(q, preferred_quat))
+    return tuple(tuple(q) for q in quats)
+
+
+def current_yaw(state: SceneState, agent: str) -> float:
+    return yaw_from_quat(state.ee[agent][1])
+
+
+def hand_rules(state: SceneState, step: Step, known: tuple[str, ...]) -> list[str]:
+    """Rules every pick-and-place family has: known objects, empty hand to PICK, held object to PLACE,
+    no object picked twice or taken from another robot's hand."""
+    out = []
+    picked: dict[str, str] = {}
+    for agent, act in step.actions.items():
+        if act.obj is None:
+            continue
+        if act.obj not in known:
+            out.append(f"{agent}'s ACTION is invalid, {act.obj} does not exist in the environment")
+            continue
+        holder = state.holder(act.obj)
+        if act.verb == "PICK":
+            if state.held.get(agent):
+                out.append(f"{agent} is already holding an object {state.held[agent]}, it can't PICK {act.obj}")
+            elif holder is not None and holder != agent:
+                out.append(f"{agent} can't PICK {act.obj}, it is held by {holder}")
+            elif act.obj in picked:
+                out.append(f"{agent} and {picked[act.obj]} can't both PICK {act.obj}")
+            picked[act.obj] = agent
+        elif act.verb == "PLACE" and holder != agent:
+            out.append(f"{agent} can't PLACE {act.obj}, robot {agent} is not in contact with it")
+    return out

@@ -1,0 +1,287 @@
+"""Pack Grocery (RoCoBench task_pack; facts section 2): two arms reaching over the same table put six
+groceries into the slots of a bin, each move given as an action with a 4-point PATH. High overlap."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from sim.families.common import add_free_object, hand_rules, top_grasp_quats
+from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
+from sim.geometry import quat_from_yaw
+from sim.plan import WAIT, Action, Point, Step
+from sim.scene import TABLE_TOP_Z
+from sim.state import SceneState
+from sim.task import ObjectPose, TaskSpec
+
+BIN_CENTRE = (0.45, 0.5, 0.16)
+BIN_FLOOR_HALF = (0.35, 0.20, 0.02)
+BIN_WALL_TOP = 0.25
+SLOTS = {f"bin_{row}_{col}": (BIN_CENTRE[0] + dx, BIN_CENTRE[1] + dy, 0.36)
+         for row, dy in (("front", -0.085), ("back", 0.085))
+         for col, dx in (("left", -0.2), ("middle", 0.0), ("right", 0.2))}
+PLACE_LIFT = {"milk": 0.15, "cereal": 0.12}
+GRID = [(x, y) for x in (-0.05, -0.25, -0.50, -0.75) for y in (0.4, 0.6)]
+GRID_HALF = (0.05, 0.03)
+# Collider half-extents of each item (x, y, z) in its own frame, and its mass [kg] (facts 2.3).
+ITEMS = {
+    "apple": ((0.04, 0.04, 0.04), 0.444),
+    "banana": ((0.09, 0.022, 0.023), 0.111),
+    "milk": ((0.035, 0.035, 0.12), 0.513),
+    "soda_can": ((0.037, 0.037, 0.06), 0.258),
+    "bread": ((0.044, 0.058, 0.042), 0.857),
+    "cereal": ((0.06, 0.022, 0.09), 4.752),
+}
+SYMMETRY = {"apple": 4, "banana": 2, "milk": 4, "soda_can": 4, "bread": 2, "cereal": 2}
+GRASP_DEPTH = 0.015  # [m] tcp below an item's top face
+TRAVEL_Z = (0.5, 0.75)  # [m] range of the expert's travel height (robots stay below 0.8)
+SUCCESS_RADIUS = 0.06
+ALICE_SLOTS = ("bin_front_left", "bin_front_middle", "bin_front_right")
+BOB_SLOTS = ("bin_back_middle", "bin_back_right", "bin_back_left")
+
+
+def _footprint_overlap(p1: tuple, yaw1: float, half1: tuple, p2: tuple, yaw2: float, half2: tuple) -> bool:
+    """Separating-axis test of two yawed rectangles on the table, with 1 cm of air between them."""
+    def axes(yaw: float) -> list[np.ndarray]:
+        return [np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])]
+
+    d = np.array(p2[:2]) - np.array(p1[:2])
+    a1, a2 = axes(yaw1), axes(yaw2)
+    for axis in a1 + a2:
+        r1 = sum(h * abs(float(ax @ axis)) for h, ax in zip(half1[:2], a1, strict=True))
+        r2 = sum(h * abs(float(ax @ axis)) for h, ax in zip(half2[:2], a2, strict=True))
+        if abs(float(d @ axis)) > r1 + r2 + 0.01:
+            return False
+    return True
+
+
+def even_path(p0: Point, p1: Point, z_travel: float, n: int = 4) -> tuple[Point, ...]:
+    """n points evenly spaced along up - across - down from p0 to p1 (both ends excluded)."""
+    corners = [np.array(p0, float), np.array([p0[0], p0[1], z_travel]), np.array([p1[0], p1[1], z_travel]),
+               np.array(p1, float)]
+    seg = [np.linalg.norm(b - a) for a, b in zip(corners[:-1], corners[1:], strict=True)]
+    total = sum(seg)
+    out = []
+    for k in range(1, n + 1):
+        s = total * k / (n + 1)
+        for a, b, length in zip(corners[:-1], corners[1:], seg, strict=True):
+            if s <= length or b is corners[-1]:
+                p = a + (b - a) * (s / length if length > 0 else 0.0)
+                out.append(tuple(round(float(v), 3) for v in p))
+                break
+            s -= length
+    return tuple(out)
+
+
+class PackGrocery(Family):
+    name = "pack_grocery"
+    overlap = "high"
+    agents = (
+        AgentSpec("Alice", "ur5e_gripper", (-0.2, -0.07, 0.15), (-1.3, -0.4, 0.0), (1.6, 1.5, 1.0)),
+        AgentSpec("Bob", "panda", (-0.2, 1.05, 0.10), (-1.3, 0.0, 0.0), (1.6, 1.5, 1.0)),
+    )
+    objects = tuple(ITEMS)
+    verbs = ("PICK", "PLACE", WAIT)
+    path_mode = True
+    evenness_threshold = 0.19
+    support_bodies = ("table", "bin")
+    memo = MemoDefaults(k=30, eta=0.25, tau=0.85)
+    texts = PromptTexts(
+        task_context=(
+            "[Task Description]\nTwo robots, Alice and Bob, each hold a gripper. They must put all the groceries "
+            "on the table (apple, banana, milk, soda_can, bread, cereal) into the bin, one item per slot. "
+            "Alice stands at the front of the table and Bob at the back; both can reach the whole table."),
+        action_options=(
+            "[Action Options]\n1) PICK <obj> PATH <path>: pick up an item, only when your gripper is empty.\n"
+            "2) PLACE <obj> <slot> PATH <path>: put the item you hold into a bin slot (bin_front_left, "
+            "bin_front_middle, bin_front_right, bin_back_left, bin_back_middle, bin_back_right).\n"
+            "3) WAIT PATH <path>: stay where you are."),
+        output_instruction=(
+            "[Action Output Instruction]\nFirst output EXECUTE, then one line per robot with its action and a "
+            "PATH of exactly 4 (x, y, z) gripper positions:\nEXECUTE\n"
+            "NAME Alice ACTION PICK apple PATH [(0.10, 0.20, 0.50), (0.00, 0.30, 0.50), (-0.10, 0.35, 0.45), "
+            "(-0.20, 0.40, 0.35)]\nNAME Bob ACTION PLACE banana bin_back_left PATH [...]"),
+        path_instruction=(
+            "[How to plan PATH]\nPlan 4 gripper positions from your current gripper position to the target: "
+            "smooth and evenly spaced, above every item on the way, clear of the other robot and the bin walls, "
+            "below 0.8 and above the table height 0.25. Lift vertically after a PICK before moving to a slot. "
+            "If IK failed, choose more reachable points; if a collision is reported, move the path away from "
+            "the named bodies; if the path is uneven, make the distances between points equal."),
+    )
+
+    def build(self, spec: mujoco.MjSpec) -> None:
+        box = mujoco.mjtGeom.mjGEOM_BOX
+        wood = [0.78, 0.62, 0.42, 1]
+        floor = spec.worldbody.add_body(name="bin", pos=list(BIN_CENTRE))
+        floor.add_geom(type=box, size=list(BIN_FLOOR_HALF), rgba=wood, friction=[1, 0.005, 0.0001])
+        walls = spec.worldbody.add_body(name="bin_walls", pos=list(BIN_CENTRE))
+        for pos, size in (([0, -0.2, 0.03], [0.35, 0.01, 0.06]), ([0, 0.2, 0.03], [0.35, 0.01, 0.06]),
+                          ([-0.35, 0, 0.03], [0.01, 0.2, 0.06]), ([0.35, 0, 0.03], [0.01, 0.2, 0.06])):
+            walls.add_geom(type=box, pos=pos, size=size, rgba=[0.70, 0.55, 0.36, 1])
+        for name, pos in SLOTS.items():
+            floor.add_site(name=name, pos=[pos[0] - BIN_CENTRE[0], pos[1] - BIN_CENTRE[1], pos[2] - BIN_CENTRE[2]],
+                           size=[0.01, 0, 0], rgba=[1, 1, 1, 0.3], group=4)
+        colours = {"apple": [0.85, 0.1, 0.1, 1], "banana": [0.95, 0.85, 0.1, 1], "milk": [0.95, 0.95, 0.95, 1],
+                   "soda_can": [0.8, 0.05, 0.1, 1], "bread": [0.72, 0.48, 0.22, 1], "cereal": [0.95, 0.5, 0.1, 1]}
+        for k, (name, (half, mass)) in enumerate(ITEMS.items()):
+            pos = [-1.2 + 0.2 * k, -0.6, 1.0]
+            visible = dict(type=box, size=list(half), mass=mass, rgba=colours[name])
+            hidden = dict(type=box, size=list(half), mass=mass, rgba=[1, 1, 1, 0], group=3)
+            if name == "apple":
+                add_free_object(spec, name, pos, [hidden],
+                                [dict(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.043, 0, 0], rgba=colours[name])])
+            elif name == "banana":
+                add_free_object(spec, name, pos, [hidden],
+                                [dict(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.022, 0.07, 0],
+                                      quat=[0.7071068, 0, 0.7071068, 0], rgba=colours[name])])
+            elif name == "soda_can":
+                add_free_object(spec, name, pos, [dict(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.037, 0.06, 0],
+                                                       mass=mass, rgba=colours[name])])
+            elif name == "milk":
+                add_free_object(spec, name, pos, [visible],
+                                [dict(type=box, size=[0.036, 0.036, 0.015], pos=[0, 0, 0.11],
+                                      rgba=[0.2, 0.4, 0.9, 1])])
+            else:
+                add_free_object(spec, name, pos, [visible])
+
+    def sample(self, seed: int) -> TaskSpec:
+        rng = np.random.default_rng(seed)
+        cells = rng.choice(len(GRID), size=len(ITEMS), replace=False)
+        objects: dict[str, ObjectPose] = {}
+        for (name, (half, _)), cell in zip(ITEMS.items(), cells, strict=True):
+            cx, cy = GRID[int(cell)]
+            for _ in range(30):
+                x = float(rng.uniform(cx - GRID_HALF[0], cx + GRID_HALF[0]))
+                y = float(rng.uniform(cy - GRID_HALF[1], cy + GRID_HALF[1]))
+                yaw = float(rng.uniform(0, 2 * math.pi))
+                if not any(_footprint_overlap((x, y), yaw, half, o.position, o.yaw, ITEMS[n][0])
+                           for n, o in objects.items()):
+                    break
+            objects[name] = ObjectPose((x, y, TABLE_TOP_Z + half[2]), yaw)
+        return TaskSpec(self.name, objects, seed=seed)
+
+    def _top(self, state: SceneState, item: str) -> np.ndarray:
+        o = state.objects[item]
+        return o.position + np.array([0, 0, ITEMS[item][0][2]])
+
+    def expand(self, state: SceneState, agent: str, action: Action) -> list[Phase]:
+        path = tuple(action.path or ())
+        if action.verb == "PICK" and action.obj in ITEMS:
+            o = state.objects[action.obj]
+            top = self._top(state, action.obj)
+            yaw = math.atan2(2 * (o.quat[0] * o.quat[3] + o.quat[1] * o.quat[2]),
+                             1 - 2 * (o.quat[2] ** 2 + o.quat[3] ** 2))
+            target = Target((float(top[0]), float(top[1]), float(top[2] - GRASP_DEPTH)),
+                            top_grasp_quats(yaw, SYMMETRY[action.obj], state.ee[agent][1]))
+            return [Phase(target, path, grasp=action.obj)]
+        if action.verb == "PLACE" and action.target in SLOTS:
+            x, y, z = SLOTS[action.target]
+            yaw = 0.0 if agent == "Alice" else math.pi / 2
+            quats = tuple(tuple(quat_from_yaw(yaw + k * math.pi)) for k in range(2))
+            target = Target((x, y, z + PLACE_LIFT.get(action.obj, 0.0)), quats)
+            return [Phase(target, path, release=action.obj), Phase(home=True)]
+        return []
+
+    def rule_violations(self, state: SceneState, step: Step) -> list[str]:
+        out = []
+        lengths = set()
+        slots_taken = {self._slot_of(state, i) for i in ITEMS if self._packed(state, i)}
+        for agent, act in step.actions.items():
+            if act.verb not in ("PICK", "PLACE", WAIT):
+                out.append(f"{agent}'s ACTION is invalid, can only PICK or PLACE")
+                continue
+            if act.verb != WAIT and act.path is None:
+                out.append(f"{agent}'s ACTION has no PATH")
+            if act.path is not None:
+                lengths.add(len(act.path))
+            if act.verb == "PLACE":
+                if act.target not in SLOTS:
+                    out.append(f"{agent}'s ACTION is invalid, target {act.target} not found")
+                elif act.target in slots_taken:
+                    out.append(f"{agent}'s ACTION is invalid, {act.target} already holds an item")
+        if len(lengths) > 1:
+            out.append("Planned PATH must have exact same number of steps for all agents")
+        out += hand_rules(state, step, self.objects)
+        return out
+
+    def _packed(self, state: SceneState, item: str) -> bool:
+        o = state.objects[item]
+        if state.holder(item) is not None:
+            return False
+        if o.touching & {"bin", "bin_walls"}:
+            return True
+        return math.hypot(o.position[0] - BIN_CENTRE[0], o.position[1] - BIN_CENTRE[1]) <= SUCCESS_RADIUS
+
+    def _slot_of(self, state: SceneState, item: str) -> str:
+        p = state.objects[item].position
+        return min(SLOTS, key=lambda s: (SLOTS[s][0] - p[0]) ** 2 + (SLOTS[s][1] - p[1]) ** 2)
+
+    def success(self, state: SceneState) -> bool:
+        return all(self._packed(state, i) for i in ITEMS)
+
+    def _travel_z(self, state: SceneState, held: str | None, skip: set[str]) -> float:
+        tops = [self._top(state, i)[2] for i in ITEMS if i not in skip and not self._packed(state, i)]
+        hang = (2 * ITEMS[held][0][2] - GRASP_DEPTH) if held else 0.03
+        return float(np.clip(max(tops + [BIN_WALL_TOP]) + hang + 0.05, *TRAVEL_Z))
+
+    def expert_step(self, state: SceneState) -> Step | None:
+        if self.success(state):
+            return None
+        agents = [a.name for a in self.agents]
+        if any(state.held.get(a) for a in agents):
+            taken = {self._slot_of(state, i) for i in ITEMS if self._packed(state, i)}
+            actions = {}
+            for a, slots in (("Alice", ALICE_SLOTS), ("Bob", BOB_SLOTS)):
+                item = state.held.get(a)
+                if not item:
+                    actions[a] = Action(WAIT, path=(tuple(state.ee[a][0]),) * 4)
+                    continue
+                free = [s for s in slots + ALICE_SLOTS + BOB_SLOTS if s not in taken]
+                slot = free[0]
+                taken.add(slot)
+                x, y, z = SLOTS[slot]
+                goal = (x, y, z + PLACE_LIFT.get(item, 0.0))
+                zt = self._travel_z(state, item, {item})
+                actions[a] = Action("PLACE", item, slot, even_path(tuple(state.ee[a][0]), goal, zt))
+            return Step(actions)
+        todo = sorted((i for i in ITEMS if not self._packed(state, i)),
+                      key=lambda i: -state.objects[i].position[0])
+        front = [i for i in todo if state.objects[i].position[1] < 0.5]
+        back = [i for i in todo if state.objects[i].position[1] >= 0.5]
+        choice: dict[str, str] = {}
+        if front:
+            choice["Alice"] = front[0]
+        if back:
+            choice["Bob"] = back[0]
+        rest = [i for i in todo if i not in choice.values()]
+        for a in agents:
+            if a not in choice and rest:
+                choice[a] = rest.pop(0)
+        actions = {}
+        for a in agents:
+            item = choice.get(a)
+            if item is None:
+                actions[a] = Action(WAIT, path=(tuple(state.ee[a][0]),) * 4)
+                continue
+            top = self._top(state, item)
+            goal = (float(top[0]), float(top[1]), float(top[2] - GRASP_DEPTH))
+            zt = self._travel_z(state, None, {item})
+            actions[a] = Action("PICK", item, path=even_path(tuple(state.ee[a][0]), goal, zt))
+        return Step(actions)
+
+    def describe(self, state: SceneState) -> str:
+        lines = ["[Scene description]",
+                 "The robots must stay below height 0.8 and above the table height 0.25."]
+        for item in ITEMS:
+            top = self._top(state, item) + np.array([0, 0, 0.05])
+            where = f"inside slot {self._slot_of(state, item)}" if self._packed(state, item) else "on table"
+            lines.append(f"{item}: ({top[0]:.2f}, {top[1]:.2f}, {top[2]:.2f}), {where}")
+        for slot, (x, y, z) in SLOTS.items():
+            lines.append(f"{slot}: ({x:.2f}, {y:.2f}, {z:.2f})")
+        for a in self.agents:
+            p = state.ee[a.name][0]
+            lines.append(f"{a.name}'s gripper: ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}), "
+                         f"holding {state.held.get(a.name) or 'nothing'}")
+        return "\n".join(lines)

@@ -1,0 +1,150 @@
+"""Robot models of the MuJoCo twin: UR5e + two-finger gripper, UR5e + suction cup, Franka Panda + hand.
+
+Each robot lives in its own folder (``<key>/robot.xml``, ``<key>/scene.xml``, ``<key>/README.md``).
+``robot.xml`` is a complete MJCF whose worldbody holds only the robot, rooted at a body ``mount`` that
+carries the linear ``rail`` joint. A scene builder attaches it with MjSpec, which prefixes every name::
+
+    frame = spec.worldbody.add_frame(pos=mount_pos)
+    frame.attach_body(load_spec("panda").body("mount"), "bob/", "")
+
+Naming contract (before prefixing): ``mount`` (root), ``base`` (DH frame 0), planning joints and their
+position actuators (same names, rail first), a site ``flange`` (DH tool flange frame), a body ``tcp``
+(weld anchor for grasps) holding the site ``ee`` whose z-axis points back toward the wrist and whose
+x-axis is the finger opening direction, and an actuator ``gripper`` (ctrl 0 = open, 1 = closed) for the
+robots with fingers. Every body has ``gravcomp="1"``.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+from dataclasses import dataclass
+from typing import Literal
+
+import mujoco
+
+__all__ = ["DHTable", "RobotModel", "ROBOTS", "load_spec"]
+
+_HERE = pathlib.Path(__file__).resolve().parent
+
+
+@dataclass(frozen=True)
+class DHTable:
+    """A published Denavit-Hartenberg table, one entry per arm joint.
+
+    ``convention == "standard"`` (UR5e): ``T_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``; the flange is frame n.
+    ``convention == "modified"`` (Panda, Craig): ``T_i = Rx(alpha_i) Tx(a_i) Rz(q_i) Tz(d_i)`` where ``a_i``
+    and ``alpha_i`` are the entries listed for joint i (i.e. Craig's a_{i-1}, alpha_{i-1}); the flange is
+    frame n translated by ``flange_d`` along its z-axis.
+    Poses are relative to the ``base`` body (DH frame 0); joint angles are used without offsets.
+    """
+
+    convention: Literal["standard", "modified"]
+    a: tuple[float, ...]
+    d: tuple[float, ...]
+    alpha: tuple[float, ...]
+    flange_d: float = 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotModel:
+    """Static description of one robot model and the names a planner or scene builder needs."""
+
+    key: str
+    """Registry key and folder name, e.g. ``"ur5e_gripper"``."""
+    xml_path: pathlib.Path
+    """Path of ``robot.xml``."""
+    joint_names: tuple[str, ...]
+    """Planning joints, rail first; each has a position actuator of the same name."""
+    home: tuple[float, ...]
+    """Home configuration, same order as ``joint_names``."""
+    tcp_body: str = "tcp"
+    """Body that grasp welds attach to."""
+    ee_site: str = "ee"
+    """Site at the origin of ``tcp_body``: z back toward the wrist, x = finger opening direction."""
+    gripper_actuator: str | None
+    """Name of the gripper actuator (ctrl 0 = open, 1 = closed), or None for the suction cup."""
+    ee_bodies: tuple[str, ...]
+    """Bodies of the end effector, whose contacts with each other are allowed."""
+    dh: DHTable
+    """The published DH table the arm bodies are built from (checked by the tests)."""
+    tcp_offset: float
+    """Distance of the TCP beyond the tool flange along the approach direction (m)."""
+    mount_body: str = "mount"
+    base_body: str = "base"
+    flange_site: str = "flange"
+
+    @property
+    def arm_joint_names(self) -> tuple[str, ...]:
+        """The arm's revolute joints (``joint_names`` without the rail)."""
+        return self.joint_names[1:]
+
+
+_PI = math.pi
+
+UR5E_DH = DHTable(
+    convention="standard",
+    a=(0.0, -0.425, -0.3922, 0.0, 0.0, 0.0),
+    d=(0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996),
+    alpha=(_PI / 2, 0.0, 0.0, _PI / 2, -_PI / 2, 0.0),
+)
+"""Universal Robots' published DH parameters of the UR5e."""
+
+PANDA_DH = DHTable(
+    convention="modified",
+    a=(0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088),
+    d=(0.333, 0.0, 0.316, 0.0, 0.384, 0.0, 0.0),
+    alpha=(0.0, -_PI / 2, _PI / 2, _PI / 2, -_PI / 2, _PI / 2, _PI / 2),
+    flange_d=0.107,
+)
+"""Franka's documented modified-DH (Craig) parameters of the Panda, with the flange frame F."""
+
+_UR5E_JOINTS = ("rail", "shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
+_UR5E_HOME = (0.0, -_PI / 2, -_PI / 2, _PI / 2, -_PI / 2, -_PI / 2, 0.0)
+
+ROBOTS: dict[str, RobotModel] = {
+    "ur5e_gripper": RobotModel(
+        key="ur5e_gripper",
+        xml_path=_HERE / "ur5e_gripper" / "robot.xml",
+        joint_names=_UR5E_JOINTS,
+        home=_UR5E_HOME,
+        gripper_actuator="gripper",
+        ee_bodies=("gripper_base", "left_finger", "right_finger", "tcp"),
+        dh=UR5E_DH,
+        tcp_offset=0.15,
+    ),
+    "ur5e_suction": RobotModel(
+        key="ur5e_suction",
+        xml_path=_HERE / "ur5e_suction" / "robot.xml",
+        joint_names=_UR5E_JOINTS,
+        home=_UR5E_HOME,
+        gripper_actuator=None,
+        ee_bodies=("suction_cup", "tcp"),
+        dh=UR5E_DH,
+        tcp_offset=0.15,
+    ),
+    "panda": RobotModel(
+        key="panda",
+        xml_path=_HERE / "panda" / "robot.xml",
+        joint_names=("rail", "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"),
+        home=(0.0, 0.0, 0.0, 0.0, -_PI / 2, 0.0, _PI / 2, -0.7853),
+        gripper_actuator="gripper",
+        ee_bodies=("hand", "left_finger", "right_finger", "tcp"),
+        dh=PANDA_DH,
+        tcp_offset=0.1034,
+    ),
+}
+"""All robot models by key."""
+
+
+def load_spec(key: str) -> mujoco.MjSpec:
+    """Parse ``robot.xml`` of robot ``key`` into a fresh MjSpec (one per call; attach consumes it).
+
+    Raises:
+        KeyError: if ``key`` is not a known robot; the message lists the valid keys.
+    """
+    try:
+        robot = ROBOTS[key]
+    except KeyError:
+        raise KeyError(f"unknown robot {key!r}; valid keys: {', '.join(sorted(ROBOTS))}") from None
+    return mujoco.MjSpec.from_file(str(robot.xml_path))

@@ -1,0 +1,153 @@
+<!--
+  UR5e on a linear rail with a simplified two-finger parallel gripper (Robotiq 2F-85 look-alike).
+  Written from scratch for this project; all numbers and where they come from are listed in README.md.
+
+  Kinematic convention: the arm bodies follow Universal Robots' published *standard* DH table.
+  Body i (shoulder_link ... wrist_3_link) sits at DH frame i-1 and carries joint i about its local z,
+  so a child body is placed at pos = (a_i, 0, d_i) with quat = Rx(alpha_i) relative to its parent.
+  Zero joint angles are the DH zero; positive angles are the DH positive direction.
+-->
+<mujoco model="ur5e_gripper">
+  <compiler angle="radian" autolimits="true"/>
+
+  <default>
+    <default class="ur5e_gripper">
+      <joint axis="0 0 1" armature="0.1"/>
+      <geom contype="1" conaffinity="1" condim="3" group="0"/>
+      <site group="4" size="0.006" rgba="1 0.2 0.2 1"/>
+      <default class="ur5e_gripper_large">
+        <joint damping="200"/>
+        <position kp="3500" forcerange="-150 150"/>
+      </default>
+      <default class="ur5e_gripper_small">
+        <joint damping="15"/>
+        <position kp="3000" forcerange="-28 28"/>
+      </default>
+      <!-- Light grey tubes, blue-grey base, dark joint drums, dark grey gripper. -->
+      <default class="ur5e_gripper_link">
+        <geom type="capsule" rgba="0.82 0.84 0.86 1"/>
+      </default>
+      <default class="ur5e_gripper_drum">
+        <geom type="capsule" rgba="0.24 0.28 0.34 1"/>
+      </default>
+      <default class="ur5e_gripper_cover">
+        <geom type="cylinder" rgba="0.55 0.63 0.72 1"/>
+      </default>
+      <default class="ur5e_gripper_hand">
+        <geom type="box" rgba="0.22 0.22 0.23 1"/>
+      </default>
+      <default class="ur5e_gripper_pad">
+        <geom type="box" rgba="0.08 0.08 0.08 1" friction="1 0.005 0.0001"/>
+      </default>
+      <default class="ur5e_gripper_finger">
+        <joint type="slide" armature="0.01" damping="5" range="0 0.0415"/>
+      </default>
+    </default>
+  </default>
+
+  <worldbody>
+    <!-- Rail carriage. Its pedestal box is visual only so it never touches the table beside it. -->
+    <body name="mount" childclass="ur5e_gripper" gravcomp="1">
+      <joint name="rail" type="slide" axis="1 0 0" range="-1.3 1.3" damping="1500" armature="1"/>
+      <geom name="pedestal" type="box" size="0.11 0.11 0.03" pos="0 0 -0.03" mass="10"
+            contype="0" conaffinity="0" rgba="0.32 0.33 0.36 1"/>
+
+      <!-- DH frame 0. Rotated -90 deg about z: the facts' +90 deg is the physical base_link frame, which is
+           DH frame 0 turned by 180 deg about z (see README, "Home pose"). -->
+      <body name="base" quat="0.70710678 0 0 -0.70710678" gravcomp="1">
+        <geom name="base" class="ur5e_gripper_cover" fromto="0 0 0 0 0 0.086" size="0.075" mass="4"/>
+
+        <body name="shoulder_link" gravcomp="1">
+          <joint name="shoulder_pan" class="ur5e_gripper_large" range="-6.2831853 6.2831853"/>
+          <geom class="ur5e_gripper_cover" fromto="0 0 0.086 0 0 0.13" size="0.06" mass="1.5"/>
+          <geom class="ur5e_gripper_drum" fromto="0 0.035 0.1625 0 -0.06 0.1625" size="0.06" mass="2.261"/>
+
+          <!-- DH frame 1: a1 = 0, d1 = 0.1625, alpha1 = pi/2. -->
+          <body name="upper_arm_link" pos="0 0 0.1625" quat="0.70710678 0.70710678 0 0" gravcomp="1">
+            <joint name="shoulder_lift" class="ur5e_gripper_large" range="-6.2831853 6.2831853"/>
+            <geom class="ur5e_gripper_drum" fromto="0 0 0.1 0 0 0.16" size="0.06" mass="2"/>
+            <geom class="ur5e_gripper_link" fromto="-0.05 0 0.138 -0.375 0 0.138" size="0.05" mass="4.058"/>
+            <geom class="ur5e_gripper_drum" fromto="-0.425 0 0.1 -0.425 0 0.16" size="0.055" mass="2"/>
+
+            <!-- DH frame 2: a2 = -0.425. -->
+            <body name="forearm_link" pos="-0.425 0 0" gravcomp="1">
+              <joint name="elbow" class="ur5e_gripper_large" range="-3.1415 2.1415"/>
+              <geom class="ur5e_gripper_drum" fromto="0 0 0 0 0 0.06" size="0.055" mass="1"/>
+              <geom class="ur5e_gripper_link" fromto="-0.05 0 0.007 -0.34 0 0.007" size="0.038" mass="1.846"/>
+
+              <!-- DH frame 3: a3 = -0.3922. -->
+              <body name="wrist_1_link" pos="-0.3922 0 0" gravcomp="1">
+                <joint name="wrist_1" class="ur5e_gripper_small" range="-6.2831853 6.2831853"/>
+                <geom class="ur5e_gripper_drum" fromto="0 0 0 0 0 0.075" size="0.04" mass="1.37"/>
+
+                <!-- DH frame 4: d4 = 0.1333, alpha4 = pi/2. -->
+                <body name="wrist_2_link" pos="0 0 0.1333" quat="0.70710678 0.70710678 0 0" gravcomp="1">
+                  <joint name="wrist_2" class="ur5e_gripper_small" range="-6.2831853 6.2831853"/>
+                  <geom class="ur5e_gripper_drum" fromto="0 0 -0.04 0 0 0.05" size="0.04" mass="0.7"/>
+                  <geom class="ur5e_gripper_drum" fromto="0 -0.03 0.0997 0 0.05 0.0997" size="0.04" mass="0.6"/>
+
+                  <!-- DH frame 5: d5 = 0.0997, alpha5 = -pi/2. -->
+                  <body name="wrist_3_link" pos="0 0 0.0997" quat="0.70710678 -0.70710678 0 0" gravcomp="1">
+                    <joint name="wrist_3" class="ur5e_gripper_small" range="-6.2831853 6.2831853"/>
+                    <geom class="ur5e_gripper_cover" fromto="0 0 0.07 0 0 0.0996" size="0.04"
+                          rgba="0.75 0.77 0.8 1" mass="0.365"/>
+                    <!-- DH frame 6 = tool flange: d6 = 0.0996. -->
+                    <site name="flange" pos="0 0 0.0996"/>
+
+                    <!-- Gripper, in flange coordinates: z = approach, y = finger opening direction. -->
+                    <body name="gripper_base" pos="0 0 0.0996" gravcomp="1">
+                      <geom class="ur5e_gripper_hand" type="cylinder" fromto="0 0 0 0 0 0.012" size="0.039"
+                            mass="0.1"/>
+                      <geom class="ur5e_gripper_hand" size="0.03 0.043 0.035" pos="0 0 0.047" mass="0.65"/>
+
+                      <!-- Fingers: slide joints, q = closing travel of each finger (0 = open, 85 mm stroke). -->
+                      <body name="left_finger" gravcomp="1">
+                        <joint name="left_finger" class="ur5e_gripper_finger" axis="0 -1 0"/>
+                        <geom class="ur5e_gripper_hand" size="0.011 0.006 0.0425" pos="0 0.056 0.1175" mass="0.05"/>
+                        <geom class="ur5e_gripper_pad" size="0.011 0.0045 0.0175" pos="0 0.0465 0.15" mass="0.025"/>
+                      </body>
+                      <body name="right_finger" gravcomp="1">
+                        <joint name="right_finger" class="ur5e_gripper_finger" axis="0 1 0"/>
+                        <geom class="ur5e_gripper_hand" size="0.011 0.006 0.0425" pos="0 -0.056 0.1175" mass="0.05"/>
+                        <geom class="ur5e_gripper_pad" size="0.011 0.0045 0.0175" pos="0 -0.0465 0.15" mass="0.025"/>
+                      </body>
+
+                      <!-- TCP, centre between the pads, 0.15 m beyond the flange. ee: z back toward the
+                           wrist (= -flange z), x = finger opening direction (= flange y). -->
+                      <body name="tcp" pos="0 0 0.15" quat="0 0.70710678 0.70710678 0" gravcomp="1">
+                        <site name="ee"/>
+                      </body>
+                    </body>
+                  </body>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <contact>
+    <!-- Pads of a closed gripper are 1 mm apart; never let the two fingers collide with each other. -->
+    <exclude body1="left_finger" body2="right_finger"/>
+  </contact>
+
+  <equality>
+    <!-- The right finger mirrors the left one, so one actuator drives both. -->
+    <joint name="finger_coupling" joint1="right_finger" joint2="left_finger" polycoef="0 1 0 0 0"/>
+  </equality>
+
+  <actuator>
+    <position name="rail" joint="rail" kp="20000" ctrlrange="-1.5 1.3"/>
+    <position name="shoulder_pan" joint="shoulder_pan" class="ur5e_gripper_large" ctrlrange="-6.2831853 6.2831853"/>
+    <position name="shoulder_lift" joint="shoulder_lift" class="ur5e_gripper_large" ctrlrange="-6.2831853 6.2831853"/>
+    <position name="elbow" joint="elbow" class="ur5e_gripper_large" ctrlrange="-3.1415 2.1415"/>
+    <position name="wrist_1" joint="wrist_1" class="ur5e_gripper_small" ctrlrange="-6.2831853 6.2831853"/>
+    <position name="wrist_2" joint="wrist_2" class="ur5e_gripper_small" ctrlrange="-6.2831853 6.2831853"/>
+    <position name="wrist_3" joint="wrist_3" class="ur5e_gripper_small" ctrlrange="-6.2831853 6.2831853"/>
+    <!-- ctrl 0 = open, 1 = closed: force = 200 * (0.0415 * ctrl - q) on the left finger. -->
+    <general name="gripper" joint="left_finger" ctrlrange="0 1" forcerange="-20 20"
+             gaintype="fixed" gainprm="8.3" biastype="affine" biasprm="0 -200 0"/>
+  </actuator>
+</mujoco>

@@ -1,0 +1,92 @@
+"""Running steps in the twin: validate and plan a step, execute it in physics, check the family's success.
+One step at a time, so a caller (the expert loop here, the engine later) decides what comes next."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim.collision import CollisionChecker
+from sim.execution import ExecutionTrace, execute
+from sim.families.family import Family
+from sim.plan import Plan, Step
+from sim.step_planning import StepPlan, plan_step
+from sim.task import TaskSpec
+from sim.twin import Twin
+from sim.validation import Reason
+
+
+@dataclass
+class StepOutcome:
+    step: Step
+    plan: StepPlan
+    trace: ExecutionTrace | None
+    sim_s: float = 0.0  # wall time spent in physics [s]
+
+    @property
+    def ok(self) -> bool:
+        return self.plan.ok
+
+
+@dataclass
+class TaskOutcome:
+    success: bool
+    plan: Plan
+    outcomes: list[StepOutcome] = field(default_factory=list)
+    time_s: float = 0.0
+
+    @property
+    def reason(self) -> str | None:
+        for o in self.outcomes:
+            if o.plan.reasons:
+                return " | ".join(r.message for r in o.plan.reasons)
+        return None if self.success else "task not complete"
+
+
+class Cell:
+    """A twin with its collision checker: what a worker keeps loaded between jobs."""
+
+    def __init__(self, family: Family) -> None:
+        self.family = family
+        self.twin = Twin(family)
+        self.checker = CollisionChecker(self.twin)
+
+    def reset(self, task: TaskSpec) -> None:
+        self.twin.reset(task)
+
+    def run_step(self, step: Step, rng: np.random.Generator, attempts: int = 2, budget_s: float = 3.0) -> StepOutcome:
+        """Plan the step (retrying motion-planning failures, which are random) and, if it is valid, execute it."""
+        plan = StepPlan([Reason("motion", "not planned")])
+        for _ in range(attempts):
+            plan = plan_step(self.twin, self.checker, step, rng, budget_s)
+            if plan.ok or any(r.kind != "motion" for r in plan.reasons):
+                break
+        if not plan.ok:
+            return StepOutcome(step, plan, None)
+        t0 = time.perf_counter()
+        trace = execute(self.twin, plan.trajectory)
+        step.trajectory, step.waypoints = plan.trajectory, plan.waypoints
+        return StepOutcome(step, plan, trace, time.perf_counter() - t0)
+
+    def run_expert(self, task: TaskSpec, rng: np.random.Generator, max_steps: int | None = None) -> TaskOutcome:
+        """The family's expert policy, closed loop: each step is chosen from the state the last one left."""
+        t0 = time.perf_counter()
+        self.reset(task)
+        outcome = TaskOutcome(False, Plan())
+        for _ in range(max_steps or self.family.max_steps):
+            state = self.twin.state()
+            if self.family.success(state):
+                break
+            step = self.family.expert_step(state)
+            if step is None:
+                break
+            result = self.run_step(step, rng)
+            outcome.outcomes.append(result)
+            if not result.ok:
+                break
+            outcome.plan.steps.append(step)
+        outcome.success = self.family.success(self.twin.state())
+        outcome.time_s = time.perf_counter() - t0
+        return outcome

@@ -1,0 +1,87 @@
+"""Building one MuJoCo model for a family: the shared world (RoCoBench facts 1.1), the robots attached under
+their agents' prefixes, the family's fixed scene and objects, and one inactive weld per (object, robot)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from sim.families.family import Family
+from sim.geometry import mat_to_quat
+from sim.robots import load_spec
+
+TABLE_TOP_Z = 0.15
+TABLE_CENTRE = (0.0, 0.5, 0.10)
+TABLE_HALF = (1.6, 0.4, 0.05)
+
+
+def weld_name(obj: str, agent: str) -> str:
+    return f"{obj}_{agent.lower()}"
+
+
+def _add_world(spec: mujoco.MjSpec) -> None:
+    spec.option.timestep = 0.002
+    spec.visual.global_.offwidth = 1600
+    spec.visual.global_.offheight = 1200
+    spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    spec.visual.headlight.ambient = [0.15, 0.15, 0.15]
+    spec.stat.center = [0.0, 0.5, 0.3]
+    spec.stat.extent = 1.6
+    tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                           builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=300, height=300,
+                           rgb1=[0.25, 0.27, 0.30], rgb2=[0.32, 0.34, 0.37])
+    spec.add_material(name="floor", textures=["", tex.name], texrepeat=[8, 8], reflectance=0.1)
+    world = spec.worldbody
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[4, 4, 0.05], pos=[0, 0.5, -0.5],
+                   material="floor")
+    world.add_light(name="top", pos=[0, 0.5, 2.5], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                    diffuse=[0.7, 0.7, 0.7])
+    table = world.add_body(name="table", pos=list(TABLE_CENTRE))
+    table.add_geom(name="table_top", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(TABLE_HALF),
+                   rgba=[0.62, 0.50, 0.38, 1], friction=[1, 0.005, 0.0001])
+    for x in (-1.5, 1.5):
+        for y in (-0.3, 0.3):
+            table.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.04, 0.04, 0.30], pos=[x, y, -0.35],
+                           rgba=[0.45, 0.36, 0.28, 1], contype=0, conaffinity=0)
+    # Invisible boundary walls keep dropped objects in the cell (facts 1.1).
+    for name, pos, size in (("wall_left", [-1.63, 0.5, 1.0], [0.02, 1.6, 1.5]),
+                            ("wall_right", [1.63, 0.5, 1.0], [0.02, 1.6, 1.5]),
+                            ("wall_back", [0, 2.13, 1.0], [1.7, 0.02, 1.5]),
+                            ("wall_front", [0, -1.13, 1.0], [1.7, 0.02, 1.5])):
+        world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size, rgba=[1, 1, 1, 0],
+                       group=4)
+    cams = {
+        "top_cam": ([0, 0.3, 2.6], [0, 0.55, 0]),
+        "front": ([0.0, -1.9, 1.6], [0, 0.5, 0.2]),
+        "back": ([0.0, 2.9, 1.6], [0, 0.5, 0.2]),
+        "teaser": ([2.0, -1.2, 1.7], [0, 0.5, 0.2]),
+    }
+    for name, (pos, target) in cams.items():
+        world.add_camera(name=name, pos=pos, quat=list(_look_at(pos, target)), fovy=45)
+
+
+def _look_at(pos: list[float], target: list[float]) -> np.ndarray:
+    """Orientation of a camera at `pos` looking at `target`: a camera looks along its -z axis."""
+    z = np.asarray(pos, float) - np.asarray(target, float)
+    z /= np.linalg.norm(z)
+    x = np.cross([0.0, 0.0, 1.0], z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return mat_to_quat(np.column_stack([x, y, z]))
+
+
+def build_model(family: Family) -> mujoco.MjModel:
+    """Compile the family's cell. Objects start at the positions `family.build` gives them; tasks move them."""
+    spec = mujoco.MjSpec()
+    _add_world(spec)
+    for agent in family.agents:
+        robot = load_spec(agent.robot)
+        frame = spec.worldbody.add_frame(pos=list(agent.mount))
+        frame.attach_body(robot.body("mount"), agent.prefix, "")
+    family.build(spec)
+    for obj in family.objects:
+        for agent in family.agents:
+            spec.add_equality(name=weld_name(obj, agent.name), type=mujoco.mjtEq.mjEQ_WELD,
+                              objtype=mujoco.mjtObj.mjOBJ_BODY, name1=obj, name2=agent.prefix + "tcp",
+                              active=False)
+    return spec.compile()

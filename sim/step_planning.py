@@ -1,0 +1,172 @@
+"""From one step of actions to one validated joint trajectory for all robots: rules, reach and evenness,
+then per phase IK (goal and waypoints, held objects carried), collision checks and OMPL motion planning.
+
+Each phase is planned from the state the previous phase leaves, so a PLACE is checked with the object in hand.
+Nothing moves in physics here."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from sim.collision import CollisionChecker, Held
+from sim.families.family import Phase
+from sim.geometry import slerp
+from sim.ik import IKStatus, solve_ik
+from sim.motion import plan_motion
+from sim.plan import WAIT, Action, GraspEvent, Point, Step, Trajectory
+from sim.twin import Twin
+from sim.validation import Reason, evenness_reasons, fmt, reach_reasons, rule_reasons
+
+VMAX_JOINT = 0.5  # [rad/s] below what damping 150-200 against force limits 87-150 lets the servos follow
+VMAX_RAIL = 0.5  # [m/s] top speed of a rail
+
+
+@dataclass
+class StepPlan:
+    reasons: list[Reason]
+    trajectory: Trajectory | None = None
+    waypoints: dict[str, list[Point]] = field(default_factory=dict)
+    ik_s: float = 0.0
+    motion_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return not self.reasons and self.trajectory is not None
+
+
+def _ee_poses(checker: CollisionChecker, q: np.ndarray, held: dict[str, Held]) -> dict[str, tuple]:
+    checker.set_configuration(q, held)
+    d = checker.data
+    out = {}
+    for agent, r in checker.twin.robots.items():
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, d.site_xmat[r.ee_site])
+        out[agent] = (d.site_xpos[r.ee_site].copy(), quat)
+    return out
+
+
+def _timing(twin: Twin, path: np.ndarray) -> np.ndarray:
+    vmax = np.full(path.shape[1], VMAX_JOINT)
+    for sl in twin.slices.values():
+        vmax[sl.start] = VMAX_RAIL
+    dt = np.max(np.abs(np.diff(path, axis=0)) / vmax, axis=1)
+    return np.concatenate([[0.0], np.cumsum(np.maximum(dt, 0.01))])
+
+
+def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.Generator,
+              budget_s: float = 3.0, planner: str = "rrtconnect") -> StepPlan:
+    """Validate and motion-plan `step` from the twin's current state."""
+    family = twin.family
+    state = twin.state()
+    reasons = rule_reasons(family, state, step)
+    if reasons:
+        return StepPlan(reasons)
+    actions = {a.name: step.actions.get(a.name, Action(WAIT)) for a in family.agents}
+    phases = {a: family.expand(state, a, act) for a, act in actions.items()}
+    reasons = reach_reasons(family, phases)
+    if family.path_mode:
+        reasons += evenness_reasons(family, state, phases)
+    if reasons:
+        return StepPlan(reasons)
+
+    checker.sync()
+    held = dict(checker.held)
+    q = twin.q()
+    pieces, events = [q[None, :]], []
+    waypoints: dict[str, list[Point]] = {a: [] for a in actions}
+    ik_s = motion_s = 0.0
+    released: dict[str, set[str]] = {}  # an object just let go still touches the gripper as it leaves
+    for k in range(max(len(p) for p in phases.values())):
+        cur = {a: plist[k] if k < len(plist) else Phase() for a, plist in phases.items()}
+        grasping = {a: set(objs) for a, objs in released.items()}
+        for a, p in cur.items():
+            if p.grasp:
+                grasping.setdefault(a, set()).add(p.grasp)
+        allowed = checker.allowed(held, grasping)
+        t0 = time.perf_counter()
+        result = _phase_goals(checker, cur, q, held, allowed, rng)
+        ik_s += time.perf_counter() - t0
+        if isinstance(result, Reason):
+            return StepPlan([result], ik_s=ik_s)
+        vias, wps = result
+        for a, pts in wps.items():
+            waypoints[a].extend(pts)
+        t0 = time.perf_counter()
+        motion = plan_motion(checker, q, vias, allowed, held, budget_s, planner)
+        motion_s += time.perf_counter() - t0
+        if not motion:
+            pairs = ", ".join(f"{x}-{y}" for x, y in motion.collisions)
+            msg = f"Motion planning failed: {motion.status.value}"
+            if pairs:
+                msg += f", collided object pairs: {pairs}"
+            return StepPlan([Reason("motion", msg, where=f"Phase {k + 1}")], ik_s=ik_s, motion_s=motion_s)
+        q_goal = vias[-1]
+        pieces.append(motion.path[1:])
+        index = sum(len(p) for p in pieces) - 1
+        checker.set_configuration(q_goal, held)
+        for a, p in cur.items():
+            if p.grasp:
+                held[a] = checker.hold(a, p.grasp)
+                events.append(GraspEvent(index, a, p.grasp, True))
+            if p.release and a in held:
+                oh = twin.objects[held[a].obj]
+                checker.place(held[a].obj, checker.data.qpos[oh.qadr:oh.qadr + 3].copy(),
+                              checker.data.qpos[oh.qadr + 3:oh.qadr + 7].copy())
+                released.setdefault(a, set()).add(held[a].obj)
+                events.append(GraspEvent(index, a, held.pop(a).obj, False))
+        q = q_goal
+    path = np.concatenate(pieces)
+    traj = Trajectory(list(twin.joint_names), _timing(twin, path), path, events)
+    return StepPlan([], traj, waypoints, ik_s, motion_s)
+
+
+def _phase_goals(checker: CollisionChecker, cur: dict[str, Phase], q: np.ndarray, held: dict[str, Held],
+                 allowed: np.ndarray, rng: np.random.Generator) -> tuple[list[np.ndarray], dict] | Reason:
+    """IK for every robot's goal and waypoints of one phase; returns the via configurations or a Reason."""
+    twin = checker.twin
+    start = _ee_poses(checker, q, held)
+    q_goal = q.copy()
+    goal_quat: dict[str, np.ndarray] = {}
+    for a, p in cur.items():
+        sl = twin.slices[a]
+        if p.home:
+            q_goal[sl] = twin.robots[a].home
+        elif p.target is not None:
+            quats = [np.array(x) for x in p.target.quats] if p.target.quats else [start[a][1]]
+            res = solve_ik(checker, a, np.array(p.target.position), quats, q_goal, allowed, rng, held)
+            if res.status is IKStatus.FAILED:
+                return Reason("ik", f"IK failed: on {a} {fmt(p.target.position)}; ", a)
+            q_goal = res.q
+            goal_quat[a] = quats[res.quat_index]
+    where = "Goal Step " + "; ".join(f"{a} {fmt(p.target.position)}" for a, p in cur.items() if p.target)
+    pairs = checker.collisions(q_goal, allowed, 0.0, held)
+    if pairs:
+        return Reason("collision", "Collision detected: collided object pairs: "
+                      + ", ".join(f"{x}-{y}" for x, y in pairs), where=where)
+    n_wp = max((len(p.waypoints) for p in cur.values()), default=0)
+    vias: list[np.ndarray] = []
+    wps: dict[str, list[Point]] = {a: list(p.waypoints) for a, p in cur.items() if p.waypoints}
+    q_wp = q.copy()
+    for j in range(n_wp):
+        for a, p in cur.items():
+            if j >= len(p.waypoints):
+                continue
+            quat = slerp(start[a][1], goal_quat.get(a, start[a][1]), (j + 1) / (len(p.waypoints) + 1))
+            res = solve_ik(checker, a, np.array(p.waypoints[j]), [quat], q_wp, allowed, rng, held)
+            if res.status is IKStatus.FAILED:
+                return Reason("ik", f"IK failed: on {a} {fmt(p.waypoints[j])}; ", a,
+                              where=f"Waypoint Step {j + 1}")
+            q_wp = res.q
+        pairs = checker.collisions(q_wp, allowed, 0.0, held)
+        if pairs:
+            return Reason("collision", "Collision detected: collided object pairs: "
+                          + ", ".join(f"{x}-{y}" for x, y in pairs),
+                          where=f"Waypoint Step {j + 1} " + "; ".join(
+                              f"{a} {fmt(p.waypoints[j])}" for a, p in cur.items() if j < len(p.waypoints)))
+        vias.append(q_wp.copy())
+    vias.append(q_goal)
+    return vias, wps

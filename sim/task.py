@@ -1,0 +1,57 @@
+"""A task as the twin sees it: which family, and where its objects are (the E of T = (C, E))."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass(frozen=True)
+class ObjectPose:
+    """An object's resting pose: position of its body origin in the world [m] and yaw about z [rad]."""
+
+    position: tuple[float, float, float]
+    yaw: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"position": [round(v, 6) for v in self.position], "yaw": round(self.yaw, 6)}
+
+    @classmethod
+    def from_dict(cls, raw: dict[str, Any]) -> ObjectPose:
+        x, y, z = (float(v) for v in raw["position"])
+        return cls((x, y, z), float(raw.get("yaw", 0.0)) % (2 * math.pi))
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """Everything that varies between two tasks of one family."""
+
+    family: str
+    objects: dict[str, ObjectPose]
+    obstacles: dict[str, ObjectPose] = field(default_factory=dict)
+    constraints: tuple[str, ...] = ()
+    seed: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "family": self.family,
+            "objects": {k: v.to_dict() for k, v in self.objects.items()},
+        }
+        if self.obstacles:
+            out["obstacles"] = {k: v.to_dict() for k, v in self.obstacles.items()}
+        if self.constraints:
+            out["constraints"] = list(self.constraints)
+        if self.seed is not None:
+            out["scene_seed"] = self.seed
+        return out
+
+    @classmethod
+    def from_dict(cls, raw: dict[str, Any]) -> TaskSpec:
+        return cls(
+            family=raw["family"],
+            objects={k: ObjectPose.from_dict(v) for k, v in raw["objects"].items()},
+            obstacles={k: ObjectPose.from_dict(v) for k, v in raw.get("obstacles", {}).items()},
+            constraints=tuple(raw.get("constraints", ())),
+            seed=raw.get("scene_seed"),
+        )

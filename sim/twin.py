@@ -1,0 +1,196 @@
+"""The twin of one cell: a family's compiled model, its physics data, and handles on robots and objects.
+
+The model is compiled once per family and reused across tasks; `reset` puts a task's objects in place."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from sim.families.family import AgentSpec, Family
+from sim.geometry import quat_from_yaw, relative_pose
+from sim.robots import ROBOTS
+from sim.scene import build_model, weld_name
+from sim.state import ObjectState, SceneState
+from sim.task import TaskSpec
+
+SETTLE_STEPS = 100
+
+
+@dataclass(frozen=True)
+class RobotHandle:
+    """Indices of one agent's robot in the model: planning joints (rail first), actuators, sites, bodies."""
+
+    agent: AgentSpec
+    joint_names: tuple[str, ...]  # prefixed
+    qadr: np.ndarray
+    dofadr: np.ndarray
+    ctrl: np.ndarray  # actuator ids driving the planning joints
+    gripper: int | None
+    ee_site: int
+    tcp_body: int
+    bodies: frozenset[int]
+    ee_bodies: frozenset[int]
+    lo: np.ndarray
+    hi: np.ndarray
+    home: np.ndarray
+
+    @classmethod
+    def build(cls, model: mujoco.MjModel, agent: AgentSpec) -> RobotHandle:
+        robot = ROBOTS[agent.robot]
+        p = agent.prefix
+        names = tuple(p + j for j in robot.joint_names)
+        jids = [model.joint(n).id for n in names]
+        bodies = frozenset(b for b in range(model.nbody) if model.body(b).name.startswith(p))
+        return cls(
+            agent=agent,
+            joint_names=names,
+            qadr=np.array([model.jnt_qposadr[j] for j in jids]),
+            dofadr=np.array([model.jnt_dofadr[j] for j in jids]),
+            ctrl=np.array([model.actuator(n).id for n in names]),
+            gripper=model.actuator(p + robot.gripper_actuator).id if robot.gripper_actuator else None,
+            ee_site=model.site(p + robot.ee_site).id,
+            tcp_body=model.body(p + robot.tcp_body).id,
+            bodies=bodies,
+            ee_bodies=frozenset(model.body(p + b).id for b in robot.ee_bodies),
+            lo=np.array([model.jnt_range[j][0] for j in jids]),
+            hi=np.array([model.jnt_range[j][1] for j in jids]),
+            home=np.array(robot.home, dtype=float),
+        )
+
+
+@dataclass(frozen=True)
+class ObjectHandle:
+    name: str
+    body: int
+    qadr: int  # start of the free joint's 7 qpos entries
+    dofadr: int
+
+
+class Twin:
+    """A family's model plus the physics data of the task being run in it."""
+
+    def __init__(self, family: Family) -> None:
+        self.family = family
+        self.model = build_model(family)
+        self.data = mujoco.MjData(self.model)
+        self.robots = {a.name: RobotHandle.build(self.model, a) for a in family.agents}
+        self.objects = {}
+        for name in family.objects:
+            body = self.model.body(name)
+            jnt = body.jntadr[0]
+            self.objects[name] = ObjectHandle(name, body.id, int(self.model.jnt_qposadr[jnt]),
+                                              int(self.model.jnt_dofadr[jnt]))
+        self.welds = {(o, a.name): self.model.equality(weld_name(o, a.name)).id
+                      for o in family.objects for a in family.agents}
+        self.slices: dict[str, slice] = {}
+        start = 0
+        for a in family.agents:
+            n = len(self.robots[a.name].joint_names)
+            self.slices[a.name] = slice(start, start + n)
+            start += n
+        self.qadr = np.concatenate([self.robots[a.name].qadr for a in family.agents])
+        self.ctrl_ids = np.concatenate([self.robots[a.name].ctrl for a in family.agents])
+        self.lo = np.concatenate([self.robots[a.name].lo for a in family.agents])
+        self.hi = np.concatenate([self.robots[a.name].hi for a in family.agents])
+        self.home = np.concatenate([self.robots[a.name].home for a in family.agents])
+        self.joint_names = [n for a in family.agents for n in self.robots[a.name].joint_names]
+        self.body_names = [self.model.body(b).name for b in range(self.model.nbody)]
+        self.task: TaskSpec | None = None
+
+    @property
+    def held(self) -> dict[str, str | None]:
+        """Which object each agent's active weld holds."""
+        out: dict[str, str | None] = {a.name: None for a in self.family.agents}
+        for (obj, agent), eq in self.welds.items():
+            if self.data.eq_active[eq]:
+                out[agent] = obj
+        return out
+
+    def reset(self, task: TaskSpec, settle_steps: int = SETTLE_STEPS) -> None:
+        """Robots home, grippers open, welds off, objects at the task's poses, then a short settle."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[self.qadr] = self.home
+        d.ctrl[self.ctrl_ids] = self.home
+        for r in self.robots.values():
+            if r.gripper is not None:
+                d.ctrl[r.gripper] = 0.0
+        d.eq_active[:] = 0
+        for name, pose in task.objects.items():
+            h = self.objects[name]
+            d.qpos[h.qadr:h.qadr + 3] = pose.position
+            d.qpos[h.qadr + 3:h.qadr + 7] = quat_from_yaw(pose.yaw)
+        mujoco.mj_forward(m, d)
+        for _ in range(settle_steps):
+            mujoco.mj_step(m, d)
+        self.task = task
+
+    def q(self) -> np.ndarray:
+        """All robots' planning joints, in agent order."""
+        return self.data.qpos[self.qadr].copy()
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        d = self.data
+        return {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "ctrl": d.ctrl.copy(), "act": d.act.copy(),
+                "eq_active": d.eq_active.copy(), "eq_data": self.model.eq_data.copy(), "time": np.array(d.time)}
+
+    def restore(self, snap: dict[str, np.ndarray]) -> None:
+        d = self.data
+        d.qpos[:], d.qvel[:], d.ctrl[:], d.act[:] = snap["qpos"], snap["qvel"], snap["ctrl"], snap["act"]
+        d.eq_active[:] = snap["eq_active"]
+        self.model.eq_data[:] = snap["eq_data"]
+        d.time = float(snap["time"])
+        mujoco.mj_forward(self.model, d)
+
+    def grasp(self, agent: str, obj: str) -> None:
+        """Weld `obj` to the agent's tcp where it is now, so switching the weld on moves nothing."""
+        m, d = self.model, self.data
+        tcp, body = self.robots[agent].tcp_body, self.objects[obj].body
+        eq = self.welds[(obj, agent)]
+        # A weld keeps body2 (tcp) at relpose in body1's (the object's) frame.
+        p, q = relative_pose(d.xpos[body], d.xquat[body], d.xpos[tcp], d.xquat[tcp])
+        m.eq_data[eq, 0:3] = 0.0
+        m.eq_data[eq, 3:6] = p
+        m.eq_data[eq, 6:10] = q
+        m.eq_data[eq, 10] = 1.0
+        d.eq_active[eq] = 1
+
+    def release(self, agent: str, obj: str) -> None:
+        self.data.eq_active[self.welds[(obj, agent)]] = 0
+
+    def state(self) -> SceneState:
+        """Object poses and contacts (bodies named by their root), held objects, end-effector poses."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        touching: dict[str, set[str]] = {name: set() for name in self.objects}
+        body_to_obj = {h.body: name for name, h in self.objects.items()}
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.dist > 1e-3:
+                continue
+            b1, b2 = m.geom_bodyid[c.geom[0]], m.geom_bodyid[c.geom[1]]
+            n1, n2 = self.entity_name(b1), self.entity_name(b2)
+            if b1 in body_to_obj:
+                touching[body_to_obj[b1]].add(n2)
+            if b2 in body_to_obj:
+                touching[body_to_obj[b2]].add(n1)
+        objects = {name: ObjectState(d.xpos[h.body].copy(), d.xquat[h.body].copy(), frozenset(touching[name]))
+                   for name, h in self.objects.items()}
+        ee = {}
+        for agent, r in self.robots.items():
+            quat = np.empty(4)
+            mujoco.mju_mat2Quat(quat, d.site_xmat[r.ee_site])
+            ee[agent] = (d.site_xpos[r.ee_site].copy(), quat)
+        return SceneState(objects, self.held, ee)
+
+    def entity_name(self, body: int) -> str:
+        """The name a reason uses for a body: the agent for robot bodies, else the root body's name."""
+        name = self.body_names[body]
+        for agent in self.robots.values():
+            if body in agent.bodies:
+                return agent.agent.name
+        root = self.model.body_rootid[body]
+        return self.body_names[root] if root else name or "world"
