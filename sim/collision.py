@@ -100,7 +100,13 @@ class CollisionChecker:
                 grasping: dict[str, set[str]] | None = None) -> np.ndarray:
         """The allowed-contact matrix of a phase: base rules plus each agent with what it holds or grasps."""
         allowed = self.base_allowed.copy()
-        pairs = {a: {h.obj} for a, h in (self.held if held is None else held).items()}
+        held = self.held if held is None else held
+        objs = list(self.object_entity.values())
+        for h in held.values():
+            # Objects at rest may touch; a carried one may not sweep through them.
+            e = self.object_entity[h.obj]
+            allowed[e, objs] = allowed[objs, e] = False
+        pairs = {a: {h.obj} for a, h in held.items()}
         for a, objs in (grasping or {}).items():
             pairs.setdefault(a, set()).update(objs)
         for a, objs in pairs.items():

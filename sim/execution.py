@@ -49,6 +49,8 @@ def execute(twin: Twin, traj: Trajectory) -> ExecutionTrace:
     events: dict[int, list] = {}
     for e in traj.events:
         events.setdefault(e.index, []).append(e)
+        if e.grasp:
+            twin.ghost(e.obj, True)  # from the start of the approach, as the planner allowed the contact
     for i in range(len(traj.t)):
         if i > 0:
             n = max(1, int(round((traj.t[i] - traj.t[i - 1]) / dt)))
@@ -71,6 +73,9 @@ def execute(twin: Twin, traj: Trajectory) -> ExecutionTrace:
                         d.ctrl[r.gripper] = GRIPPER_OPEN
             settle = max(RELEASE_SETTLE_S if not e.grasp else GRASP_SETTLE_S for e in events[i])
             steps += _hold(twin, traj.q[i], settle, min_s=settle)
+            for e in events[i]:
+                if not e.grasp:
+                    twin.ghost(e.obj, False)
         worst = max(worst, float(np.max(np.abs(d.qpos[twin.qadr] - traj.q[i]))))
     steps += _hold(twin, traj.q[-1], MAX_HOLD_S)
     return ExecutionTrace(d.time - t_start, steps, worst)

@@ -103,7 +103,7 @@ def solve_ik(checker: CollisionChecker, agent: str, p_target: np.ndarray, quats:
                 return IKResult(IKStatus.SOLVED, q, i, err)
             if fallback is None:
                 fallback = IKResult(IKStatus.COLLIDING, q, i, err)
-    return fallback or IKResult(IKStatus.FAILED, None, -1, best_err)
+    return fallback if fallback is not None else IKResult(IKStatus.FAILED, None, -1, best_err)
 
 
 def _with(q: np.ndarray, sl: slice, values: np.ndarray) -> np.ndarray:

@@ -98,6 +98,14 @@ class Twin:
         self.home = np.concatenate([self.robots[a.name].home for a in family.agents])
         self.joint_names = [n for a in family.agents for n in self.robots[a.name].joint_names]
         self.body_names = [self.model.body(b).name for b in range(self.model.nbody)]
+        robot_bodies = set().union(*(r.bodies for r in self.robots.values()))
+        m = self.model
+        # Contact bits: robots 1, everything else 1|2. A grasped object drops to bit 2 only, so it no longer
+        # collides with robots (its weld holds it) but still rests on and hits everything else.
+        self._world_geoms = [g for g in range(m.ngeom)
+                             if m.geom_contype[g] and m.geom_bodyid[g] not in robot_bodies]
+        self._object_geoms = {name: [g for g in self._world_geoms if m.geom_bodyid[g] == h.body]
+                              for name, h in self.objects.items()}
         self.task: TaskSpec | None = None
 
     @property
@@ -109,10 +117,17 @@ class Twin:
                 out[agent] = obj
         return out
 
+    def ghost(self, obj: str, on: bool) -> None:
+        """Switch contacts between `obj` and the robots off (while grasped or held) or back on."""
+        bits = 2 if on else 3
+        for g in self._object_geoms[obj]:
+            self.model.geom_contype[g] = self.model.geom_conaffinity[g] = bits
+
     def reset(self, task: TaskSpec, settle_steps: int = SETTLE_STEPS) -> None:
         """Robots home, grippers open, welds off, objects at the task's poses, then a short settle."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        m.geom_contype[self._world_geoms] = m.geom_conaffinity[self._world_geoms] = 3
         d.qpos[self.qadr] = self.home
         d.ctrl[self.ctrl_ids] = self.home
         for r in self.robots.values():
@@ -135,13 +150,15 @@ class Twin:
     def snapshot(self) -> dict[str, np.ndarray]:
         d = self.data
         return {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "ctrl": d.ctrl.copy(), "act": d.act.copy(),
-                "eq_active": d.eq_active.copy(), "eq_data": self.model.eq_data.copy(), "time": np.array(d.time)}
+                "eq_active": d.eq_active.copy(), "eq_data": self.model.eq_data.copy(), "time": np.array(d.time),
+                "contype": self.model.geom_contype.copy(), "conaffinity": self.model.geom_conaffinity.copy()}
 
     def restore(self, snap: dict[str, np.ndarray]) -> None:
         d = self.data
         d.qpos[:], d.qvel[:], d.ctrl[:], d.act[:] = snap["qpos"], snap["qvel"], snap["ctrl"], snap["act"]
         d.eq_active[:] = snap["eq_active"]
         self.model.eq_data[:] = snap["eq_data"]
+        self.model.geom_contype[:], self.model.geom_conaffinity[:] = snap["contype"], snap["conaffinity"]
         d.time = float(snap["time"])
         mujoco.mj_forward(self.model, d)
 

@@ -19,6 +19,7 @@ from sim.task import ObjectPose, TaskSpec
 BIN_CENTRE = (0.45, 0.5, 0.16)
 BIN_FLOOR_HALF = (0.35, 0.20, 0.02)
 BIN_WALL_TOP = 0.25
+BIN_OUTER_HALF = (0.36, 0.21)
 SLOTS = {f"bin_{row}_{col}": (BIN_CENTRE[0] + dx, BIN_CENTRE[1] + dy, 0.36)
          for row, dy in (("front", -0.085), ("back", 0.085))
          for col, dx in (("left", -0.2), ("middle", 0.0), ("right", 0.2))}
@@ -39,7 +40,7 @@ GRASP_DEPTH = 0.015  # [m] tcp below an item's top face
 TRAVEL_Z = (0.5, 0.75)  # [m] range of the expert's travel height (robots stay below 0.8)
 SUCCESS_RADIUS = 0.06
 ALICE_SLOTS = ("bin_front_left", "bin_front_middle", "bin_front_right")
-BOB_SLOTS = ("bin_back_middle", "bin_back_right", "bin_back_left")
+BOB_SLOTS = ("bin_back_middle", "bin_back_right", "bin_back_left")  # diagonal to Alice's, round by round
 
 
 def _footprint_overlap(p1: tuple, yaw1: float, half1: tuple, p2: tuple, yaw2: float, half2: tuple) -> bool:
@@ -156,8 +157,9 @@ class PackGrocery(Family):
                 x = float(rng.uniform(cx - GRID_HALF[0], cx + GRID_HALF[0]))
                 y = float(rng.uniform(cy - GRID_HALF[1], cy + GRID_HALF[1]))
                 yaw = float(rng.uniform(0, 2 * math.pi))
-                if not any(_footprint_overlap((x, y), yaw, half, o.position, o.yaw, ITEMS[n][0])
-                           for n, o in objects.items()):
+                clear_of_bin = not _footprint_overlap((x, y), yaw, half, BIN_CENTRE, 0.0, BIN_OUTER_HALF)
+                if clear_of_bin and not any(_footprint_overlap((x, y), yaw, half, o.position, o.yaw, ITEMS[n][0])
+                                            for n, o in objects.items()):
                     break
             objects[name] = ObjectPose((x, y, TABLE_TOP_Z + half[2]), yaw)
         return TaskSpec(self.name, objects, seed=seed)
@@ -221,55 +223,47 @@ class PackGrocery(Family):
     def success(self, state: SceneState) -> bool:
         return all(self._packed(state, i) for i in ITEMS)
 
-    def _travel_z(self, state: SceneState, held: str | None, skip: set[str]) -> float:
-        tops = [self._top(state, i)[2] for i in ITEMS if i not in skip and not self._packed(state, i)]
+    def _travel_z(self, state: SceneState, held: str | None) -> float:
+        """Carry height: above every other item (packed ones too) by what hangs below the gripper."""
+        tops = [self._top(state, i)[2] for i in ITEMS if i != held]
         hang = (2 * ITEMS[held][0][2] - GRASP_DEPTH) if held else 0.03
         return float(np.clip(max(tops + [BIN_WALL_TOP]) + hang + 0.05, *TRAVEL_Z))
 
     def expert_step(self, state: SceneState) -> Step | None:
+        """Alice clears the front row (y < 0.5) into the front slots, Bob the back row into the back slots,
+        both at once: their grippers then stay on their own side of the table. A robot with nothing left
+        in its row waits."""
         if self.success(state):
             return None
-        agents = [a.name for a in self.agents]
-        if any(state.held.get(a) for a in agents):
+        holding = {a: state.held.get(a) for a in ("Alice", "Bob")}
+        actions: dict[str, Action] = {}
+        if any(holding.values()):
             taken = {self._slot_of(state, i) for i in ITEMS if self._packed(state, i)}
-            actions = {}
-            for a, slots in (("Alice", ALICE_SLOTS), ("Bob", BOB_SLOTS)):
-                item = state.held.get(a)
-                if not item:
-                    actions[a] = Action(WAIT, path=(tuple(state.ee[a][0]),) * 4)
+            for a, item in holding.items():
+                own, other = (ALICE_SLOTS, BOB_SLOTS) if a == "Alice" else (BOB_SLOTS, ALICE_SLOTS)
+                free = [s for s in own + other if s not in taken]
+                if not item or not free:
                     continue
-                free = [s for s in slots + ALICE_SLOTS + BOB_SLOTS if s not in taken]
-                slot = free[0]
-                taken.add(slot)
-                x, y, z = SLOTS[slot]
+                taken.add(free[0])
+                x, y, z = SLOTS[free[0]]
                 goal = (x, y, z + PLACE_LIFT.get(item, 0.0))
-                zt = self._travel_z(state, item, {item})
-                actions[a] = Action("PLACE", item, slot, even_path(tuple(state.ee[a][0]), goal, zt))
-            return Step(actions)
-        todo = sorted((i for i in ITEMS if not self._packed(state, i)),
-                      key=lambda i: -state.objects[i].position[0])
-        front = [i for i in todo if state.objects[i].position[1] < 0.5]
-        back = [i for i in todo if state.objects[i].position[1] >= 0.5]
-        choice: dict[str, str] = {}
-        if front:
-            choice["Alice"] = front[0]
-        if back:
-            choice["Bob"] = back[0]
-        rest = [i for i in todo if i not in choice.values()]
-        for a in agents:
-            if a not in choice and rest:
-                choice[a] = rest.pop(0)
-        actions = {}
-        for a in agents:
-            item = choice.get(a)
-            if item is None:
-                actions[a] = Action(WAIT, path=(tuple(state.ee[a][0]),) * 4)
-                continue
-            top = self._top(state, item)
-            goal = (float(top[0]), float(top[1]), float(top[2] - GRASP_DEPTH))
-            zt = self._travel_z(state, None, {item})
-            actions[a] = Action("PICK", item, path=even_path(tuple(state.ee[a][0]), goal, zt))
-        return Step(actions)
+                path = even_path(tuple(state.ee[a][0]), goal, self._travel_z(state, item))
+                actions[a] = Action("PLACE", item, free[0], path)
+        else:
+            todo = sorted((i for i in ITEMS if not self._packed(state, i)), key=lambda i: -state.objects[i].position[0])
+            for a, in_row in (("Alice", lambda y: y < 0.5), ("Bob", lambda y: y >= 0.5)):
+                mine = [i for i in todo if in_row(state.objects[i].position[1])]
+                if not mine:
+                    continue
+                top = self._top(state, mine[0])
+                goal = (float(top[0]), float(top[1]), float(top[2] - GRASP_DEPTH))
+                actions[a] = Action("PICK", mine[0], path=even_path(tuple(state.ee[a][0]), goal,
+                                                                    self._travel_z(state, None)))
+        if not actions:
+            return None
+        for a in ("Alice", "Bob"):
+            actions.setdefault(a, Action(WAIT, path=(tuple(round(float(v), 3) for v in state.ee[a][0]),) * 4))
+        return Step({a: actions[a] for a in ("Alice", "Bob")})
 
     def describe(self, state: SceneState) -> str:
         lines = ["[Scene description]",
