@@ -67,11 +67,11 @@ def first_collision(checker: CollisionChecker, path: np.ndarray, allowed: np.nda
 
 def _segment(checker: CollisionChecker, q_from: np.ndarray, q_to: np.ndarray, allowed: np.ndarray,
              held: dict[str, Held] | None, threshold: float, budget_s: float,
-             planner: str) -> tuple[MotionStatus, np.ndarray | None]:
+             planner: str, resolution: float) -> tuple[MotionStatus, np.ndarray | None]:
     moving = np.flatnonzero(np.abs(q_to - q_from) > 1e-9)
     if len(moving) == 0:
         return MotionStatus.EXACT, np.array([q_from, q_to])
-    if first_collision(checker, np.array([q_from, q_to]), allowed, threshold, held, PLAN_STEP) is None:
+    if first_collision(checker, np.array([q_from, q_to]), allowed, threshold, held, DENSE_STEP) is None:
         return MotionStatus.EXACT, np.array([q_from, q_to])
     twin = checker.twin
     # Robots that do not need to move keep still; every robot whose joints change is planned jointly.
@@ -94,7 +94,7 @@ def _segment(checker: CollisionChecker, q_from: np.ndarray, q_to: np.ndarray, al
         return checker.is_free(q_full, allowed, threshold, held)
 
     si.setStateValidityChecker(valid)
-    si.setStateValidityCheckingResolution(PLAN_STEP / space.getMaximumExtent())
+    si.setStateValidityCheckingResolution(resolution / space.getMaximumExtent())
     si.setup()
     start, goal = si.allocState(), si.allocState()
     for i in range(n):
@@ -133,13 +133,15 @@ def plan_motion(checker: CollisionChecker, q_start: np.ndarray, via: list[np.nda
     pieces = [q_start[None, :]]
     q_from = q_start
     for q_to in via:
-        for _ in range(attempts):
+        for attempt in range(attempts):
             threshold = checker.margin
             ends_ok = (checker.is_free(q_from, allowed, threshold, held)
                        and checker.is_free(q_to, allowed, threshold, held))
             if not ends_ok:
                 threshold = 0.0
-            status, seg = _segment(checker, q_from, q_to, allowed, held, threshold, budget_s, planner)
+            # A path that fails the dense re-check is planned again with finer edge checks.
+            status, seg = _segment(checker, q_from, q_to, allowed, held, threshold, budget_s, planner,
+                                   PLAN_STEP / 2**attempt)
             if status is not MotionStatus.EXACT:
                 if status in (MotionStatus.INVALID_START, MotionStatus.INVALID_GOAL):
                     bad = q_from if status is MotionStatus.INVALID_START else q_to

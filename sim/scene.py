@@ -27,6 +27,8 @@ def _add_world(spec: mujoco.MjSpec) -> None:
     spec.visual.headlight.ambient = [0.15, 0.15, 0.15]
     spec.stat.center = [0.0, 0.5, 0.3]
     spec.stat.extent = 1.6
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                     width=512, height=512, rgb1=[0.55, 0.68, 0.80], rgb2=[0.12, 0.14, 0.18])
     tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=300, height=300,
                            rgb1=[0.25, 0.27, 0.30], rgb2=[0.32, 0.34, 0.37])

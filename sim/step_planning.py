@@ -68,8 +68,8 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
     actions = {a.name: step.actions.get(a.name, Action(WAIT)) for a in family.agents}
     phases = {a: family.expand(state, a, act) for a, act in actions.items()}
     reasons = reach_reasons(family, phases)
-    if family.path_mode:
-        reasons += evenness_reasons(family, state, phases)
+    if not reasons and family.path_mode:
+        reasons = evenness_reasons(family, state, phases)
     if reasons:
         return StepPlan(reasons)
 

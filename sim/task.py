@@ -14,13 +14,18 @@ class ObjectPose:
     position: tuple[float, float, float]
     yaw: float = 0.0
 
+    def __post_init__(self) -> None:
+        # Micrometre and microradian precision: the canonical form round-trips through JSON exactly.
+        object.__setattr__(self, "position", tuple(round(float(v), 6) for v in self.position))
+        object.__setattr__(self, "yaw", round(float(self.yaw) % (2 * math.pi), 6))
+
     def to_dict(self) -> dict[str, Any]:
-        return {"position": [round(v, 6) for v in self.position], "yaw": round(self.yaw, 6)}
+        return {"position": list(self.position), "yaw": self.yaw}
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any]) -> ObjectPose:
         x, y, z = (float(v) for v in raw["position"])
-        return cls((x, y, z), float(raw.get("yaw", 0.0)) % (2 * math.pi))
+        return cls((x, y, z), float(raw.get("yaw", 0.0)))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,54 @@
+"""The `meco` command line, run as a user would (subprocesses of the installed console script)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import png
+
+MECO = shutil.which("meco") or str(Path(sys.executable).with_name("meco"))
+
+
+def _meco(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([MECO, *args], capture_output=True, text=True, timeout=600, check=False)
+
+
+def test_sim_check_json_reports_each_seed() -> None:
+    run = _meco("sim", "check", "--family", "sort_cubes", "--seeds", "2-3", "--json", "--workers", "2")
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert out["family"] == "sort_cubes"
+    assert [r["seed"] for r in out["results"]] == [2, 3]
+    for r in out["results"]:
+        assert set(r) == {"seed", "success", "steps", "time_s", "reason"}
+        assert r["success"] is True and r["reason"] is None and r["steps"] >= 3
+    assert out["success_rate"] == 1.0
+
+
+def test_sim_check_rejects_an_unknown_family() -> None:
+    run = _meco("sim", "check", "--family", "fold_laundry", "--seeds", "0")
+    assert run.returncode == 2
+    assert "fold_laundry" in run.stderr and "sort_cubes" in run.stderr
+
+
+def test_sim_render_writes_a_png_of_the_scene(tmp_path: Path) -> None:
+    before, after = tmp_path / "before.png", tmp_path / "after.png"
+    assert _meco("sim", "render", "--family", "pack_grocery", "--seed", "4", "--out", str(before),
+                 "--width", "320", "--height", "240").returncode == 0
+    run = _meco("sim", "render", "--family", "pack_grocery", "--seed", "4", "--after", "--out", str(after),
+                "--width", "320", "--height", "240")
+    assert run.returncode == 0, run.stderr
+    images = []
+    for path in (before, after):
+        w, h, rows, _ = png.Reader(filename=str(path)).asRGB8()
+        pixels = [list(r) for r in rows]
+        assert (w, h) == (320, 240)
+        images.append(pixels)
+    flat = [v for row in images[0] for v in row]
+    assert max(flat) - min(flat) > 100  # a scene, not a blank frame
+    changed = sum(a != b for ra, rb in zip(images[0], images[1], strict=True) for a, b in zip(ra, rb, strict=True))
+    assert changed > 0.01 * len(flat)  # the groceries moved into the bin

@@ -1,0 +1,29 @@
+"""Shared fixtures: one loaded cell per family for the whole session (as a worker keeps them)."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import pytest  # noqa: E402
+
+from sim.families import load  # noqa: E402
+from sim.runner import Cell  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def cells() -> dict[str, Cell]:
+    return {}
+
+
+@pytest.fixture
+def cell_of(cells: dict[str, Cell]):
+    """cell_of("sort_cubes") -> a Cell, reset by the test to the task it needs."""
+
+    def get(name: str) -> Cell:
+        if name not in cells:
+            cells[name] = Cell(load(name))
+        return cells[name]
+
+    return get
