@@ -37,7 +37,8 @@ def _collision(cell: Cell, repeat: int) -> dict:
         mujoco.mj_collision(ch.model, ch.data)
 
     base = _median_s(bare, repeat)
-    return {"checks_per_s": round(1 / ours), "bare_mujoco_per_s": round(1 / base), "ratio_to_bare": round(ours / base, 2)}
+    return {"checks_per_s": round(1 / ours), "bare_mujoco_per_s": round(1 / base),
+            "ratio_to_bare": round(ours / base, 2)}
 
 
 def _ik(cell: Cell, repeat: int) -> dict:
@@ -105,8 +106,10 @@ def run_bench(repeat: int = 200, tasks: int = 3, text: bool = False) -> dict | s
                   f"{c['bare_mujoco_per_s']}/s, ratio {c['ratio_to_bare']})",
                   f"  IK solve               {k['median_ms']:>9} ms (= {k['ratio_to_one_fk']} forward kinematics; "
                   f"solved {k['solved']:.0%})",
-                  f"  motion planning/step   {t['motion_planning_s_per_step']:>9} s  (IK per step {t['ik_s_per_step']} s)",
-                  f"  physics/step           {t['physics_s_per_step']:>9} s  ({t['physics_realtime_factor']}x real time)",
+                  f"  motion planning/step   {t['motion_planning_s_per_step']:>9} s  "
+                  f"(IK per step {t['ik_s_per_step']} s)",
+                  f"  physics/step           {t['physics_s_per_step']:>9} s  "
+                  f"({t['physics_realtime_factor']}x real time)",
                   f"  whole task             {t['whole_task_s']:>9} s  (median of {t['tasks']}, planning share "
                   f"{t['planning_share_of_task']:.0%}, success {t['success_rate']:.0%})"]
     return "\n".join(lines)
