@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing as mp
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -63,7 +63,8 @@ def parse_seeds(text: str) -> list[int]:
     return out
 
 
-def progress(items: Iterable, total: int, desc: str) -> Callable | Iterable:
+def progress(items: Iterable, total: int, desc: str) -> Iterable:
+    """A progress bar on a terminal (stderr), nothing when piped."""
     import sys
 
     from tqdm import tqdm

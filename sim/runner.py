@@ -39,9 +39,9 @@ class TaskOutcome:
 
     @property
     def reason(self) -> str | None:
-        for o in self.outcomes:
+        for i, o in enumerate(self.outcomes):
             if o.plan.reasons:
-                return " | ".join(r.message for r in o.plan.reasons)
+                return f"step {i + 1}: " + " | ".join(r.message.strip() for r in o.plan.reasons)
         return None if self.success else "task not complete"
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -39,6 +40,18 @@ def test_sampled_objects_rest_on_supports(name: str, cell_of) -> None:
         for obj, o in state.objects.items():
             assert o.touching & set(cell.family.support_bodies), (seed, obj, o.touching)
             assert np.linalg.norm(o.position[:2] - np.array(task.objects[obj].position[:2])) < 0.01
+
+
+@pytest.mark.parametrize("name", FAMILIES)
+def test_cell_steps_a_second_at_home_without_warnings(name: str, cell_of) -> None:
+    cell = cell_of(name)
+    cell.reset(cell.family.sample(0))
+    twin = cell.twin
+    for _ in range(500):
+        mujoco.mj_step(twin.model, twin.data)
+    for w in range(int(mujoco.mjtWarning.mjNWARNING)):
+        assert twin.data.warning[w].number == 0, mujoco.mjtWarning(w).name
+    assert np.abs(twin.q() - twin.home).max() < 0.01
 
 
 @pytest.mark.parametrize("name", FAMILIES)
