@@ -132,3 +132,8 @@ class Family(ABC):
         """Low-overlap families: the region an object position falls in (for the point mapping Pi)."""
         return None
 
+    @abstractmethod
+    def s_base(self, task: TaskSpec) -> int:
+        """The baseline step count of a task (selective caching admits a plan only if S <= S_base): the
+        number of rounds the expert policy needs for this scene, computed without physics."""
+

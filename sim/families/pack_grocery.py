@@ -229,6 +229,11 @@ class PackGrocery(Family):
         hang = (2 * ITEMS[held][0][2] - GRASP_DEPTH) if held else 0.03
         return float(np.clip(max(tops + [BIN_WALL_TOP]) + hang + 0.05, *TRAVEL_Z))
 
+    def s_base(self, task: TaskSpec) -> int:
+        """Each robot clears its own row with a PICK and a PLACE per item, both at once."""
+        front = sum(1 for o in task.objects.values() if o.position[1] < 0.5)
+        return 2 * max(front, len(task.objects) - front)
+
     def expert_step(self, state: SceneState) -> Step | None:
         """Alice clears the front row (y < 0.5) into the front slots, Bob the back row into the back slots,
         both at once: their grippers then stay on their own side of the table. A robot with nothing left

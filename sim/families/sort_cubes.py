@@ -182,6 +182,10 @@ class SortCubes(Family):
                 return False
         return True
 
+    def s_base(self, task: TaskSpec) -> int:
+        where = tuple(self.region_of(c, task.objects[c].position) for c in self.objects)
+        return len(_solve(where, self.objects))
+
     def expert_step(self, state: SceneState) -> Step | None:
         where = tuple(self._panel_of(state, c) for c in self.objects)
         moves = _solve(where, self.objects)
