@@ -56,6 +56,37 @@ def _sim_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _standin_llm(args: argparse.Namespace) -> int:
+    from worker.standin.config import StandinConfig
+    from worker.standin.server import serve
+
+    serve(args.host, args.port, StandinConfig(args.seed, args.error_rate, args.fix_rate, args.latency_fixed_s,
+                                              args.latency_per_token_s))
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from worker.bench import format_table, run_bench
+    from worker.engine import Engine
+    from worker.llm.backend import open_backend
+    from worker.store import InMemoryStore
+
+    backend = open_backend(args.seed)
+    try:
+        results = []
+        for family in args.family.split(","):
+            for mode in args.scenario.split(","):
+                results += run_bench(lambda: Engine(InMemoryStore(), backend.client, args.planner), family, mode,
+                                     args.tasks, args.warm, args.planner)
+    finally:
+        backend.close()
+    if args.json:
+        print(json.dumps({"backend": backend.name, "results": results}))
+    else:
+        print(format_table(backend.name, results))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from sim.families import ALL
 
@@ -80,11 +111,32 @@ def build_parser() -> argparse.ArgumentParser:
     rend.add_argument("--height", type=int, default=720)
     rend.set_defaults(func=_sim_render)
 
+    mbench = sub.add_parser("bench", help="MeCoBench in-process: MeCo against plain LLM planning")
+    mbench.add_argument("--family", required=True, help="a family, or several separated by commas")
+    mbench.add_argument("--scenario", default="similar", help="random, similar, dissimilar (or S1, S2, S3); commas")
+    mbench.add_argument("--tasks", type=int, default=30)
+    mbench.add_argument("--warm", type=int, default=10, help="random tasks the LLM solves into the cache first")
+    mbench.add_argument("--planner", default="central", choices=["central", "roco"])
+    mbench.add_argument("--seed", type=int, default=0, help="the stand-in's seed")
+    mbench.add_argument("--json", action="store_true")
+    mbench.set_defaults(func=_bench)
+
     bench = sim.add_parser("bench", help="medians of the twin's hot paths")
     bench.add_argument("--repeat", type=int, default=200, help="samples per micro-benchmark")
     bench.add_argument("--tasks", type=int, default=3, help="whole tasks per family")
     bench.add_argument("--json", action="store_true")
     bench.set_defaults(func=_sim_bench)
+
+    standin = sub.add_parser("standin-llm", help="the offline LLM stand-in (OpenAI chat-completions protocol)")
+    standin.add_argument("--port", type=int, required=True)
+    standin.add_argument("--host", default="127.0.0.1")
+    standin.add_argument("--seed", type=int, default=0, help="replies depend only on the seed and the prompt")
+    standin.add_argument("--error-rate", type=float, default=None, help="chance of a mistake (default: per family)")
+    standin.add_argument("--fix-rate", type=float, default=None,
+                         help="chance of fixing a mistake from feedback (default: per family)")
+    standin.add_argument("--latency-fixed-s", type=float, default=0.0)
+    standin.add_argument("--latency-per-token-s", type=float, default=0.0)
+    standin.set_defaults(func=_standin_llm)
     return parser
 
 

@@ -153,6 +153,11 @@ class CollisionChecker:
         pairs = {tuple(sorted((self.names[a], self.names[b]))) for a, b in self._bad(allowed, threshold)}
         return sorted(pairs)
 
+    def park(self, obj: str) -> None:
+        """Move an object out of the cell (far beyond its walls), e.g. one a replayed plan has packed away."""
+        index = list(self.twin.objects).index(obj)
+        self.place(obj, np.array([20.0 + index, 20.0, 2.0]), np.array([1.0, 0.0, 0.0, 0.0]))
+
     def place(self, obj: str, p_world: np.ndarray, q_world: np.ndarray) -> None:
         """Move a (released) object in the checker's world, e.g. where a planned place leaves it."""
         oh = self.twin.objects[obj]

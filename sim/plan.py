@@ -59,6 +59,15 @@ class GraspEvent:
     grasp: bool
 
 
+@dataclass(frozen=True)
+class PhaseMark:
+    """Where one phase of a step ends in its trajectory, and the end-effector goal pose
+    (x, y, z, qw, qx, qy, qz) of every robot that had a target in it: what the S-Planner compares."""
+
+    end: int
+    goals: dict[str, tuple[float, ...]]
+
+
 @dataclass
 class Trajectory:
     """One joint trajectory for all robots: `q[i]` is reached at `t[i]` [s]; columns follow `joint_names`."""
@@ -67,13 +76,24 @@ class Trajectory:
     t: np.ndarray  # (N,)
     q: np.ndarray  # (N, n)
     events: list[GraspEvent] = field(default_factory=list)
+    phases: list[PhaseMark] = field(default_factory=list)
+
+    def phase_slices(self) -> list[slice]:
+        """The points of each phase, each starting at the point where the previous one ended."""
+        out, start = [], 0
+        for mark in self.phases:
+            out.append(slice(start, mark.end + 1))
+            start = mark.end
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "joint_names": list(self.joint_names),
-            "points": [{"t": round(float(t), 4), "q": [round(float(v), 5) for v in q]}
+            "points": [{"t": round(float(t), 4), "q": [round(float(v), 6) for v in q]}
                        for t, q in zip(self.t, self.q, strict=True)],
             "events": [{"index": e.index, "agent": e.agent, "obj": e.obj, "grasp": e.grasp} for e in self.events],
+            "phases": [{"end": p.end, "goals": {a: [round(v, 6) for v in g] for a, g in p.goals.items()}}
+                       for p in self.phases],
         }
 
     @classmethod
@@ -81,7 +101,8 @@ class Trajectory:
         points = raw["points"]
         return cls(list(raw["joint_names"]), np.array([p["t"] for p in points], dtype=float),
                    np.array([p["q"] for p in points], dtype=float).reshape(len(points), len(raw["joint_names"])),
-                   [GraspEvent(**e) for e in raw.get("events", [])])
+                   [GraspEvent(**e) for e in raw.get("events", [])],
+                   [PhaseMark(p["end"], {a: tuple(g) for a, g in p["goals"].items()}) for p in raw.get("phases", [])])
 
 
 @dataclass

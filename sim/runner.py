@@ -12,7 +12,7 @@ from sim.collision import CollisionChecker
 from sim.execution import ExecutionTrace, execute
 from sim.families.family import Family
 from sim.plan import Plan, Step
-from sim.step_planning import StepPlan, plan_step
+from sim.step_planning import Guide, StepPlan, plan_step
 from sim.task import TaskSpec
 from sim.twin import Twin
 from sim.validation import Reason
@@ -56,11 +56,12 @@ class Cell:
     def reset(self, task: TaskSpec) -> None:
         self.twin.reset(task)
 
-    def run_step(self, step: Step, rng: np.random.Generator, attempts: int = 2, budget_s: float = 3.0) -> StepOutcome:
+    def run_step(self, step: Step, rng: np.random.Generator, attempts: int = 2, budget_s: float = 3.0,
+                 guide: Guide | None = None) -> StepOutcome:
         """Plan the step (retrying motion-planning failures, which are random) and, if it is valid, execute it."""
         plan = StepPlan([Reason("motion", "not planned")])
         for _ in range(attempts):
-            plan = plan_step(self.twin, self.checker, step, rng, budget_s)
+            plan = plan_step(self.twin, self.checker, step, rng, budget_s, guide=guide)
             if plan.ok or any(r.kind != "motion" for r in plan.reasons):
                 break
         if not plan.ok:

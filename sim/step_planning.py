@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -16,13 +17,24 @@ from sim.collision import CollisionChecker, Held
 from sim.families.family import Phase
 from sim.geometry import slerp
 from sim.ik import IKStatus, solve_ik
-from sim.motion import plan_motion
-from sim.plan import WAIT, Action, GraspEvent, Point, Step, Trajectory
+from sim.motion import DENSE_STEP, first_collision, plan_motion
+from sim.plan import WAIT, Action, GraspEvent, PhaseMark, Point, Step, Trajectory
 from sim.twin import Twin
 from sim.validation import Reason, evenness_reasons, fmt, reach_reasons, rule_reasons
 
 VMAX_JOINT = 0.5  # [rad/s] below what damping 150-200 against force limits 87-150 lets the servos follow
 VMAX_RAIL = 0.5  # [m/s] top speed of a rail
+
+
+class Guide(Protocol):
+    """What a reference plan tells the step planner about phase k (the S-Planner's two modes)."""
+
+    def vias(self, k: int) -> list[np.ndarray] | None:
+        """Via configurations for the phase (key sampling points), replacing the PATH's IK; None: none."""
+
+    def reuse(self, k: int, q_start: np.ndarray, q_goal: np.ndarray,
+              goals: dict[str, tuple[float, ...]]) -> np.ndarray | None:
+        """A stored joint path to reuse for the phase when its goal has not moved; None: plan it."""
 
 
 @dataclass
@@ -32,6 +44,8 @@ class StepPlan:
     waypoints: dict[str, list[Point]] = field(default_factory=dict)
     ik_s: float = 0.0
     motion_s: float = 0.0
+    reused_phases: int = 0
+    planned_phases: int = 0
 
     @property
     def ok(self) -> bool:
@@ -58,8 +72,8 @@ def _timing(twin: Twin, path: np.ndarray) -> np.ndarray:
 
 
 def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.Generator,
-              budget_s: float = 3.0, planner: str = "rrtconnect") -> StepPlan:
-    """Validate and motion-plan `step` from the twin's current state."""
+              budget_s: float = 3.0, planner: str = "rrtconnect", guide: Guide | None = None) -> StepPlan:
+    """Validate and motion-plan `step` from the twin's current state; a `guide` lends a reference's motions."""
     family = twin.family
     state = twin.state()
     reasons = rule_reasons(family, state, step)
@@ -79,6 +93,8 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
     pieces, events = [q[None, :]], []
     waypoints: dict[str, list[Point]] = {a: [] for a in actions}
     ik_s = motion_s = 0.0
+    marks: list[PhaseMark] = []
+    reused = planned = 0
     released: dict[str, set[str]] = {}  # an object just let go still touches the gripper as it leaves
     for k in range(max(len(p) for p in phases.values())):
         cur = {a: plist[k] if k < len(plist) else Phase() for a, plist in phases.items()}
@@ -87,26 +103,39 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
             if p.grasp:
                 grasping.setdefault(a, set()).add(p.grasp)
         allowed = checker.allowed(held, grasping)
+        guided = guide.vias(k) if guide is not None else None
         t0 = time.perf_counter()
-        result = _phase_goals(checker, cur, q, held, allowed, rng)
+        result = _phase_goals(checker, cur, q, held, allowed, rng, skip_waypoints=guided is not None)
         ik_s += time.perf_counter() - t0
         if isinstance(result, Reason):
             return StepPlan([result], ik_s=ik_s)
         vias, wps = result
+        q_goal = vias[-1]
+        if guided is not None:
+            vias = [v for v in guided if checker.is_free(v, allowed, 0.0, held)] + [q_goal]
         for a, pts in wps.items():
             waypoints[a].extend(pts)
+        goals = {a: tuple(np.concatenate(pose)) for a, pose in _ee_poses(checker, q_goal, held).items()
+                 if cur[a].target is not None}
         t0 = time.perf_counter()
-        motion = plan_motion(checker, q, vias, allowed, held, budget_s, planner)
+        path = guide.reuse(k, q, q_goal, goals) if guide is not None else None
+        if path is not None and first_collision(checker, path, allowed, 0.0, held, DENSE_STEP) is None:
+            reused += 1
+        else:
+            motion = plan_motion(checker, q, vias, allowed, held, budget_s, planner)
+            if not motion:
+                motion_s += time.perf_counter() - t0
+                pairs = ", ".join(f"{x}-{y}" for x, y in motion.collisions)
+                msg = f"Motion planning failed: {motion.status.value}"
+                if pairs:
+                    msg += f", collided object pairs: {pairs}"
+                return StepPlan([Reason("motion", msg, where=f"Phase {k + 1}")], ik_s=ik_s, motion_s=motion_s)
+            path = motion.path
+            planned += 1
         motion_s += time.perf_counter() - t0
-        if not motion:
-            pairs = ", ".join(f"{x}-{y}" for x, y in motion.collisions)
-            msg = f"Motion planning failed: {motion.status.value}"
-            if pairs:
-                msg += f", collided object pairs: {pairs}"
-            return StepPlan([Reason("motion", msg, where=f"Phase {k + 1}")], ik_s=ik_s, motion_s=motion_s)
-        q_goal = vias[-1]
-        pieces.append(motion.path[1:])
+        pieces.append(path[1:])
         index = sum(len(p) for p in pieces) - 1
+        marks.append(PhaseMark(index, goals))
         checker.set_configuration(q_goal, held)
         for a, p in cur.items():
             if p.grasp:
@@ -120,12 +149,13 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
                 events.append(GraspEvent(index, a, held.pop(a).obj, False))
         q = q_goal
     path = np.concatenate(pieces)
-    traj = Trajectory(list(twin.joint_names), _timing(twin, path), path, events)
-    return StepPlan([], traj, waypoints, ik_s, motion_s)
+    traj = Trajectory(list(twin.joint_names), _timing(twin, path), path, events, marks)
+    return StepPlan([], traj, waypoints, ik_s, motion_s, reused, planned)
 
 
 def _phase_goals(checker: CollisionChecker, cur: dict[str, Phase], q: np.ndarray, held: dict[str, Held],
-                 allowed: np.ndarray, rng: np.random.Generator) -> tuple[list[np.ndarray], dict] | Reason:
+                 allowed: np.ndarray, rng: np.random.Generator,
+                 skip_waypoints: bool = False) -> tuple[list[np.ndarray], dict] | Reason:
     """IK for every robot's goal and waypoints of one phase; returns the via configurations or a Reason."""
     twin = checker.twin
     start = _ee_poses(checker, q, held)
@@ -147,7 +177,7 @@ def _phase_goals(checker: CollisionChecker, cur: dict[str, Phase], q: np.ndarray
     if pairs:
         return Reason("collision", "Collision detected: collided object pairs: "
                       + ", ".join(f"{x}-{y}" for x, y in pairs), where=where)
-    n_wp = max((len(p.waypoints) for p in cur.values()), default=0)
+    n_wp = 0 if skip_waypoints else max((len(p.waypoints) for p in cur.values()), default=0)
     vias: list[np.ndarray] = []
     wps: dict[str, list[Point]] = {a: list(p.waypoints) for a, p in cur.items() if p.waypoints}
     q_wp = q.copy()

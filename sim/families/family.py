@@ -128,6 +128,10 @@ class Family(ABC):
     def describe(self, state: SceneState) -> str:
         """The [Scene description] text of a prompt."""
 
+    @abstractmethod
+    def parse_description(self, text: str) -> SceneState:
+        """The inverse of describe, as far as the text tells: what the offline LLM stand-in plans from."""
+
     def region_of(self, obj: str, position: Point) -> str | None:
         """Low-overlap families: the region an object position falls in (for the point mapping Pi)."""
         return None

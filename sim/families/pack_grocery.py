@@ -88,7 +88,8 @@ class PackGrocery(Family):
     path_mode = True
     evenness_threshold = 0.19
     support_bodies = ("table", "bin")
-    memo = MemoDefaults(k=30, eta=0.25, tau=0.85)
+    # eta: key points every tenth of the reference path keep an S-Planner PATH as even as the validator wants.
+    memo = MemoDefaults(k=30, eta=0.1, tau=0.85)
     texts = PromptTexts(
         task_context=(
             "[Task Description]\nTwo robots, Alice and Bob, each hold a gripper. They must put all the groceries "
@@ -284,3 +285,32 @@ class PackGrocery(Family):
             lines.append(f"{a.name}'s gripper: ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}), "
                          f"holding {state.held.get(a.name) or 'nothing'}")
         return "\n".join(lines)
+
+    def parse_description(self, text: str) -> SceneState:
+        """Items back from their top coordinates (packed ones touch the bin), grippers' positions and holds;
+        orientations are not in the text and come back as identity."""
+        import re
+
+        from sim.state import ObjectState
+
+        number = r"(-?\d+(?:\.\d+)?)"
+        point = rf"\(\s*{number}\s*,\s*{number}\s*,\s*{number}\s*\)"
+        item_re = re.compile(rf"^(\w+): {point}, (on table|inside slot \w+)$")
+        grip_re = re.compile(rf"^(\w+)'s gripper: {point}, holding (\w+)$")
+        identity = np.array([1.0, 0, 0, 0])
+        objects, held, ee = {}, {}, {}
+        for line in text.splitlines():
+            m = item_re.match(line.strip())
+            if m and m.group(1) in ITEMS:
+                name = m.group(1)
+                top = np.array([float(m.group(k)) for k in (2, 3, 4)]) - np.array([0, 0, 0.05])
+                touching = frozenset({"bin"} if m.group(5).startswith("inside") else {"table"})
+                objects[name] = ObjectState(top - np.array([0, 0, ITEMS[name][0][2]]), identity, touching)
+            m = grip_re.match(line.strip())
+            if m and m.group(1) in ("Alice", "Bob"):
+                ee[m.group(1)] = (np.array([float(m.group(k)) for k in (2, 3, 4)]), identity)
+                held[m.group(1)] = None if m.group(5) == "nothing" else m.group(5)
+        missing = [i for i in ITEMS if i not in objects] + [a.name for a in self.agents if a.name not in ee]
+        if missing:
+            raise ValueError(f"scene description of {self.name} lacks {', '.join(missing)}")
+        return SceneState(objects, held, ee)

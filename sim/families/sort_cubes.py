@@ -209,6 +209,31 @@ class SortCubes(Family):
                          f"{', '.join(reach) or 'none'}, can't reach cubes: {', '.join(rest) or 'none'}")
         return "\n".join(lines)
 
+    def parse_description(self, text: str) -> SceneState:
+        """Cubes at their panels' centres (a cube "on" a target panel sits off its plate), grippers' holds;
+        end effectors are not in the text and come back at the origin."""
+        from sim.state import ObjectState
+
+        objects, held = {}, {}
+        for line in text.splitlines():
+            words = line.strip().split()
+            if len(words) == 4 and words[0] in self.objects and words[2] in ("in", "on") and words[3] in PANEL_X:
+                cube, panel = words[0], words[3]
+                plate = panel in TARGET_PANELS
+                inside = plate and words[2] == "in"
+                z = (_support_top(panel) if inside else TABLE_TOP_Z) + CUBE_HEIGHT[cube] / 2
+                y = LINE_Y + (0.0 if inside or not plate else PLATE_HALF[1] + 0.05)
+                objects[cube] = ObjectState(np.array([PANEL_X[panel], y, z]), np.array([1.0, 0, 0, 0]),
+                                            frozenset({panel} if inside else {"table"}))
+            elif words and words[0].endswith("'s") and words[0][:-2] in REACH and "gripper is" in line:
+                grip = line.split("gripper is", 1)[1].split(",", 1)[0].split()
+                held[words[0][:-2]] = grip[1] if len(grip) > 1 and grip[0] == "holding" else None
+        missing = [c for c in self.objects if c not in objects] + [a for a in REACH if a not in held]
+        if missing:
+            raise ValueError(f"scene description of {self.name} lacks {', '.join(missing)}")
+        ee = {a: (np.zeros(3), np.array([1.0, 0, 0, 0])) for a in REACH}
+        return SceneState(objects, held, ee)
+
 
 def _moves_of(where: tuple[str, ...], cubes: tuple[str, ...]) -> list[dict[str, Action]]:
     """Every set of simultaneous moves: each robot moves at most one cube between two panels it reaches;

@@ -1,0 +1,133 @@
+"""The MeCo engine end to end in-process, against the stand-in over real HTTP: a miss is planned by the LLM
+and cached; a similar task is planned by the S-Planner without LLM calls; a broken reference is never served
+as a success; continuous planning keeps the steps done and tells the LLM where it failed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim.plan import Action, Plan, Step
+from worker.engine import Engine
+from worker.llm.client import ChatClient
+from worker.scenarios import _perturb, scenario
+from worker.standin.server import start_in_thread
+from worker.store import InMemoryStore
+from worker.task_model import CachedTask, signature
+
+
+class Recording:
+    """The real client, keeping every prompt it sent."""
+
+    def __init__(self, client: ChatClient) -> None:
+        self.client, self.prompts = client, []
+
+    def chat(self, messages, max_tokens, temperature=0.0):
+        self.prompts.append("\n".join(m["content"] for m in messages))
+        return self.client.chat(messages, max_tokens, temperature)
+
+
+@pytest.fixture(scope="module")
+def standin():
+    url, stop = start_in_thread(seed=0, error_rate=0.0)
+    yield url
+    stop()
+
+
+@pytest.fixture
+def engine(standin, cells):
+    eng = Engine(InMemoryStore(), Recording(ChatClient(standin, "meco-standin")), "central")
+    eng.cells = cells
+    return eng
+
+
+def _expert_reference(engine: Engine, family: str, seed: int) -> CachedTask:
+    cell = engine.cell(family)
+    spec = cell.family.sample(seed)
+    outcome = cell.run_expert(spec, np.random.default_rng(seed))
+    assert outcome.success
+    return CachedTask(family, spec, outcome.plan, len(outcome.plan.steps), signature(cell.family, spec))
+
+
+def test_a_miss_goes_to_the_llm_and_a_similar_task_then_needs_no_llm(engine) -> None:
+    family = engine.cell("sort_cubes").family
+    first = engine.solve(family.sample(4), seed=4)
+    assert first.success and first.source == "llm" and first.metrics.llm_calls > 0
+    assert first.admission.admitted
+    cached = engine.store.cache_table("sort_cubes")
+    assert len(cached) == 1 and cached[0].frequency == 0
+    similar = _perturb(family.sample(4), np.random.default_rng(1), 1.0)
+    second = engine.solve(similar, seed=5)
+    assert second.source in ("s_planner", "cache", "s_planner+llm")
+    assert second.reference_task == cached[0].id
+    assert engine.store.get(cached[0].id).frequency == 1
+    if second.source != "s_planner+llm":
+        assert second.metrics.llm_calls == 0 and second.metrics.prompt_tokens == 0
+    assert second.success == family.success(engine.cell("sort_cubes").twin.state())
+
+
+def test_a_broken_reference_is_never_served_as_a_success(engine) -> None:
+    ref = _expert_reference(engine, "sort_cubes", 0)
+    # Corrupt the reference's first step: a cube onto another cube's plate breaks a task rule.
+    first = ref.plan.steps[0]
+    agent = next(a for a, act in first.actions.items() if act.verb == "PICK")
+    bad = Action("PICK", first.actions[agent].obj, "panel4" if first.actions[agent].obj != "pink_polygon"
+                 else "panel2")
+    broken = Plan([Step({**first.actions, agent: bad}, trajectory=first.trajectory)] + ref.plan.steps[1:])
+    engine.store.add(CachedTask("sort_cubes", ref.spec, broken, ref.steps, ref.signature, id="broken"))
+    engine.store.set_cache_ids("sort_cubes", ["broken"])
+    solution = engine.solve(ref.spec, seed=0)
+    assert solution.reference_task == "broken"
+    assert solution.source == "s_planner+llm"  # the S-Planner failed at once, the LLM took over
+    assert "can only be placed on" in solution.splanner_failure
+    assert all(s.actions[agent] != bad for s in solution.plan.steps)
+    cell = engine.cell("sort_cubes")
+    assert solution.success == cell.family.success(cell.twin.state())
+
+
+def test_continuous_planning_keeps_done_steps_and_prompts_from_the_failed_state(engine) -> None:
+    ref = _expert_reference(engine, "sort_cubes", 1)
+    steps = ref.plan.steps
+    second = steps[1]
+    agent = next(a for a, act in second.actions.items() if act.verb == "PICK")
+    bad = Action("PICK", second.actions[agent].obj, "panel6" if second.actions[agent].obj != "yellow_trapezoid"
+                 else "panel2")
+    broken = Plan([steps[0], Step({**second.actions, agent: bad}, trajectory=second.trajectory)] + steps[2:])
+    engine.store.add(CachedTask("sort_cubes", ref.spec, broken, ref.steps, ref.signature, id="broken2"))
+    engine.store.set_cache_ids("sort_cubes", ["broken2"])
+    engine.client.prompts.clear()
+    solution = engine.solve(ref.spec, seed=1)
+    assert solution.source == "s_planner+llm"
+    assert solution.plan.steps[0].lines() == steps[0].lines()  # the step the S-Planner did stays done
+    first_prompt = engine.client.prompts[0]
+    for line in steps[0].lines():
+        assert line.split("NAME ")[1].split(" ACTION")[0] in first_prompt
+    assert steps[0].lines()[0].split("ACTION ")[1] in first_prompt or "WAIT" in first_prompt
+    assert "can only be placed on" in first_prompt  # the failed step's reason
+    # The scene in the prompt is the twin's state after step 1, not the initial one.
+    cell = engine.cell("sort_cubes")
+    cell.reset(ref.spec)
+    cell.run_step(Step(dict(steps[0].actions)), np.random.default_rng(0))
+    assert cell.family.describe(cell.twin.state()).split("\n", 1)[1] in first_prompt
+
+
+def test_plain_planning_never_touches_the_cache(engine) -> None:
+    family = engine.cell("sort_cubes").family
+    solution = engine.solve(family.sample(6), memoize=False, seed=6)
+    assert solution.source == "llm" and solution.admission is None
+    assert engine.store.global_table("sort_cubes") == []
+
+
+def test_scenarios_are_reproducible_and_keep_their_promise(engine) -> None:
+    cell = engine.cell("sort_cubes")
+    ref = _expert_reference(engine, "sort_cubes", 2)
+    engine.store.add(ref)
+    engine.store.set_cache_ids("sort_cubes", [ref.id])
+    from worker.similarity import point_mapping
+
+    similar = scenario(cell, engine.store, "similar", 3)
+    assert similar == scenario(cell, engine.store, "S2", 3)
+    assert point_mapping(cell.family, ref.spec, similar).similar and similar != ref.spec
+    dissimilar = scenario(cell, engine.store, "dissimilar", 3)
+    assert not point_mapping(cell.family, ref.spec, dissimilar).similar
+    assert scenario(cell, engine.store, "random", 3) == cell.family.sample(3)

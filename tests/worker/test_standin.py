@@ -1,0 +1,135 @@
+"""The offline LLM stand-in: the OpenAI response shape, mistakes that validation rejects and that feedback
+fixes, determinism under its seed, and dialog turns."""
+
+from __future__ import annotations
+
+import httpx
+import numpy as np
+import pytest
+
+from sim.plan import Step
+from sim.step_planning import plan_step
+from worker.llm.parser import ParseFailure, parse_reply
+from worker.llm.prompts import central_prompt, dialog_prompt, failure_feedback
+from worker.standin.config import StandinConfig
+from worker.standin.responder import respond
+from worker.standin.server import start_in_thread
+
+ALWAYS_WRONG_THEN_FIXED = StandinConfig(seed=0, error_rate=1.0, fix_rate=1.0)
+
+
+def same_actions(got: Step, expected: Step) -> bool:
+    """The same actions; PATHs agree to 2 cm (the stand-in plans from the scene text's rounded numbers)."""
+    if got.actions.keys() != expected.actions.keys():
+        return False
+    for agent, e in expected.actions.items():
+        g = got.actions[agent]
+        if (g.verb, g.obj, g.target) != (e.verb, e.obj, e.target) or (g.path is None) != (e.path is None):
+            return False
+        if e.path is not None and (len(g.path) != len(e.path) or np.abs(np.subtract(g.path, e.path)).max() > 0.02):
+            return False
+    return True
+
+
+def _cell(cell_of, name: str, seed: int):
+    cell = cell_of(name)
+    cell.reset(cell.family.sample(seed))
+    return cell
+
+
+def test_chat_completions_response_shape() -> None:
+    url, stop = start_in_thread(seed=3)
+    try:
+        models = httpx.get(f"{url}/models").json()
+        prompt = "[Task Description] nothing we know"
+        bad = httpx.post(f"{url}/chat/completions", json={"messages": [{"role": "system", "content": prompt}]})
+        missing = httpx.post(f"{url}/chat/completions", json={"model": "m"})
+    finally:
+        stop()
+    assert models["object"] == "list" and models["data"][0]["id"]
+    assert bad.status_code == 400 and "family" in bad.json()["error"]["message"]
+    assert missing.status_code == 400 and "messages" in missing.json()["error"]["message"]
+
+
+def test_reply_counts_tokens_and_has_openai_fields(cell_of) -> None:
+    cell = _cell(cell_of, "pack_grocery", 1)
+    url, stop = start_in_thread(seed=0, error_rate=0.0)
+    try:
+        prompt = central_prompt(cell.family, cell.twin.state())
+        body = httpx.post(f"{url}/chat/completions", json={"model": "deepseek-chat", "max_tokens": 1024,
+                                                            "messages": [{"role": "system", "content": prompt}]}).json()
+    finally:
+        stop()
+    assert {"id", "object", "created", "model", "choices", "usage"} <= set(body)
+    assert body["object"] == "chat.completion" and body["model"] == "deepseek-chat"
+    choice = body["choices"][0]
+    assert choice["finish_reason"] == "stop" and choice["message"]["role"] == "assistant"
+    usage = body["usage"]
+    assert 800 < usage["prompt_tokens"] < len(prompt) / 2
+    assert usage["total_tokens"] == usage["prompt_tokens"] + usage["completion_tokens"] > usage["prompt_tokens"]
+    text = choice["message"]["content"]
+    assert text.index("EXECUTE") > 20  # some reasoning first
+    assert parse_reply(cell.family, text).actions.keys() == {"Alice", "Bob"}
+
+
+@pytest.mark.parametrize(("name", "seed"), [("sort_cubes", 0), ("sort_cubes", 1), ("pack_grocery", 0),
+                                            ("pack_grocery", 3)])
+def test_wrong_plan_first_then_the_correct_one_from_feedback(name: str, seed: int, cell_of) -> None:
+    cell = _cell(cell_of, name, seed)
+    family, state = cell.family, cell.twin.state()
+    first = respond(central_prompt(family, state), ALWAYS_WRONG_THEN_FIXED)
+    assert first.mistake is not None
+    parsed = parse_reply(family, first.text)
+    if isinstance(parsed, ParseFailure):
+        feedback = f"Parsing failed! {parsed.reason}"
+        assert first.mistake == "missing_line"
+    else:
+        result = plan_step(cell.twin, cell.checker, parsed, np.random.default_rng(0))
+        assert not result.ok
+        feedback = "[Environment Feedback]:\n" + "\n".join(r.text() for r in result.reasons)
+    second = respond(central_prompt(family, state, feedback=[feedback]), ALWAYS_WRONG_THEN_FIXED)
+    assert second.mistake is None
+    assert same_actions(parse_reply(family, second.text), family.expert_step(state))
+
+
+def test_every_kind_of_mistake_is_made(cell_of) -> None:
+    kinds = {"sort_cubes": set(), "pack_grocery": set()}
+    for name in kinds:
+        cell = _cell(cell_of, name, 0)
+        for seed in range(40):
+            answer = respond(central_prompt(cell.family, cell.twin.state()), StandinConfig(seed, 1.0, 0.0))
+            kinds[name].add(answer.mistake)
+    assert kinds["sort_cubes"] == {"wrong_target", "unreachable_pick", "missing_line"}
+    assert kinds["pack_grocery"] == {"wall_collision", "robot_collision", "too_high", "missing_line"}
+
+
+def test_same_seed_and_prompt_give_the_same_reply_across_servers(cell_of) -> None:
+    cell = _cell(cell_of, "sort_cubes", 4)
+    prompts = [central_prompt(cell.family, cell.twin.state(), feedback=[f"[Environment Feedback]:\nround {i}"])
+               for i in range(6)]
+    replies = []
+    for order in (prompts, prompts[::-1]):
+        url, stop = start_in_thread(seed=11, error_rate=0.5, fix_rate=0.5)
+        try:
+            got = {p: httpx.post(f"{url}/chat/completions", json={"messages": [{"role": "system", "content": p}]})
+                   .json()["choices"][0]["message"]["content"] for p in order}
+        finally:
+            stop()
+        replies.append(got)
+    assert replies[0] == replies[1]
+    assert len(set(replies[0].values())) > 1  # the prompt, not the call count, drives the choices
+
+
+def test_dialog_turns_propose_then_the_last_speaker_executes(cell_of) -> None:
+    cell = _cell(cell_of, "sort_cubes", 0)
+    family, state = cell.family, cell.twin.state()
+    config = StandinConfig(seed=0, error_rate=0.0)
+    alice = respond(dialog_prompt(family, state, "Alice"), config)
+    assert alice.speaker == "Alice" and not alice.plan and "EXECUTE" not in alice.text and "PROCEED" in alice.text
+    chad = respond(dialog_prompt(family, state, "Chad", current_chat=["[Alice]:\n" + alice.text]), config)
+    assert chad.plan and same_actions(parse_reply(family, chad.text), family.expert_step(state))
+    replan = respond(dialog_prompt(family, state, "Alice", previous_chat=["[Chad]:\n" + chad.text],
+                                   feedback=[failure_feedback("- Goal Step:\n   - IK failed")]), config)
+    assert replan.plan and replan.speaker == "Alice"
+    last = respond(dialog_prompt(family, state, "Bob", last_call=True), config)
+    assert last.plan and last.speaker == "Bob"

@@ -1,0 +1,48 @@
+"""Selective caching (paper, section 3.5): LFU over the global table, at most k entries per family in the
+cache table, admission only for plans with S <= S_base, de-duplication by signature once the table is full."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from worker.store import CacheStore
+from worker.task_model import CachedTask
+
+
+@dataclass(frozen=True)
+class Admission:
+    admitted: bool
+    reason: str
+
+
+def top_k(tasks: list[CachedTask], k: int) -> list[str]:
+    """The cache table: the k most frequently used tasks; ties go to the most recently used or added."""
+    ranked = sorted(tasks, key=lambda t: (-t.frequency, -t.recency, t.id))
+    return [t.id for t in ranked[:k]]
+
+
+def refresh(store: CacheStore, family: str, k: int) -> list[str]:
+    ids = top_k(store.global_table(family), k)
+    store.set_cache_ids(family, ids)
+    return ids
+
+
+def record_hit(store: CacheStore, reference: CachedTask, k: int) -> int:
+    """f(reference) += 1 in the global table, then the cache table is recomputed."""
+    f = store.increment(reference.id)
+    refresh(store, reference.family, k)
+    return f
+
+
+def admit(store: CacheStore, task: CachedTask, s_base: int, k: int, success: bool) -> Admission:
+    """Put a solved task into the global table if it is worth reusing, and recompute the cache table."""
+    if not success:
+        return Admission(False, "the task failed")
+    if task.steps > s_base:
+        return Admission(False, f"effective step count S={task.steps} > S_base={s_base}")
+    table = store.cache_table(task.family)
+    if len(table) >= k and any(t.signature == task.signature for t in table):
+        return Admission(False, f"duplicate of a cached task (signature {task.signature})")
+    store.add(task)
+    refresh(store, task.family, k)
+    return Admission(True, "admitted")

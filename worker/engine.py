@@ -1,0 +1,144 @@
+"""The MeCo engine: one task from spec to validated, executed plan. Search the family's cache table for a
+similar task; on a hit, the S-Planner adapts its plan and, where a step breaks, the LLM continues from there
+(continuous planning); on a miss, the LLM plans. Solved tasks then go through selective caching."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sim.families import load
+from sim.plan import Plan
+from sim.runner import Cell
+from sim.task import TaskSpec
+from worker.caching import Admission, admit, record_hit
+from worker.llm.loop import plan_with_llm
+from worker.similarity import Match, search
+from worker.splanner import run_splanner
+from worker.store import CacheStore
+from worker.task_model import CachedTask, signature
+
+NOT_COMPLETE = "The reference plan has been carried out but the task is not complete; plan the remaining steps."
+
+
+@dataclass
+class Metrics:
+    planning_time_s: float = 0.0  # everything but physics: search, S-Planner, LLM, IK and motion planning
+    search_time_s: float = 0.0
+    splanner_time_s: float = 0.0
+    llm_time_s: float = 0.0
+    motion_planning_time_s: float = 0.0
+    sim_time_s: float = 0.0
+    llm_calls: int = 0
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+
+    @property
+    def tokens(self) -> int:
+        return self.prompt_tokens + self.completion_tokens
+
+
+@dataclass
+class Solution:
+    success: bool
+    source: str  # "cache", "s_planner", "llm", "s_planner+llm"
+    plan: Plan
+    metrics: Metrics
+    reference_task: str | None = None
+    similarity: float | None = None
+    error: str | None = None
+    admission: Admission | None = None
+    splanner_failure: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"success": self.success, "source": self.source, "plan": self.plan.to_dict(),
+                "metrics": asdict(self.metrics), "reference_task": self.reference_task,
+                "similarity": self.similarity, "error": self.error,
+                "admitted": self.admission.admitted if self.admission else None}
+
+
+@dataclass
+class Engine:
+    """Holds what a worker keeps between jobs: one loaded cell per family, the store, the LLM client."""
+
+    store: CacheStore
+    client: Any  # worker.llm.client.ChatClient or anything with its chat() method
+    planner: str = "central"
+    cells: dict[str, Cell] = field(default_factory=dict)
+
+    def cell(self, family: str) -> Cell:
+        if family not in self.cells:
+            self.cells[family] = Cell(load(family))
+        return self.cells[family]
+
+    def solve(self, spec: TaskSpec, memoize: bool = True, planner: str | None = None, seed: int = 0,
+              search_cache: bool = True) -> Solution:
+        """Plan and execute one task. memoize=False is plain LLM planning; search_cache=False plans with the
+        LLM but still offers the result to the cache (how a cache is warmed)."""
+        from worker.llm.planners import PLANNERS
+
+        t0 = time.perf_counter()
+        cell = self.cell(spec.family)
+        family = cell.family
+        cell.reset(spec)
+        rng = np.random.default_rng(seed)
+        llm_planner = PLANNERS[planner or self.planner]()
+        m = Metrics()
+        match: Match | None = None
+        if memoize and search_cache:
+            ts = time.perf_counter()
+            match = search(cell, self.store.cache_table(family.name), spec)
+            if match is None:
+                self._credit_global(cell, spec)
+            m.search_time_s = time.perf_counter() - ts
+        steps, source, failure = [], "llm", None
+        if match is not None:
+            record_hit(self.store, match.task, family.memo.k)
+            run = run_splanner(cell, match.task, rng)
+            steps = list(run.steps)
+            m.splanner_time_s = run.time_s - run.sim_s
+            m.motion_planning_time_s += run.motion_s
+            m.sim_time_s += run.sim_s
+            failure = run.failure
+            source = "cache" if run.failed_at is None and run.planned_phases == 0 else "s_planner"
+            if not family.success(cell.twin.state()):
+                source = "s_planner+llm"
+                loop = plan_with_llm(cell, llm_planner, self.client, rng, executed=steps,
+                                     failure=failure or NOT_COMPLETE, max_steps=family.max_steps)
+                steps += loop.steps
+                self._add_loop(m, loop)
+        else:
+            loop = plan_with_llm(cell, llm_planner, self.client, rng, max_steps=family.max_steps)
+            steps = list(loop.steps)
+            self._add_loop(m, loop)
+        success = family.success(cell.twin.state())
+        plan = Plan(steps)
+        m.planning_time_s = time.perf_counter() - t0 - m.sim_time_s
+        admission = None
+        if memoize:
+            task = CachedTask(family.name, spec, plan, len(steps), signature(family, spec))
+            admission = admit(self.store, task, family.s_base(spec), family.memo.k, success)
+        return Solution(success, source, plan, m, match.task.id if match else None,
+                        round(match.similarity.score, 4) if match else None,
+                        None if success else "the task is not complete after the last step", admission, failure)
+
+    def _credit_global(self, cell: Cell, spec: TaskSpec) -> None:
+        """On a cache-table miss, a similar task further down the global table gets the hit counted, so
+        that tasks that keep being useful rise into the cache table (paper: the asynchronous global search)."""
+        cached = set(self.store.cache_ids(spec.family))
+        rest = [t for t in self.store.global_table(spec.family) if t.id not in cached]
+        match = search(cell, rest, spec) if rest else None
+        if match is not None:
+            record_hit(self.store, match.task, cell.family.memo.k)
+
+    @staticmethod
+    def _add_loop(m: Metrics, loop: Any) -> None:
+        m.llm_calls += loop.usage.calls
+        m.prompt_tokens += loop.usage.prompt_tokens
+        m.completion_tokens += loop.usage.completion_tokens
+        m.llm_time_s += loop.usage.llm_time_s
+        m.motion_planning_time_s += loop.motion_time_s
+        m.sim_time_s += loop.sim_time_s

@@ -1,0 +1,88 @@
+"""The LLM feedback loop: plan a round with the LLM, parse, validate, motion-plan and execute it in the twin,
+feeding parse and validation failures back for up to `max_attempts` attempts per round (RoCoBench's runner)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim.plan import Step
+from sim.runner import Cell
+from worker.llm.parser import ParseFailure, parse_reply
+from worker.llm.planner import Attempt, Chat, Planner, RoundView
+from worker.llm.prompts import RoundRecord, executed_lines, failure_feedback, validation_feedback
+
+
+@dataclass
+class Usage:
+    calls: int = 0
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+    llm_time_s: float = 0.0
+
+    def add(self, attempt: Attempt) -> None:
+        for reply in attempt.calls:
+            self.calls += 1
+            self.prompt_tokens += reply.prompt_tokens
+            self.completion_tokens += reply.completion_tokens
+            self.llm_time_s += reply.latency_s
+
+
+@dataclass
+class LoopResult:
+    steps: list[Step]  # steps executed in this call, each with its trajectory (from cell.run_step)
+    usage: Usage
+    motion_time_s: float  # IK and motion planning of the executed and rejected attempts [s]
+    sim_time_s: float  # physics wall time of executed steps [s]
+    rounds: int  # rounds used, those of `executed` included (executed + failed)
+    success: bool  # family.success on the final twin state
+    last_reasons: list[str] = field(default_factory=list)  # why attempts failed since the last executed step
+
+
+def plan_with_llm(cell: Cell, planner: Planner, client: Chat, rng: np.random.Generator, *,
+                  executed: Sequence[Step] = (), failure: str | None = None,
+                  max_steps: int = 10, max_attempts: int = 5) -> LoopResult:
+    """Plan and execute the rest of the task from the twin's current state (never reset here). `executed`
+    are the task's steps so far (shown in [History], counted as rounds); `failure` says why the step tried
+    after them failed and opens the first round's feedback, so the LLM continues from there."""
+    family = cell.family
+    history = [RoundRecord((), executed_lines(s)) for s in executed]
+    result = LoopResult([], Usage(), 0.0, 0.0, len(executed), False)
+    pending = [failure_feedback(failure)] if failure else []
+    failed_plan: tuple[str, ...] = ()
+    while result.rounds < max_steps and not family.success(cell.twin.state()):
+        result.rounds += 1
+        feedback, chat, pending = pending, [], []
+        last_plan: tuple[str, ...] = ()
+        for attempt_index in range(max_attempts):
+            view = RoundView(family, cell.twin.state(), tuple(history), failed_plan, tuple(feedback), tuple(chat),
+                             attempt_index)
+            attempt = planner.attempt(client, view)
+            result.usage.add(attempt)
+            chat += attempt.transcript
+            parsed = parse_reply(family, attempt.reply)
+            if isinstance(parsed, ParseFailure):
+                feedback.append(planner.parse_feedback(attempt, parsed.reason))
+                result.last_reasons = [parsed.reason]
+                continue
+            outcome = cell.run_step(parsed, rng)
+            result.motion_time_s += outcome.plan.ik_s + outcome.plan.motion_s
+            if outcome.ok:
+                result.steps.append(parsed)
+                result.sim_time_s += outcome.sim_s
+                result.last_reasons = []
+                history.append(RoundRecord(tuple(chat), executed_lines(parsed)))
+                break
+            feedback.append(validation_feedback(parsed, outcome.plan.reasons))
+            result.last_reasons = [r.text() for r in outcome.plan.reasons]
+            last_plan = tuple(parsed.lines())
+        else:
+            # The round is consumed (RoCo skips it); the next one is told, and shown the last plan that failed.
+            history.append(RoundRecord((), ()))
+            failed_plan = last_plan
+            continue
+        failed_plan = ()
+    result.success = family.success(cell.twin.state())
+    return result

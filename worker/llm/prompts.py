@@ -1,0 +1,156 @@
+"""Prompt texts for the Central and the RoCo dialog planners (facts 11.2, 11.3) and the feedback messages of
+facts 9.3, built from a family's PromptTexts and its scene description of the twin's current state."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from sim.families.family import Family
+from sim.plan import Step
+from sim.state import SceneState
+from sim.validation import Reason
+
+# Generic additions to the families' texts, so prompts carry what RoCoBench's do (facts 11.4 sizes).
+OUTPUT_RULES = (
+    "Write exactly one NAME <robot> ACTION <action> line per robot, every robot included, with the names used "
+    "in the scene, and nothing else after EXECUTE.")
+PATH_GUIDE = (
+    "Each PATH lists the gripper positions between the current gripper position and the target of the "
+    "action, in order, in world coordinates (x, y, z). The points must be evenly spaced: the distance from the "
+    "current gripper position to the first point, between consecutive points, and from the last point to the "
+    "target should be about equal. For example, a path from (0.00, 0.40, 0.50) to a target at (0.60, 0.40, "
+    "0.50) should be [(0.12, 0.40, 0.50), (0.24, 0.40, 0.50), (0.36, 0.40, 0.50), (0.48, 0.40, 0.50)].\n"
+    "Using [Environment Feedback]: if IK failed on a point, move that point closer to the robot or give a "
+    "more feasible path; if a collision is detected at a waypoint, move the path away from the named objects "
+    "or robots; if a collision is detected at the goal, choose another action, or WAIT; if the path must be "
+    "more evenly spaced, make the distances between consecutive points equal; if a plan failed to execute, "
+    "re-plan a path that stays clear of every other robot.\n"
+    "Keep every point of a PICK path above the items on the table and come down on the item from about 0.2 "
+    "above it; after a PICK, lift vertically before moving to a slot. A WAIT also needs a PATH: repeat your "
+    "current gripper position as every point.")
+CLOSING_CENTRAL = (
+    "Reason about the task step-by-step, and find the best strategy to coordinate the robots. Propose a plan "
+    "of exactly one action per robot for the current round. Check that each action follows the rules and is "
+    "feasible for that robot. Use [Environment Feedback] to improve earlier plans. Your output must follow "
+    "[Action Output Instruction] strictly. Your reasoning and final plan output are:")
+DIALOG_RULES = (
+    "Think step-by-step about the task and the others' replies. Carefully check and correct them if they made "
+    "a mistake. Improve the plans using [Environment Feedback] if there is any. Be concise, do not repeat what "
+    "others said. Tell the others your status and constraints. Propose exactly one action for yourself in the "
+    "current round. End your response by either: 1) output PROCEED, if the plans need more discussion; 2) if "
+    "everyone has proposed an action and agrees, output the final plan for every robot, starting with "
+    "EXECUTE and following [Action Output Instruction] strictly.")
+# Family-specific notes RoCoBench's agent prompts add (facts 11.2); a family without one needs none.
+AGENT_NOTES = {"sort_cubes": "At least one robot must act in every round; you can't all WAIT."}
+NOTHING_EXECUTED = "None: no plan passed the checks in this round."
+FAILED_EXECUTION = "Plans below failed to execute, improve them to avoid collision and smoothly reach the targets:"
+
+
+@dataclass(frozen=True)
+class RoundRecord:
+    """A past round as prompts show it: its responses (central) or discussion (dialog), and the executed
+    action lines ("Agent: action"); a step executed without an LLM has no chat, a failed round no action."""
+
+    chat: tuple[str, ...]
+    executed: tuple[str, ...]
+
+
+def executed_lines(step: Step) -> tuple[str, ...]:
+    return tuple(f"{agent}: {action.text()}" for agent, action in step.actions.items())
+
+
+def action_space(family: Family) -> str:
+    t = family.texts
+    parts = [t.action_options, t.output_instruction, OUTPUT_RULES]
+    if family.path_mode:
+        parts.append(t.path_instruction + "\n" + PATH_GUIDE)
+    return "\n\n".join(p for p in parts if p)
+
+
+def history_block(history: Sequence[RoundRecord], chat_heading: str) -> str:
+    """[History]: per round "== Round#i ==", its chat under `chat_heading` and [Executed Action]."""
+    if not history:
+        return ""
+    out = ["[History]"]
+    for i, record in enumerate(history, 1):
+        out.append(f"== Round#{i} ==")
+        if record.chat:
+            out += [chat_heading, *record.chat]
+        out += ["[Executed Action]", *(record.executed or [NOTHING_EXECUTED])]
+    out.append("== Current Round ==")
+    return "\n".join(out)
+
+
+def failed_block(failed_plan: Sequence[str]) -> str:
+    return "\n".join([FAILED_EXECUTION, *failed_plan]) if failed_plan else ""
+
+
+def validation_feedback(step: Step, reasons: Sequence[Reason]) -> str:
+    """The [Environment Feedback] block of a plan that parsed but did not pass validation or planning."""
+    return "\n".join(["[Environment Feedback]:", "- Previous Plan:", *step.lines(), *(r.text() for r in reasons)])
+
+
+def failure_feedback(text: str) -> str:
+    """Why a step planned elsewhere (the S-Planner's) failed, as environment feedback."""
+    return text if text.lstrip().startswith("[Environment Feedback]") else "[Environment Feedback]:\n" + text
+
+
+def central_parse_feedback(reason: str, response: str) -> str:
+    return (f"Parsing failed! {reason}\nPrevious response: {response.strip()}\n"
+            "Re-format to strictly follow [Action Output Instruction]!")
+
+
+def dialog_parse_feedback(agent: str, response: str, reason: str) -> str:
+    return (f"This previous response from [{agent}] failed to parse!: '{response.strip()}'\n"
+            f"{reason} Re-format to strictly follow [Action Output Instruction]!")
+
+
+def chat_message(agent: str, text: str) -> str:
+    return f"[{agent}]:\n{text.strip()}"
+
+
+def central_prompt(family: Family, state: SceneState, history: Sequence[RoundRecord] = (),
+                   feedback: Sequence[str] = (), failed_plan: Sequence[str] = ()) -> str:
+    """One planner that sees everything: task, action space, history, scene, failed plans, feedback."""
+    parts = [family.texts.task_context, action_space(family), history_block(history, "[Response History]"),
+             family.describe(state), failed_block(failed_plan)]
+    if feedback:
+        parts.append("Previous Plans Require Improvement:\n" + "\n".join(feedback))
+    parts.append(CLOSING_CENTRAL)
+    return "\n\n".join(p for p in parts if p)
+
+
+def agent_prompt(family: Family, state: SceneState, agent: str) -> str:
+    """The second-person part of a dialog prompt: who the agent is, its goal, the scene, how to talk."""
+    others = [a.name for a in family.agents if a.name != agent]
+    intro = f"You are robot {agent}, working together with {', '.join(others)} in a team of {len(family.agents)}."
+    goal = family.texts.agent_goals.get(agent)
+    lines = [intro, family.texts.task_context]
+    if goal:
+        lines.append(f"Your goal: {goal}.")
+    if family.name in AGENT_NOTES:
+        lines.append(AGENT_NOTES[family.name])
+    return "\n\n".join(["\n".join(lines), family.describe(state), DIALOG_RULES])
+
+
+def user_line(agent: str, last_call: bool) -> str:
+    if last_call:
+        return (f"You are {agent}. This is the last call of the discussion: integrate everyone's proposals and "
+                "output the best plan for every robot now, starting with EXECUTE. Your response is:")
+    return f"You are {agent}, your response is:"
+
+
+def dialog_prompt(family: Family, state: SceneState, agent: str, *, history: Sequence[RoundRecord] = (),
+                  failed_plan: Sequence[str] = (), previous_chat: Sequence[str] = (),
+                  feedback: Sequence[str] = (), current_chat: Sequence[str] = (), last_call: bool = False) -> str:
+    """One agent's turn in the RoCo dialog: the whole prompt goes out as one system message."""
+    parts = [action_space(family), history_block(history, "[Chat History]"), failed_block(failed_plan),
+             agent_prompt(family, state, agent)]
+    if previous_chat:
+        parts.append("[Previous Chat]\n" + "\n".join(previous_chat))
+    if feedback:
+        parts.append("\n".join(feedback))
+    parts.append("[Current Chat]\n" + "\n".join(current_chat) if current_chat else "[Current Chat]")
+    parts.append(user_line(agent, last_call))
+    return "\n\n".join(p for p in parts if p)

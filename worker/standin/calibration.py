@@ -1,0 +1,84 @@
+"""Measuring plain LLM planning against the stand-in (no memoization: the feedback loop from a fresh scene),
+to calibrate its error model: `python -m worker.standin.calibration --family pack_grocery --seeds 30`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import statistics
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TaskRun:
+    seed: int
+    success: bool
+    rounds: int
+    steps: int
+    calls: int
+    prompt_tokens: int
+    completion_tokens: int
+
+
+_SETUP: dict[str, Any] = {}
+
+
+def _init(family: str, planner: str, settings: dict[str, Any]) -> None:
+    from sim.families import load
+    from sim.runner import Cell
+    from worker.llm.client import ChatClient
+    from worker.standin.server import start_in_thread
+
+    url, _ = start_in_thread(quiet=True, **settings)
+    _SETUP.update(cell=Cell(load(family)), planner=planner, client=ChatClient(url, "meco-standin"))
+
+
+def _run(seed: int) -> TaskRun:
+    from worker.llm.loop import plan_with_llm
+    from worker.llm.planners import PLANNERS
+
+    cell = _SETUP["cell"]
+    cell.reset(cell.family.sample(seed))
+    r = plan_with_llm(cell, PLANNERS[_SETUP["planner"]](), _SETUP["client"], np.random.default_rng(seed))
+    return TaskRun(seed, r.success, r.rounds, len(r.steps), r.usage.calls, r.usage.prompt_tokens,
+                   r.usage.completion_tokens)
+
+
+def measure(family: str, planner: str = "central", seeds: range = range(30), workers: int = 2,
+            **settings: Any) -> dict[str, Any]:
+    """Success rate and mean calls and tokens per task over `seeds`; `settings` go to the stand-in."""
+    with mp.get_context("spawn").Pool(workers, _init, (family, planner, settings)) as pool:
+        runs = pool.map(_run, list(seeds))
+    return {
+        "family": family, "planner": planner, "settings": settings, "tasks": len(runs),
+        "success_rate": round(sum(r.success for r in runs) / len(runs), 3),
+        "mean_calls": round(statistics.mean(r.calls for r in runs), 1),
+        "mean_prompt_tokens": round(statistics.mean(r.prompt_tokens for r in runs)),
+        "mean_completion_tokens": round(statistics.mean(r.completion_tokens for r in runs)),
+        "mean_rounds": round(statistics.mean(r.rounds for r in runs), 2),
+        "runs": [asdict(r) for r in runs],
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--family", required=True)
+    parser.add_argument("--planner", default="central")
+    parser.add_argument("--seeds", type=int, default=30)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--error-rate", type=float)
+    parser.add_argument("--fix-rate", type=float)
+    parser.add_argument("--standin-seed", type=int, default=0)
+    args = parser.parse_args()
+    out = measure(args.family, args.planner, range(args.seeds), args.workers, seed=args.standin_seed,
+                  error_rate=args.error_rate, fix_rate=args.fix_rate)
+    out.pop("runs")
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

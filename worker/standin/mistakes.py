@@ -1,0 +1,123 @@
+"""The stand-in's mistakes: a correct step turned into one that validation rejects, of the kinds LLM
+planners make (facts 9): a colliding or unreachable PATH, a wrong or unreachable target, a missing robot."""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+from sim.families.family import Family
+from sim.plan import WAIT, Action, Point, Step
+from sim.state import SceneState
+
+PACK_WALL_Y = {"Alice": 0.30, "Bob": 0.70}  # the bin wall on each robot's side of the table
+PACK_WALL_Z = 0.17  # 8 cm below the wall top: the palm meets the wall even if the fingers straddle it
+TOO_HIGH_Z = 1.15
+
+
+@dataclass(frozen=True)
+class Mistake:
+    kind: str
+    step: Step
+    omit: str | None = None  # the robot whose plan line the answer leaves out
+
+
+Maker = Callable[[Family, SceneState, Step, random.Random], Mistake | None]
+
+
+def _acting(step: Step, pred: Callable[[Action], bool] = lambda a: True) -> list[str]:
+    return [agent for agent, act in step.actions.items() if act.verb != WAIT and pred(act)]
+
+
+def _with(step: Step, **actions: Action) -> Step:
+    return Step({**step.actions, **actions})
+
+
+def missing_line(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake:
+    return Mistake("missing_line", step, rng.choice(list(step.actions)))
+
+
+def wrong_target(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """A cube onto another cube's plate (Sort)."""
+    from sim.families.sort_cubes import GOAL
+
+    agents = _acting(step, lambda a: a.obj in GOAL and a.target is not None)
+    if not agents:
+        return None
+    agent = rng.choice(agents)
+    act = step.actions[agent]
+    plate = rng.choice(sorted(p for c, p in GOAL.items() if c != act.obj))
+    return Mistake("wrong_target", _with(step, **{agent: replace(act, target=plate)}))
+
+
+def unreachable_pick(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """The cube handed to a robot that cannot reach where it lies."""
+    moves = []
+    for agent in _acting(step, lambda a: a.obj in state.objects):
+        where = state.objects[step.actions[agent].obj].position
+        moves += [(agent, other.name) for other in family.agents
+                  if other.name != agent and not other.reaches(where)]
+    if not moves:
+        return None
+    agent, other = rng.choice(moves)
+    return Mistake("unreachable_pick", _with(step, **{other: step.actions[agent], agent: Action(WAIT)}))
+
+
+def _path_edit(step: Step, agent: str, k: int, point: Point) -> Step:
+    act = step.actions[agent]
+    path = list(act.path or ())
+    path[k] = tuple(round(v, 3) for v in point)
+    return _with(step, **{agent: replace(act, path=tuple(path))})
+
+
+def too_high(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """A PATH point above the robots' reach in z."""
+    agents = _acting(step, lambda a: bool(a.path))
+    if not agents:
+        return None
+    agent = rng.choice(agents)
+    path = step.actions[agent].path
+    k = rng.randrange(len(path))
+    x, y, _ = path[k]
+    return Mistake("too_high", _path_edit(step, agent, k, (x, y, TOO_HIGH_Z)))
+
+
+def wall_collision(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """A waypoint inside the bin wall on the robot's side (Pack)."""
+    agents = _acting(step, lambda a: bool(a.path))
+    if not agents:
+        return None
+    agent = rng.choice(agents)
+    path = step.actions[agent].path
+    k = len(path) - 1 - rng.randrange(2)
+    x = min(0.65, max(0.25, path[k][0]))
+    return Mistake("wall_collision", _path_edit(step, agent, k, (x, PACK_WALL_Y.get(agent, 0.3), PACK_WALL_Z)))
+
+
+def robot_collision(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """A waypoint where the other robot's gripper is at that step."""
+    pairs = [(a, b) for a in _acting(step, lambda act: bool(act.path)) for b in step.actions
+             if b != a and step.actions[b].path and len(step.actions[b].path) == len(step.actions[a].path)]
+    if not pairs:
+        return None
+    agent, other = rng.choice(pairs)
+    k = rng.randrange(len(step.actions[agent].path))
+    return Mistake("robot_collision", _path_edit(step, agent, k, step.actions[other].path[k]))
+
+
+MAKERS: dict[str, tuple[Maker, ...]] = {
+    "sort_cubes": (wrong_target, unreachable_pick, missing_line),
+    "pack_grocery": (wall_collision, robot_collision, too_high, missing_line),
+}
+
+
+def make_mistake(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake:
+    """One mistake of a kind the family's prompts invite, chosen uniformly among those that apply."""
+    makers = list(MAKERS.get(family.name, (missing_line,)))
+    rng.shuffle(makers)
+    for maker in makers:
+        mistake = maker(family, state, step, rng)
+        if mistake is not None:
+            return mistake
+    return missing_line(family, state, step, rng)

@@ -1,0 +1,59 @@
+"""What the stand-in reads from a prompt: the family (by its task context), the scene, central or dialog
+and who speaks, and whether this round already carries feedback."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import cache
+
+from sim.families import ALL, Family, load
+from sim.state import SceneState
+
+SCENE_HEADING = "[Scene description]"
+CURRENT_ROUND = "== Current Round =="
+FEEDBACK_MARKERS = ("[Environment Feedback]:\n", "failed to parse!", "Parsing failed!",
+                    "Plans below failed to execute")
+_SPEAKER = re.compile(r"You are (\w+)[,.] ")
+
+
+@dataclass(frozen=True)
+class PromptView:
+    family: Family
+    state: SceneState
+    agent: str | None  # the dialog speaker; None for a central planner prompt
+    feedback: bool  # the current round carries feedback of an earlier attempt (or a failed step)
+    replan: bool  # dialog: an attempt after a failed one
+    last_call: bool
+
+
+@cache
+def _family(name: str) -> Family:
+    return load(name)
+
+
+def find_family(prompt: str) -> Family:
+    for name, cls in sorted(ALL.items()):
+        if cls.texts.task_context in prompt:
+            return _family(name)
+    raise ValueError("no known task family's [Task Description] in the prompt")
+
+
+def scene_text(prompt: str) -> str:
+    """The last [Scene description] block, up to the next blank line."""
+    start = prompt.rfind(SCENE_HEADING)
+    if start < 0:
+        raise ValueError("the prompt has no [Scene description]")
+    end = prompt.find("\n\n", start)
+    return prompt[start:end if end >= 0 else len(prompt)]
+
+
+def read_prompt(prompt: str) -> PromptView:
+    family = find_family(prompt)
+    state = family.parse_description(scene_text(prompt))
+    current = prompt.rsplit(CURRENT_ROUND, 1)[-1]
+    names = {a.name for a in family.agents}
+    speakers = [m for m in _SPEAKER.findall(current) if m in names]
+    feedback = any(m in current for m in FEEDBACK_MARKERS)
+    return PromptView(family, state, speakers[-1] if speakers else None, feedback,
+                      feedback or "[Previous Chat]" in current, "This is the last call" in current)

@@ -1,0 +1,69 @@
+"""Where cached tasks live: the store interface (global table with frequencies, and the per-family cache
+table) and the in-memory implementation. SQL and Redis implementations come with the service."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+from worker.task_model import CachedTask
+
+
+class CacheStore(ABC):
+    """The global table (every admitted task with its f) and, per family, the cache table (a list of ids)."""
+
+    @abstractmethod
+    def add(self, task: CachedTask) -> None: ...
+
+    @abstractmethod
+    def get(self, task_id: str) -> CachedTask | None: ...
+
+    @abstractmethod
+    def remove(self, task_id: str) -> None: ...
+
+    @abstractmethod
+    def global_table(self, family: str) -> list[CachedTask]: ...
+
+    @abstractmethod
+    def cache_ids(self, family: str) -> list[str]: ...
+
+    @abstractmethod
+    def set_cache_ids(self, family: str, ids: list[str]) -> None: ...
+
+    @abstractmethod
+    def increment(self, task_id: str) -> int:
+        """f(T) += 1, atomically; returns the new value."""
+
+    def cache_table(self, family: str) -> list[CachedTask]:
+        return [t for t in (self.get(i) for i in self.cache_ids(family)) if t is not None]
+
+
+class InMemoryStore(CacheStore):
+    def __init__(self) -> None:
+        self._tasks: dict[str, CachedTask] = {}
+        self._cache: dict[str, list[str]] = {}
+
+    def add(self, task: CachedTask) -> None:
+        self._tasks[task.id] = task
+
+    def get(self, task_id: str) -> CachedTask | None:
+        return self._tasks.get(task_id)
+
+    def remove(self, task_id: str) -> None:
+        task = self._tasks.pop(task_id, None)
+        if task is not None:
+            self._cache[task.family] = [i for i in self._cache.get(task.family, []) if i != task_id]
+
+    def global_table(self, family: str) -> list[CachedTask]:
+        return [t for t in self._tasks.values() if t.family == family]
+
+    def cache_ids(self, family: str) -> list[str]:
+        return list(self._cache.get(family, []))
+
+    def set_cache_ids(self, family: str, ids: list[str]) -> None:
+        self._cache[family] = list(ids)
+
+    def increment(self, task_id: str) -> int:
+        task = self._tasks[task_id]
+        task.frequency += 1
+        task.touch()
+        return task.frequency

@@ -1,0 +1,73 @@
+"""The task model of the cache: a solved task T = (C, E) with its canonical form, plan, step count S and
+frequency f(T)."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import time
+import uuid
+from dataclasses import dataclass, field
+from typing import Any
+
+from sim.families.family import Family
+from sim.plan import Plan
+from sim.task import TaskSpec
+
+HIGH_GRID = 0.05  # [m] position grid of a high-overlap task's canonical form
+YAW_GRID = 0.5  # [rad]
+_clock = itertools.count()
+
+
+def canonical(family: Family, spec: TaskSpec) -> dict[str, Any]:
+    """The canonical form of T = (C, E): C is the family and its constraints; E is, for low-overlap families,
+    the region of every object (what the point mapping Pi compares), for high-overlap ones the object poses on a
+    5 cm / 0.5 rad grid. Two tasks with one canonical form are redundant in the cache."""
+    out: dict[str, Any] = {"family": family.name, "constraints": list(spec.constraints)}
+    if family.overlap == "low":
+        out["regions"] = {o: family.region_of(o, p.position) for o, p in sorted(spec.objects.items())}
+    else:
+        out["objects"] = {o: [round(v / HIGH_GRID) for v in p.position[:2]] + [round(p.yaw / YAW_GRID)]
+                          for o, p in sorted(spec.objects.items())}
+    if spec.obstacles:
+        out["obstacles"] = {o: [round(v / HIGH_GRID) for v in p.position] for o, p in sorted(spec.obstacles.items())}
+    return out
+
+
+def signature(family: Family, spec: TaskSpec) -> str:
+    text = json.dumps(canonical(family, spec), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+@dataclass
+class CachedTask:
+    """One solved task in the global table; the cache table is the top k of these by frequency."""
+
+    family: str
+    spec: TaskSpec
+    plan: Plan
+    steps: int  # S, the effective step count: executed steps of the plan
+    signature: str
+    frequency: int = 0  # f(T): how often it served as the reference of another task
+    id: str = field(default_factory=lambda: uuid.uuid4().hex)
+    created: int = field(default_factory=lambda: next(_clock))
+    last_used: int = -1
+    created_at: float = field(default_factory=time.time)
+
+    def touch(self) -> None:
+        self.last_used = next(_clock)
+
+    @property
+    def recency(self) -> int:
+        return max(self.created, self.last_used)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"id": self.id, "family": self.family, "spec": self.spec.to_dict(), "plan": self.plan.to_dict(),
+                "steps": self.steps, "signature": self.signature, "frequency": self.frequency,
+                "created": self.created, "last_used": self.last_used, "created_at": self.created_at}
+
+    @classmethod
+    def from_dict(cls, raw: dict[str, Any]) -> CachedTask:
+        return cls(raw["family"], TaskSpec.from_dict(raw["spec"]), Plan.from_dict(raw["plan"]), raw["steps"],
+                   raw["signature"], raw["frequency"], raw["id"], raw["created"], raw["last_used"], raw["created_at"])
