@@ -3,6 +3,7 @@ MeCo and with plain LLM planning against the same LLM, and compare (paper, secti
 
 from __future__ import annotations
 
+import copy
 import statistics
 import sys
 from collections.abc import Callable
@@ -66,8 +67,12 @@ def run_bench(engine_factory: Callable[[], Engine], family: str, mode: str, task
                      search_cache=False)
         bar.update()
     specs: list[TaskSpec] = [scenario(cell, engine.store, mode, seed) for seed in range(tasks)]
+    warm_store = engine.store
     meco, plain = MethodStats(), MethodStats()
     for seed, spec in enumerate(specs):
+        # Every scenario task meets the warm cache as the scenario was generated against it, so that a
+        # dissimilar task stays dissimilar and a similar one does not lean on an earlier scenario task.
+        engine.store = copy.deepcopy(warm_store)
         meco.solutions.append(engine.solve(spec, memoize=True, planner=planner, seed=seed))
         bar.update()
         plain.solutions.append(engine.solve(spec, memoize=False, planner=planner, seed=seed))

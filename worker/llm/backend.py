@@ -24,7 +24,7 @@ def open_backend(seed: int = 0) -> Backend:
         return Backend(client, f"{client.model} at {client.base_url}", client.close)
     from worker.standin.server import start_in_thread
 
-    url, stop = start_in_thread(seed=seed)
+    url, stop = start_in_thread(seed=seed, quiet=True)
     client = ChatClient(url, "meco-standin")
     print(f"no LLM endpoint configured (MECO_LLM_BASE_URL): started the offline stand-in at {url}", file=sys.stderr)
 

@@ -49,12 +49,18 @@ def _run(seed: int) -> TaskRun:
 
 
 def measure(family: str, planner: str = "central", seeds: range = range(30), workers: int = 2,
-            **settings: Any) -> dict[str, Any]:
-    """Success rate and mean calls and tokens per task over `seeds`; `settings` go to the stand-in."""
-    with mp.get_context("spawn").Pool(workers, _init, (family, planner, settings)) as pool:
-        runs = pool.map(_run, list(seeds))
+            standin_seeds: tuple[int, ...] = (0,), **settings: Any) -> dict[str, Any]:
+    """Success rate and mean calls and tokens per task over `seeds`, once per stand-in seed; `settings` go to
+    the stand-in. Sort's scene text is symbolic, so seeds with one layout get one reply sequence: averaging
+    over stand-in seeds is what makes its rate an estimate of the error model's."""
+    runs: list[TaskRun] = []
+    for standin_seed in standin_seeds:
+        setup = (family, planner, {**settings, "seed": standin_seed})
+        with mp.get_context("spawn").Pool(workers, _init, setup) as pool:
+            runs += pool.map(_run, list(seeds))
     return {
-        "family": family, "planner": planner, "settings": settings, "tasks": len(runs),
+        "family": family, "planner": planner, "settings": settings, "standin_seeds": list(standin_seeds),
+        "tasks": len(runs),
         "success_rate": round(sum(r.success for r in runs) / len(runs), 3),
         "mean_calls": round(statistics.mean(r.calls for r in runs), 1),
         "mean_prompt_tokens": round(statistics.mean(r.prompt_tokens for r in runs)),
@@ -72,9 +78,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--error-rate", type=float)
     parser.add_argument("--fix-rate", type=float)
-    parser.add_argument("--standin-seed", type=int, default=0)
+    parser.add_argument("--standin-seeds", type=int, default=1, help="stand-in seeds 0..N-1, each over all seeds")
     args = parser.parse_args()
-    out = measure(args.family, args.planner, range(args.seeds), args.workers, seed=args.standin_seed,
+    out = measure(args.family, args.planner, range(args.seeds), args.workers, tuple(range(args.standin_seeds)),
                   error_rate=args.error_rate, fix_rate=args.fix_rate)
     out.pop("runs")
     print(json.dumps(out))

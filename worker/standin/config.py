@@ -13,7 +13,7 @@ class ErrorModel:
 
 
 DEFAULT_ERRORS = {
-    "sort_cubes": ErrorModel(0.9, 0.19),
+    "sort_cubes": ErrorModel(0.9, 0.17),
     "pack_grocery": ErrorModel(0.9, 0.16),
 }
 FALLBACK_ERRORS = ErrorModel(0.5, 0.5)
