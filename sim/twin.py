@@ -147,21 +147,6 @@ class Twin:
         """All robots' planning joints, in agent order."""
         return self.data.qpos[self.qadr].copy()
 
-    def snapshot(self) -> dict[str, np.ndarray]:
-        d = self.data
-        return {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "ctrl": d.ctrl.copy(), "act": d.act.copy(),
-                "eq_active": d.eq_active.copy(), "eq_data": self.model.eq_data.copy(), "time": np.array(d.time),
-                "contype": self.model.geom_contype.copy(), "conaffinity": self.model.geom_conaffinity.copy()}
-
-    def restore(self, snap: dict[str, np.ndarray]) -> None:
-        d = self.data
-        d.qpos[:], d.qvel[:], d.ctrl[:], d.act[:] = snap["qpos"], snap["qvel"], snap["ctrl"], snap["act"]
-        d.eq_active[:] = snap["eq_active"]
-        self.model.eq_data[:] = snap["eq_data"]
-        self.model.geom_contype[:], self.model.geom_conaffinity[:] = snap["contype"], snap["conaffinity"]
-        d.time = float(snap["time"])
-        mujoco.mj_forward(self.model, d)
-
     def grasp(self, agent: str, obj: str) -> None:
         """Weld `obj` to the agent's tcp where it is now, so switching the weld on moves nothing."""
         m, d = self.model, self.data

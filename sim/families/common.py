@@ -7,7 +7,7 @@ import math
 import mujoco
 import numpy as np
 
-from sim.geometry import angle_between, quat_from_yaw, yaw_from_quat
+from sim.geometry import angle_between, quat_from_yaw
 from sim.plan import Step
 from sim.state import SceneState
 
@@ -30,10 +30,6 @@ def top_grasp_quats(yaw: float, symmetry: int, preferred_quat: np.ndarray) -> tu
     quats = [quat_from_yaw(yaw + 2 * math.pi * k / symmetry) for k in range(symmetry)]
     quats.sort(key=lambda q: angle_between(q, preferred_quat))
     return tuple(tuple(q) for q in quats)
-
-
-def current_yaw(state: SceneState, agent: str) -> float:
-    return yaw_from_quat(state.ee[agent][1])
 
 
 def hand_rules(state: SceneState, step: Step, known: tuple[str, ...]) -> list[str]:

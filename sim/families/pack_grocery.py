@@ -10,7 +10,7 @@ import numpy as np
 
 from sim.families.common import add_free_object, hand_rules, top_grasp_quats
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
-from sim.geometry import quat_from_yaw
+from sim.geometry import quat_from_yaw, yaw_from_quat
 from sim.plan import WAIT, Action, Point, Step
 from sim.scene import TABLE_TOP_Z
 from sim.state import SceneState
@@ -174,8 +174,7 @@ class PackGrocery(Family):
         if action.verb == "PICK" and action.obj in ITEMS:
             o = state.objects[action.obj]
             top = self._top(state, action.obj)
-            yaw = math.atan2(2 * (o.quat[0] * o.quat[3] + o.quat[1] * o.quat[2]),
-                             1 - 2 * (o.quat[2] ** 2 + o.quat[3] ** 2))
+            yaw = yaw_from_quat(o.quat)
             target = Target((float(top[0]), float(top[1]), float(top[2] - GRASP_DEPTH)),
                             top_grasp_quats(yaw, SYMMETRY[action.obj], state.ee[agent][1]))
             return [Phase(target, path, grasp=action.obj)]

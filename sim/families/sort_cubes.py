@@ -12,6 +12,7 @@ import numpy as np
 
 from sim.families.common import add_free_object, hand_rules, top_grasp_quats
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
+from sim.geometry import yaw_from_quat
 from sim.plan import WAIT, Action, Step
 from sim.scene import TABLE_TOP_Z
 from sim.state import SceneState
@@ -146,8 +147,7 @@ class SortCubes(Family):
         depth = GRASP_DEPTH[spec.robot]
         h = CUBE_HEIGHT[cube]
         top = o.position[2] + h / 2
-        yaw = math.atan2(2 * (o.quat[0] * o.quat[3] + o.quat[1] * o.quat[2]),
-                         1 - 2 * (o.quat[2] ** 2 + o.quat[3] ** 2))
+        yaw = yaw_from_quat(o.quat)
         pick = Target((float(o.position[0]), float(o.position[1]), top - depth),
                       top_grasp_quats(yaw, SYMMETRY[cube], state.ee[agent][1]))
         dx, dy = SHARED_OFFSET.get((panel, agent), SHARED_OFFSET.get((panel, None), (0.0, 0.0)))
