@@ -87,6 +87,61 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from service.app import create_app
+    from worker.settings import get_settings
+
+    settings = get_settings()
+    uvicorn.run(create_app(settings), host=args.host or settings.host, port=args.port or settings.port,
+                log_level=args.log_level)
+    return 0
+
+
+def _worker(args: argparse.Namespace) -> int:
+    from worker.settings import get_settings
+
+    settings = get_settings()
+    if not settings.redis_url:
+        print("meco worker needs MECO_REDIS_URL (the Celery broker); without it meco serve runs local workers",
+              file=sys.stderr)
+        return 2
+    if not settings.llm_base_url:
+        from worker.standin.server import start_in_thread
+
+        url, _ = start_in_thread(seed=settings.standin_seed, quiet=True)
+        os.environ.update(MECO_LLM_BASE_URL=url, MECO_LLM_MODEL="meco-standin")
+        get_settings.cache_clear()
+        print(f"meco: no LLM endpoint configured (MECO_LLM_BASE_URL): started the offline stand-in at {url}",
+              file=sys.stderr, flush=True)
+    from worker.celery_app import app
+
+    argv = ["worker", f"--loglevel={args.log_level.upper()}", f"--concurrency={args.concurrency}", "-Q", "meco",
+            "--pool=prefork", "--without-gossip", "--without-mingle"]
+    if args.name:
+        argv += ["-n", args.name]
+    app.worker_main(argv)
+    return 0
+
+
+def _keys_create(args: argparse.Namespace) -> int:
+    from service.security import create_key
+    from worker.db.session import make_engine, migrate, sessions
+    from worker.settings import get_settings
+
+    url = get_settings().sql_url
+    migrate(url)
+    print(create_key(sessions(make_engine(url)), args.role))
+    return 0
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from clients.demo import run_demo
+
+    return run_demo(args.family.split(","), args.seed)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from sim.families import ALL
 
@@ -137,6 +192,28 @@ def build_parser() -> argparse.ArgumentParser:
     standin.add_argument("--latency-fixed-s", type=float, default=0.0)
     standin.add_argument("--latency-per-token-s", type=float, default=0.0)
     standin.set_defaults(func=_standin_llm)
+
+    serve = sub.add_parser("serve", help="the HTTP service (settings: MECO_* variables, see the README)")
+    serve.add_argument("--host", default=None)
+    serve.add_argument("--port", type=int, default=None)
+    serve.add_argument("--log-level", default="info")
+    serve.set_defaults(func=_serve)
+
+    work = sub.add_parser("worker", help="a Celery worker (needs MECO_REDIS_URL)")
+    work.add_argument("--concurrency", type=int, default=min(2, os.cpu_count() or 1))
+    work.add_argument("--name", default=None, help="Celery node name, e.g. w1@%%h")
+    work.add_argument("--log-level", default="info")
+    work.set_defaults(func=_worker)
+
+    keys = sub.add_parser("keys", help="API keys").add_subparsers(dest="keys_command", required=True)
+    kc = keys.add_parser("create", help="make a key and print it (it is stored hashed and shown only once)")
+    kc.add_argument("--role", required=True, choices=["submit", "admin"])
+    kc.set_defaults(func=_keys_create)
+
+    demo = sub.add_parser("demo", help="start the embedded service and send it a short run of tasks")
+    demo.add_argument("--family", default=",".join(sorted(ALL)))
+    demo.add_argument("--seed", type=int, default=0)
+    demo.set_defaults(func=_demo)
     return parser
 
 

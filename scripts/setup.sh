@@ -3,8 +3,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Offscreen rendering: EGL (MUJOCO_GL=egl) with Mesa's software drivers, OSMesa as the fallback.
-APT_PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6)
+# Offscreen rendering: EGL (MUJOCO_GL=egl) with Mesa's software drivers, OSMesa as the fallback;
+# the service's Redis and PostgreSQL for the integration tests and deployments-on-one-machine;
+# headless Chromium for the dashboard check.
+APT_PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 redis-server postgresql chromium)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

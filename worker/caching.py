@@ -21,16 +21,10 @@ def top_k(tasks: list[CachedTask], k: int) -> list[str]:
     return [t.id for t in ranked[:k]]
 
 
-def refresh(store: CacheStore, family: str, k: int) -> list[str]:
-    ids = top_k(store.global_table(family), k)
-    store.set_cache_ids(family, ids)
-    return ids
-
-
 def record_hit(store: CacheStore, reference: CachedTask, k: int) -> int:
     """f(reference) += 1 in the global table, then the cache table is recomputed."""
     f = store.increment(reference.id)
-    refresh(store, reference.family, k)
+    store.refresh(reference.family, k)
     return f
 
 
@@ -44,5 +38,5 @@ def admit(store: CacheStore, task: CachedTask, s_base: int, k: int, success: boo
     if len(table) >= k and any(t.signature == task.signature for t in table):
         return Admission(False, f"duplicate of a cached task (signature {task.signature})")
     store.add(task)
-    refresh(store, task.family, k)
+    store.refresh(task.family, k)
     return Admission(True, "admitted")

@@ -21,6 +21,12 @@ from worker.splanner import run_splanner
 from worker.store import CacheStore
 from worker.task_model import CachedTask, signature
 
+
+def _same_task(a: TaskSpec, b: TaskSpec) -> bool:
+    """The identical task: its cached plan was validated on exactly this scene, so it is served as it is."""
+    return (a.family, a.objects, a.obstacles, a.constraints) == (b.family, b.objects, b.obstacles, b.constraints)
+
+
 NOT_COMPLETE = "The reference plan has been carried out but the task is not complete; plan the remaining steps."
 
 
@@ -52,6 +58,7 @@ class Solution:
     error: str | None = None
     admission: Admission | None = None
     splanner_failure: str | None = None
+    credited_task: str | None = None  # a global-table task that got this task's hit (cache-table miss)
 
     def to_dict(self) -> dict[str, Any]:
         return {"success": self.success, "source": self.source, "plan": self.plan.to_dict(),
@@ -68,6 +75,10 @@ class Engine:
     client: Any  # worker.llm.client.ChatClient or anything with its chat() method
     planner: str = "central"
     cells: dict[str, Cell] = field(default_factory=dict)
+    k_override: dict[str, int] = field(default_factory=dict)  # k per family instead of the paper's
+
+    def k(self, family: str) -> int:
+        return self.k_override.get(family, load(family).memo.k)
 
     def cell(self, family: str) -> Cell:
         if family not in self.cells:
@@ -88,15 +99,23 @@ class Engine:
         llm_planner = PLANNERS[planner or self.planner]()
         m = Metrics()
         match: Match | None = None
+        credited = None
         if memoize and search_cache:
             ts = time.perf_counter()
-            match = search(cell, self.store.cache_table(family.name), spec)
+            table = self.store.cache_table(family.name)
+            same = next((t for t in table if _same_task(t.spec, spec)), None)
+            if same is not None:
+                record_hit(self.store, same, self.k(family.name))
+                m.search_time_s = m.planning_time_s = time.perf_counter() - ts
+                return Solution(True, "cache", same.plan, m, same.id, 1.0,
+                                admission=Admission(False, "identical to a cached task"))
+            match = search(cell, table, spec)
             if match is None:
-                self._credit_global(cell, spec)
+                credited = self._credit_global(cell, spec)
             m.search_time_s = time.perf_counter() - ts
         steps, source, failure = [], "llm", None
         if match is not None:
-            record_hit(self.store, match.task, family.memo.k)
+            record_hit(self.store, match.task, self.k(family.name))
             run = run_splanner(cell, match.task, rng)
             steps = list(run.steps)
             m.splanner_time_s = run.time_s - run.sim_s
@@ -120,19 +139,22 @@ class Engine:
         admission = None
         if memoize:
             task = CachedTask(family.name, spec, plan, len(steps), signature(family, spec))
-            admission = admit(self.store, task, family.s_base(spec), family.memo.k, success)
+            admission = admit(self.store, task, family.s_base(spec), self.k(family.name), success)
         return Solution(success, source, plan, m, match.task.id if match else None,
                         round(match.similarity.score, 4) if match else None,
-                        None if success else "the task is not complete after the last step", admission, failure)
+                        None if success else "the task is not complete after the last step", admission, failure,
+                        credited)
 
-    def _credit_global(self, cell: Cell, spec: TaskSpec) -> None:
+    def _credit_global(self, cell: Cell, spec: TaskSpec) -> str | None:
         """On a cache-table miss, a similar task further down the global table gets the hit counted, so
         that tasks that keep being useful rise into the cache table (paper: the asynchronous global search)."""
         cached = set(self.store.cache_ids(spec.family))
         rest = [t for t in self.store.global_table(spec.family) if t.id not in cached]
         match = search(cell, rest, spec) if rest else None
-        if match is not None:
-            record_hit(self.store, match.task, cell.family.memo.k)
+        if match is None:
+            return None
+        record_hit(self.store, match.task, self.k(cell.family.name))
+        return match.task.id
 
     @staticmethod
     def _add_loop(m: Metrics, loop: Any) -> None:

@@ -1,5 +1,5 @@
 """Where cached tasks live: the store interface (global table with frequencies, and the per-family cache
-table) and the in-memory implementation. SQL and Redis implementations come with the service."""
+table) and the in-memory implementation; `worker/sqlstore.py` keeps them in SQL with a Redis hot table."""
 
 from __future__ import annotations
 
@@ -32,6 +32,14 @@ class CacheStore(ABC):
     @abstractmethod
     def increment(self, task_id: str) -> int:
         """f(T) += 1, atomically; returns the new value."""
+
+    def refresh(self, family: str, k: int) -> list[str]:
+        """Recompute the cache table: the k most frequently used tasks (see caching.top_k)."""
+        from worker.caching import top_k
+
+        ids = top_k(self.global_table(family), k)
+        self.set_cache_ids(family, ids)
+        return ids
 
     def cache_table(self, family: str) -> list[CachedTask]:
         return [t for t in (self.get(i) for i in self.cache_ids(family)) if t is not None]

@@ -91,6 +91,10 @@ class Family(ABC):
     max_steps: ClassVar[int] = 10
     memo: ClassVar[MemoDefaults]
     texts: ClassVar[PromptTexts]
+    # Where a submitted object's origin may be [m]: above the table top, inside its edges (facts 1.1).
+    workspace: ClassVar[tuple[Point, Point]] = ((-1.6, 0.1, 0.15), (1.6, 0.9, 0.75))
+    obstacle_names: ClassVar[tuple[str, ...]] = ()  # obstacles a task may place (Move Rope's wall)
+    constraint_options: ClassVar[tuple[str, ...]] = ()  # constraints a task may name (Make Sandwich's recipe)
 
     def agent(self, name: str) -> AgentSpec:
         for a in self.agents:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from sim.plan import Action, Plan, Step
+from sim.task import ObjectPose, TaskSpec
 from worker.engine import Engine
 from worker.llm.client import ChatClient
 from worker.scenarios import _perturb, scenario
@@ -66,6 +67,25 @@ def test_a_miss_goes_to_the_llm_and_a_similar_task_then_needs_no_llm(engine) -> 
     assert second.success == family.success(engine.cell("sort_cubes").twin.state())
 
 
+def _nudged(spec: TaskSpec) -> TaskSpec:
+    """The same scene with one object 1 mm off: similar, but not the identical task (which is served as cached)."""
+    name, pose = sorted(spec.objects.items())[0]
+    x, y, z = pose.position
+    return TaskSpec(spec.family, {**spec.objects, name: ObjectPose((x + 0.001, y, z), pose.yaw)})
+
+
+def test_the_identical_task_is_served_from_the_cache_without_replanning(engine) -> None:
+    ref = _expert_reference(engine, "sort_cubes", 2)
+    engine.store.add(ref)
+    engine.store.refresh("sort_cubes", 50)
+    solution = engine.solve(TaskSpec.from_dict(ref.spec.to_dict()), seed=2)
+    assert (solution.source, solution.reference_task, solution.success) == ("cache", ref.id, True)
+    assert solution.metrics.sim_time_s == 0 and solution.metrics.llm_calls == 0
+    assert [s.lines() for s in solution.plan.steps] == [s.lines() for s in ref.plan.steps]
+    assert engine.store.get(ref.id).frequency == 1 and not solution.admission.admitted
+    assert len(engine.store.global_table("sort_cubes")) == 1
+
+
 def test_a_broken_reference_is_never_served_as_a_success(engine) -> None:
     ref = _expert_reference(engine, "sort_cubes", 0)
     # Corrupt the reference's first step: a cube onto another cube's plate breaks a task rule.
@@ -76,7 +96,7 @@ def test_a_broken_reference_is_never_served_as_a_success(engine) -> None:
     broken = Plan([Step({**first.actions, agent: bad}, trajectory=first.trajectory)] + ref.plan.steps[1:])
     engine.store.add(CachedTask("sort_cubes", ref.spec, broken, ref.steps, ref.signature, id="broken"))
     engine.store.set_cache_ids("sort_cubes", ["broken"])
-    solution = engine.solve(ref.spec, seed=0)
+    solution = engine.solve(_nudged(ref.spec), seed=0)
     assert solution.reference_task == "broken"
     assert solution.source == "s_planner+llm"  # the S-Planner failed at once, the LLM took over
     assert "can only be placed on" in solution.splanner_failure
@@ -96,7 +116,7 @@ def test_continuous_planning_keeps_done_steps_and_prompts_from_the_failed_state(
     engine.store.add(CachedTask("sort_cubes", ref.spec, broken, ref.steps, ref.signature, id="broken2"))
     engine.store.set_cache_ids("sort_cubes", ["broken2"])
     engine.client.prompts.clear()
-    solution = engine.solve(ref.spec, seed=1)
+    solution = engine.solve(_nudged(ref.spec), seed=1)
     assert solution.source == "s_planner+llm"
     assert solution.plan.steps[0].lines() == steps[0].lines()  # the step the S-Planner did stays done
     first_prompt = engine.client.prompts[0]
@@ -106,7 +126,7 @@ def test_continuous_planning_keeps_done_steps_and_prompts_from_the_failed_state(
     assert "can only be placed on" in first_prompt  # the failed step's reason
     # The scene in the prompt is the twin's state after step 1, not the initial one.
     cell = engine.cell("sort_cubes")
-    cell.reset(ref.spec)
+    cell.reset(_nudged(ref.spec))
     cell.run_step(Step(dict(steps[0].actions)), np.random.default_rng(0))
     assert cell.family.describe(cell.twin.state()).split("\n", 1)[1] in first_prompt
 

@@ -1,0 +1,35 @@
+"""The FastAPI application: routers, the runtime started and stopped with the app, stable operation ids."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+from fastapi.routing import APIRoute
+
+from service.routes import cache, dashboard, ops, scenarios, tasks
+from service.runtime import start
+from worker.settings import Settings, get_settings
+
+
+def _operation_id(route: APIRoute) -> str:
+    return f"{route.tags[0]}-{route.name}" if route.tags else route.name
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        app.state.runtime = start(settings or get_settings())
+        try:
+            yield
+        finally:
+            app.state.runtime.close()
+
+    app = FastAPI(title="MeCo planning service", version="0.1.0", lifespan=lifespan,
+                  description="Memoized multi-robot task planning: similar solved tasks are adapted without the LLM "
+                              "and every plan is validated in a MuJoCo twin of the cell.",
+                  generate_unique_id_function=_operation_id)
+    for r in (tasks.router, scenarios.router, cache.router, ops.router, dashboard.router):
+        app.include_router(r)
+    return app

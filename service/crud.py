@@ -1,0 +1,71 @@
+"""Storage functions the routes call: jobs in, tasks and cache entries out as their public schemas."""
+
+from __future__ import annotations
+
+import time
+import uuid
+from typing import Any
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from service.schemas import EntryDetail, EntryPublic, PlanPublic, TaskCreate, TaskPublic
+from sim.plan import Action
+from worker.db.models import CacheEntryRow, JobRow, PlanRow
+
+
+def create_job(*, session: Session, task: TaskCreate) -> JobRow:
+    job = JobRow(id=uuid.uuid4().hex, family=task.family, spec=task.spec_dict(), planner=task.planner,
+                 memoize=task.memoize, status="queued", attempt=0, created_at=time.time())
+    session.add(job)
+    return job
+
+
+def plan_public(steps: list[dict[str, Any]]) -> PlanPublic:
+    out = []
+    for st in steps:
+        traj = st.get("trajectory")
+        out.append({"actions": {a: Action.from_dict(act).text() for a, act in st["actions"].items()},
+                    "waypoints": st.get("waypoints", {}),
+                    "trajectory": None if traj is None else {k: traj[k] for k in ("joint_names", "points", "events")
+                                                            if k in traj}})
+    return PlanPublic.model_validate({"steps": out})
+
+
+def task_public(*, session: Session, job: JobRow) -> TaskPublic:
+    plan = session.get(PlanRow, job.plan_id) if job.plan_id else None
+    metrics = job.metrics
+    return TaskPublic(id=job.id, status=job.status, family=job.family, planner=job.planner, memoize=job.memoize,
+                      spec=job.spec, source=job.source, reference_task=job.reference_task, similarity=job.similarity,
+                      admitted=job.admitted, plan=plan_public(plan.steps) if plan else None, metrics=metrics,
+                      error=job.error, attempt=job.attempt, created_at=job.created_at, finished_at=job.finished_at)
+
+
+def get_task(*, session: Session, job_id: str) -> TaskPublic | None:
+    job = session.get(JobRow, job_id)
+    return None if job is None else task_public(session=session, job=job)
+
+
+def entry_public(row: CacheEntryRow, cached: set[str]) -> EntryPublic:
+    return EntryPublic(id=row.id, family=row.family, signature=row.signature, steps=row.steps,
+                       frequency=row.frequency, created_at=row.created_at, last_used_at=row.last_used_at,
+                       job_id=row.job_id, in_cache_table=row.id in cached, spec=row.spec)
+
+
+def list_entries(*, session: Session, family: str | None, limit: int, offset: int,
+                 cached: set[str]) -> tuple[list[EntryPublic], int]:
+    q = select(CacheEntryRow)
+    n = select(func.count()).select_from(CacheEntryRow)
+    if family:
+        q, n = q.where(CacheEntryRow.family == family), n.where(CacheEntryRow.family == family)
+    rows = session.execute(q.order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.id).offset(offset)
+                           .limit(limit)).scalars()
+    return [entry_public(r, cached) for r in rows], session.execute(n).scalar_one()
+
+
+def get_entry(*, session: Session, entry_id: str, cached: set[str]) -> EntryDetail | None:
+    row = session.get(CacheEntryRow, entry_id)
+    if row is None:
+        return None
+    plan = session.get(PlanRow, row.plan_id)
+    return EntryDetail(**entry_public(row, cached).model_dump(), plan=plan_public(plan.steps))

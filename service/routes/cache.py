@@ -1,0 +1,56 @@
+"""The cache as operators see it: statistics, entries, and removing an entry (admin)."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, HTTPException, Path, Query, Response
+
+from service import crud
+from service.deps import RuntimeDep, SessionDep, require_admin, require_submit
+from service.schemas import CacheStats, EntriesPublic, EntryDetail, FamilyName, Message
+from service.stats import cache_stats
+
+router = APIRouter(prefix="/v1/cache", tags=["cache"])
+EntryId = Annotated[str, Path(min_length=1, max_length=64)]
+
+
+def cached_ids(rt: RuntimeDep, family: str | None) -> set[str]:
+    from sim.families import ALL
+
+    return {i for f in ([family] if family else sorted(ALL)) for i in rt.store.cache_ids(f)}
+
+
+@router.get("/stats", response_model=CacheStats)
+def read_stats(rt: RuntimeDep, session: SessionDep) -> CacheStats:
+    """Per family: entries, k, global table, hits, misses, hit rate, LLM cost, planning time by source."""
+    return cache_stats(session, rt.k_of)
+
+
+@router.get("/entries", response_model=EntriesPublic, dependencies=[Depends(require_submit)])
+def read_entries(rt: RuntimeDep, session: SessionDep, family: FamilyName | None = None,
+                 limit: Annotated[int, Query(ge=1, le=500)] = 50,
+                 offset: Annotated[int, Query(ge=0, le=10**9)] = 0) -> EntriesPublic:
+    """The global table, most used first; `in_cache_table` marks the top k."""
+    data, count = crud.list_entries(session=session, family=family, limit=limit, offset=offset,
+                                    cached=cached_ids(rt, family))
+    return EntriesPublic(data=data, count=count)
+
+
+@router.get("/entries/{entry_id}", response_model=EntryDetail, dependencies=[Depends(require_submit)],
+            responses={404: {"model": Message}})
+def read_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryDetail:
+    """One cached task with its plan."""
+    out = crud.get_entry(session=session, entry_id=entry_id, cached=cached_ids(rt, None))
+    if out is None:
+        raise HTTPException(404, f"no cache entry {entry_id}")
+    return out
+
+
+@router.delete("/entries/{entry_id}", status_code=204, dependencies=[Depends(require_admin)],
+               responses={404: {"model": Message}})
+def delete_entry(entry_id: EntryId, rt: RuntimeDep) -> Response:
+    """Remove a task from the global table (and so from the cache table)."""
+    if not rt.store.delete(entry_id):
+        raise HTTPException(404, f"no cache entry {entry_id}")
+    return Response(status_code=204)

@@ -1,0 +1,83 @@
+"""What operators and orchestrators poll: liveness, readiness (database, Redis, workers), Prometheus metrics."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Response
+from fastapi.responses import JSONResponse
+from prometheus_client import CollectorRegistry, generate_latest
+from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily
+from prometheus_client.exposition import CONTENT_TYPE_LATEST
+from sqlalchemy import text
+
+from service.deps import RuntimeDep
+from service.schemas import Health
+from service.stats import cache_stats
+
+router = APIRouter(tags=["ops"])
+
+
+@router.get("/healthz", response_model=Health)
+def healthz() -> Health:
+    """The process answers."""
+    return Health(status="ok")
+
+
+@router.get("/readyz", response_model=Health, responses={503: {"model": Health}})
+def readyz(rt: RuntimeDep) -> JSONResponse:
+    """Ready when the database, Redis (if configured) and at least one worker answer."""
+    checks: dict[str, str] = {}
+    try:
+        with rt.sessions() as s:
+            s.execute(text("SELECT 1"))
+        checks["database"] = "ok"
+    except Exception as e:  # noqa: BLE001 (any failure means not ready; the reason goes to the caller)
+        checks["database"] = f"unreachable: {type(e).__name__}"
+    if rt.settings.redis_url:
+        try:
+            rt.dispatcher.redis.ping()  # type: ignore[attr-defined]
+            checks["redis"] = "ok"
+        except Exception as e:  # noqa: BLE001
+            checks["redis"] = f"unreachable: {type(e).__name__}"
+    checks["workers"] = "ok" if rt.dispatcher.workers_alive() else "none reachable"
+    ok = all(v == "ok" for v in checks.values())
+    return JSONResponse(Health(status="ok" if ok else "unavailable", checks=checks).model_dump(),
+                        status_code=200 if ok else 503)
+
+
+class _CacheCollector:
+    """Reads the numbers from SQL at scrape time, so every worker's work is counted, not just this process's."""
+
+    def __init__(self, rt: RuntimeDep) -> None:
+        self.rt = rt
+
+    def collect(self):  # noqa: ANN201 (a generator of metric families)
+        with self.rt.sessions() as s:
+            stats = cache_stats(s, self.rt.k_of)
+        gauges = {n: GaugeMetricFamily(f"meco_cache_{n}", d, labels=["family"]) for n, d in (
+            ("entries", "tasks in the cache table"), ("global_table", "tasks in the global table"),
+            ("k", "size bound of the cache table"))}
+        counters = {n: CounterMetricFamily(f"meco_{n}", d, labels=["family"]) for n, d in (
+            ("cache_hits", "tasks served from a cached reference"), ("cache_misses", "tasks with no reference"),
+            ("llm_calls", "LLM calls made by finished tasks"), ("prompt_tokens", "prompt tokens sent"),
+            ("completion_tokens", "completion tokens received"))}
+        jobs = GaugeMetricFamily("meco_jobs", "jobs by status", labels=["family", "status"])
+        for fam, st in stats.families.items():
+            gauges["entries"].add_metric([fam], st.entries)
+            gauges["global_table"].add_metric([fam], st.global_table)
+            gauges["k"].add_metric([fam], st.k)
+            for n, v in (("cache_hits", st.hits), ("cache_misses", st.misses), ("llm_calls", st.llm_calls),
+                         ("prompt_tokens", st.prompt_tokens), ("completion_tokens", st.completion_tokens)):
+                counters[n].add_metric([fam], v)
+            for status, n in st.jobs.items():
+                jobs.add_metric([fam, status], n)
+        yield from gauges.values()
+        yield from counters.values()
+        yield jobs
+
+
+@router.get("/metrics", response_class=Response, responses={200: {"content": {"text/plain": {}}}})
+def metrics(rt: RuntimeDep) -> Response:
+    """Prometheus text format."""
+    registry = CollectorRegistry()
+    registry.register(_CacheCollector(rt))
+    return Response(generate_latest(registry), media_type=CONTENT_TYPE_LATEST)

@@ -1,0 +1,1 @@
+"""SQL storage of jobs, plans, cache entries and API keys (SQLAlchemy 2; SQLite by default, PostgreSQL)."""

@@ -1,0 +1,84 @@
+"""The SQL tables. The schema is made by the Alembic migrations in `migrations/`, never by create_all."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy import JSON, Boolean, Float, ForeignKey, Index, Integer, String, Text
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+
+
+class Base(DeclarativeBase):
+    pass
+
+
+class PlanRow(Base):
+    """An executed plan: steps of actions, waypoints and joint trajectories, shared by a job and its cache entry."""
+
+    __tablename__ = "plans"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    family: Mapped[str] = mapped_column(String(64))
+    steps: Mapped[list[Any]] = mapped_column(JSON)
+    step_count: Mapped[int] = mapped_column(Integer)
+    created_at: Mapped[float] = mapped_column(Float)
+
+
+class JobRow(Base):
+    """One submitted task and, once a worker finished it, its outcome. `attempt` fences a worker whose lease
+    ran out: only the attempt that claimed the job last may write its result."""
+
+    __tablename__ = "jobs"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    family: Mapped[str] = mapped_column(String(64))
+    spec: Mapped[dict[str, Any]] = mapped_column(JSON)
+    planner: Mapped[str] = mapped_column(String(32))
+    memoize: Mapped[bool] = mapped_column(Boolean)
+    status: Mapped[str] = mapped_column(String(16))
+    attempt: Mapped[int] = mapped_column(Integer, default=0)
+    lease_until: Mapped[float | None] = mapped_column(Float, nullable=True)
+    source: Mapped[str | None] = mapped_column(String(16), nullable=True)
+    reference_task: Mapped[str | None] = mapped_column(String(32), nullable=True)
+    credited_task: Mapped[str | None] = mapped_column(String(32), nullable=True)
+    similarity: Mapped[float | None] = mapped_column(Float, nullable=True)
+    plan_id: Mapped[str | None] = mapped_column(ForeignKey("plans.id"), nullable=True)
+    metrics: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    planning_time_s: Mapped[float | None] = mapped_column(Float, nullable=True)
+    llm_calls: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    prompt_tokens: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    completion_tokens: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    admitted: Mapped[bool | None] = mapped_column(Boolean, nullable=True)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    created_at: Mapped[float] = mapped_column(Float)
+    started_at: Mapped[float | None] = mapped_column(Float, nullable=True)
+    finished_at: Mapped[float | None] = mapped_column(Float, nullable=True)
+
+    __table_args__ = (Index("ix_jobs_status", "status"), Index("ix_jobs_family_status", "family", "status"))
+
+
+class CacheEntryRow(Base):
+    """The global table: every admitted task with its frequency f(T); the cache table is its top k per family."""
+
+    __tablename__ = "cache_entries"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    family: Mapped[str] = mapped_column(String(64))
+    signature: Mapped[str] = mapped_column(String(32))
+    spec: Mapped[dict[str, Any]] = mapped_column(JSON)
+    plan_id: Mapped[str] = mapped_column(ForeignKey("plans.id"))
+    steps: Mapped[int] = mapped_column(Integer)
+    frequency: Mapped[int] = mapped_column(Integer, default=0)
+    created_at: Mapped[float] = mapped_column(Float)
+    last_used_at: Mapped[float | None] = mapped_column(Float, nullable=True)
+    job_id: Mapped[str | None] = mapped_column(String(32), unique=True, nullable=True)
+
+    __table_args__ = (Index("ix_cache_entries_family_frequency", "family", "frequency"),)
+
+
+class ApiKeyRow(Base):
+    """An API key, stored as its SHA-256 (keys are 32 random bytes, so a fast hash is enough)."""
+
+    __tablename__ = "api_keys"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    prefix: Mapped[str] = mapped_column(String(16))
+    digest: Mapped[str] = mapped_column(String(64), unique=True)
+    role: Mapped[str] = mapped_column(String(16))
+    created_at: Mapped[float] = mapped_column(Float)

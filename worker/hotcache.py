@@ -1,0 +1,94 @@
+"""The hot cache table in Redis: per family a sorted set of entry ids scored by frequency (ties by recency)
+and each entry's task as JSON, so workers read the cache table without SQL. SQL stays the truth: the table
+is rebuilt from it whenever Redis comes back empty, and a Redis outage only sends reads to SQL."""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections.abc import Callable, Iterable
+
+import redis
+
+from worker.task_model import CachedTask
+
+log = logging.getLogger(__name__)
+PREFIX = "meco:hot:"
+READY = PREFIX + "ready"  # absent after Redis restarts empty: the next reader rebuilds
+LOCK = PREFIX + "rebuilding"
+
+
+def score(frequency: int, recency_s: float) -> float:
+    """f plus a fraction that grows with time (epoch seconds / 1e10 < 1), so ZREVRANGE orders by f, then by
+    recency. Both only grow, so ZADD GT keeps the newest score under concurrent writers."""
+    return frequency + recency_s / 1e10
+
+
+class HotTable:
+    def __init__(self, client: redis.Redis, ranking: Callable[[], Iterable[tuple[str, str, int, float]]],
+                 load: Callable[[str], CachedTask | None]) -> None:
+        """`ranking` yields (family, id, f, recency) of every SQL entry; `load` reads one entry from SQL."""
+        self.r = client
+        self._ranking = ranking
+        self._load = load
+
+    def _zkey(self, family: str) -> str:
+        return f"{PREFIX}rank:{family}"
+
+    def _ekey(self, task_id: str) -> str:
+        return f"{PREFIX}entry:{task_id}"
+
+    def ensure(self) -> None:
+        if self.r.exists(READY):
+            return
+        if not self.r.set(LOCK, "1", nx=True, ex=30):
+            return  # another process is rebuilding; readers meanwhile see what is there
+        try:
+            self.rebuild()
+        finally:
+            self.r.delete(LOCK)
+
+    def rebuild(self) -> int:
+        """Load every entry's rank from SQL; task payloads are filled lazily on first read."""
+        rows = list(self._ranking())
+        pipe = self.r.pipeline()
+        for key in self.r.scan_iter(f"{PREFIX}rank:*"):
+            pipe.delete(key)
+        for family, task_id, f, recency in rows:
+            pipe.zadd(self._zkey(family), {task_id: score(f, recency)})
+        pipe.set(READY, "1")
+        pipe.execute()
+        log.info("hot cache table rebuilt from SQL: %d entries", len(rows))
+        return len(rows)
+
+    def top(self, family: str, k: int) -> list[str]:
+        self.ensure()
+        return [i.decode() for i in self.r.zrevrange(self._zkey(family), 0, k - 1)]
+
+    def get(self, task_id: str) -> CachedTask | None:
+        raw = self.r.get(self._ekey(task_id))
+        if raw is not None:
+            task = CachedTask.from_dict(json.loads(raw))
+        else:
+            task = self._load(task_id)
+            if task is None:
+                return None
+            self.r.set(self._ekey(task_id), json.dumps(task.to_dict()))
+        s = self.r.zscore(self._zkey(task.family), task_id)
+        if s is not None:
+            task.frequency = max(task.frequency, int(s))
+        return task
+
+    def put(self, task: CachedTask, recency_s: float) -> None:
+        pipe = self.r.pipeline()
+        pipe.zadd(self._zkey(task.family), {task.id: score(task.frequency, recency_s)}, gt=True)
+        pipe.set(self._ekey(task.id), json.dumps(task.to_dict()))
+        pipe.execute()
+
+    def bump(self, family: str, task_id: str, frequency: int, recency_s: float) -> None:
+        if self.r.exists(READY):
+            self.r.zadd(self._zkey(family), {task_id: score(frequency, recency_s)}, gt=True)
+
+    def remove(self, family: str, task_id: str) -> None:
+        self.r.zrem(self._zkey(family), task_id)
+        self.r.delete(self._ekey(task_id))

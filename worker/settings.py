@@ -1,0 +1,50 @@
+"""Every setting of the service and its workers, read once from `MECO_*` environment variables (or `.env`).
+It lives in the worker layer because the workers need the same database, Redis and LLM as the service."""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="MECO_", env_file=".env", extra="ignore")
+
+    data_dir: Path = Field(Path("var"), description="where the embedded SQLite file lives")
+    database_url: str = Field("", description="SQLAlchemy URL; empty: SQLite in data_dir/meco.db")
+    redis_url: str = Field("", description="Redis for the hot cache table and the Celery broker; empty: embedded")
+    llm_base_url: str = Field("", description="OpenAI-compatible endpoint; empty: start the offline stand-in")
+    llm_model: str = "deepseek-chat"
+    llm_api_key: str = ""
+    llm_timeout_s: float = 60.0
+    standin_seed: int = 0
+    planner: str = "central"
+    local_workers: int = Field(2, ge=1, le=64, description="processes of the embedded pool")
+    job_time_limit_s: int = Field(900, ge=10, description="hard limit of one job in a worker")
+    job_lease_s: float = Field(30.0, gt=0, description="a running job whose worker stops renewing this is re-queued")
+    sweep_interval_s: float = Field(5.0, gt=0)
+    broker_visibility_s: int = Field(3600, ge=10, description="Redis redelivers an unacknowledged job after this")
+    cache_k: dict[str, int] = Field(default_factory=dict, description='k per family, e.g. {"sort_cubes": 10}')
+    bootstrap_admin_key: bool = Field(True, description="create and print an admin key when no key exists")
+    host: str = "127.0.0.1"
+    port: int = 8000
+
+    @field_validator("cache_k", mode="before")
+    @classmethod
+    def _parse_k(cls, v: object) -> object:
+        return json.loads(v) if isinstance(v, str) and v.strip() else ({} if v == "" else v)
+
+    @property
+    def sql_url(self) -> str:
+        if self.database_url:
+            return self.database_url
+        return f"sqlite:///{(self.data_dir / 'meco.db').resolve()}"
+
+
+@lru_cache
+def get_settings() -> Settings:
+    return Settings()

@@ -1,0 +1,150 @@
+"""The cache store in SQL (the global table with frequencies; the cache table is its top k per family),
+read through the Redis hot table when one is configured. Frequency updates are single UPDATE statements,
+so concurrent workers never lose a hit, and they are written through to Redis."""
+
+from __future__ import annotations
+
+import logging
+import time
+import uuid
+from collections.abc import Callable, Iterator
+
+import redis
+from sqlalchemy import delete, func, select, update
+from sqlalchemy.orm import Session, sessionmaker
+
+from sim.plan import Plan
+from sim.task import TaskSpec
+from worker.db.models import CacheEntryRow, PlanRow
+from worker.hotcache import HotTable
+from worker.store import CacheStore
+from worker.task_model import CachedTask
+
+log = logging.getLogger(__name__)
+
+
+def recency_of(row: CacheEntryRow) -> float:
+    return max(row.created_at, row.last_used_at or 0.0)
+
+
+def task_of(row: CacheEntryRow, plan: PlanRow) -> CachedTask:
+    last = -1 if row.last_used_at is None else int(row.last_used_at * 1e6)
+    return CachedTask(row.family, TaskSpec.from_dict(row.spec), Plan.from_dict({"steps": plan.steps}), row.steps,
+                      row.signature, row.frequency, row.id, int(row.created_at * 1e6), last, row.created_at)
+
+
+def insert_plan(session: Session, family: str, plan: Plan) -> PlanRow:
+    row = PlanRow(id=uuid.uuid4().hex, family=family, steps=plan.to_dict()["steps"], step_count=len(plan.steps),
+                  created_at=time.time())
+    session.add(row)
+    return row
+
+
+def insert_entry(session: Session, task: CachedTask, plan_id: str, job_id: str | None = None) -> CacheEntryRow:
+    row = CacheEntryRow(id=task.id, family=task.family, signature=task.signature, spec=task.spec.to_dict(),
+                        plan_id=plan_id, steps=task.steps, frequency=task.frequency, created_at=time.time(),
+                        last_used_at=None, job_id=job_id)
+    session.add(row)
+    return row
+
+
+def increment_entry(session: Session, task_id: str) -> tuple[str, int, float] | None:
+    """f += 1 in one statement; returns (family, new f, recency) or None if the entry was deleted."""
+    now = time.time()
+    row = session.execute(update(CacheEntryRow).where(CacheEntryRow.id == task_id)
+                          .values(frequency=CacheEntryRow.frequency + 1, last_used_at=now)
+                          .returning(CacheEntryRow.family, CacheEntryRow.frequency)).first()
+    return None if row is None else (row[0], row[1], now)
+
+
+def top_k_query(family: str, k: int):  # noqa: ANN201 (a SQLAlchemy Select)
+    recency = func.coalesce(CacheEntryRow.last_used_at, CacheEntryRow.created_at)
+    return (select(CacheEntryRow.id).where(CacheEntryRow.family == family)
+            .order_by(CacheEntryRow.frequency.desc(), recency.desc(), CacheEntryRow.id).limit(k))
+
+
+class SqlStore(CacheStore):
+    def __init__(self, sessions: sessionmaker[Session], k_of: Callable[[str], int],
+                 redis_client: redis.Redis | None = None) -> None:
+        self.sessions = sessions
+        self.k_of = k_of
+        self.hot = HotTable(redis_client, self._ranking, self._load) if redis_client is not None else None
+
+    def _ranking(self) -> Iterator[tuple[str, str, int, float]]:
+        with self.sessions() as s:
+            for row in s.execute(select(CacheEntryRow)).scalars():
+                yield row.family, row.id, row.frequency, recency_of(row)
+
+    def _load(self, task_id: str) -> CachedTask | None:
+        with self.sessions() as s:
+            row = s.get(CacheEntryRow, task_id)
+            return None if row is None else task_of(row, s.get(PlanRow, row.plan_id))
+
+    def _hot(self, what: str, fn: Callable[[HotTable], object]) -> object:
+        """Run fn on the hot table; on a Redis error log it and return None so the caller falls back to SQL."""
+        if self.hot is None:
+            return None
+        try:
+            return fn(self.hot)
+        except redis.RedisError as e:
+            log.warning("Redis unavailable (%s): %s; using SQL", what, e)
+            return None
+
+    def add(self, task: CachedTask) -> None:
+        with self.sessions.begin() as s:
+            plan = insert_plan(s, task.family, task.plan)
+            s.flush()
+            insert_entry(s, task, plan.id)
+        self.publish(task)
+
+    def publish(self, task: CachedTask) -> None:
+        """Write a committed entry through to the hot table."""
+        self._hot("put", lambda h: h.put(task, time.time()))
+
+    def get(self, task_id: str) -> CachedTask | None:
+        task = self._hot("get", lambda h: h.get(task_id))
+        return task if task is not None else self._load(task_id)
+
+    def remove(self, task_id: str) -> None:
+        self.delete(task_id)
+
+    def delete(self, task_id: str) -> bool:
+        with self.sessions.begin() as s:
+            row = s.get(CacheEntryRow, task_id)
+            if row is None:
+                return False
+            family = row.family
+            s.execute(delete(CacheEntryRow).where(CacheEntryRow.id == task_id))
+        self._hot("remove", lambda h: h.remove(family, task_id))
+        return True
+
+    def global_table(self, family: str) -> list[CachedTask]:
+        with self.sessions() as s:
+            rows = s.execute(select(CacheEntryRow, PlanRow).join(PlanRow, PlanRow.id == CacheEntryRow.plan_id)
+                             .where(CacheEntryRow.family == family)).all()
+            return [task_of(e, p) for e, p in rows]
+
+    def cache_ids(self, family: str) -> list[str]:
+        ids = self._hot("top", lambda h: h.top(family, self.k_of(family)))
+        if ids is not None:
+            return ids  # type: ignore[return-value]
+        with self.sessions() as s:
+            return list(s.execute(top_k_query(family, self.k_of(family))).scalars())
+
+    def set_cache_ids(self, family: str, ids: list[str]) -> None:
+        """Nothing to store: the cache table is computed from the frequencies on every read."""
+
+    def refresh(self, family: str, k: int) -> list[str]:
+        return self.cache_ids(family)
+
+    def increment(self, task_id: str) -> int:
+        with self.sessions.begin() as s:
+            out = increment_entry(s, task_id)
+        if out is None:
+            return 0
+        self.bumped(task_id, *out)
+        return out[1]
+
+    def bumped(self, task_id: str, family: str, frequency: int, recency: float) -> None:
+        """Write a committed frequency through to the hot table."""
+        self._hot("bump", lambda h: h.bump(family, task_id, frequency, recency))
