@@ -1,0 +1,139 @@
+"""The API on the embedded default (SQLite, local worker processes), over real HTTP."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from sim.families import load
+
+SORT = load("sort_cubes")
+
+
+def _objects(seed: int = 3) -> dict:
+    return {n: {"position": list(p.position), "yaw": p.yaw} for n, p in SORT.sample(seed).objects.items()}
+
+
+def test_keys_are_required_and_roles_are_checked(embedded) -> None:
+    with embedded.client() as c:
+        missing = c.get("/v1/tasks/x", headers={"Authorization": ""})
+        assert missing.status_code == 401 and "missing API key" in missing.json()["detail"]
+        wrong = c.get("/v1/tasks/x", headers={"Authorization": "Bearer meco_not-a-key"})
+        assert (wrong.status_code, wrong.json()["detail"]) == (401, "unknown API key")
+        forbidden = c.delete("/v1/cache/entries/x")
+        assert (forbidden.status_code, forbidden.json()["detail"]) == (403, "this call needs an admin key")
+    with embedded.client(embedded.admin_key) as c:
+        assert c.delete("/v1/cache/entries/x").status_code == 404
+
+
+@pytest.mark.parametrize(("body", "field", "text"), [
+    ({"family": "sort_cubes"}, "body", "exactly one of scene_seed and objects"),
+    ({"family": "sort_cubes", "scene_seed": 1, "objects": _objects()}, "body", "exactly one"),
+    ({"family": "no_such_family", "scene_seed": 1}, "family", "sort_cubes"),
+    ({"family": "sort_cubes", "objects": {**_objects(), "red_ball": {"position": [0, 0.5, 0.2]}}}, "body",
+     "objects: unknown name(s) red_ball"),
+    ({"family": "sort_cubes", "objects": {k: v for k, v in list(_objects().items())[:2]}}, "body", "objects: missing"),
+    ({"family": "sort_cubes", "objects": {**_objects(), "blue_square": {"position": [5.0, 0.5, 0.2]}}}, "body",
+     "objects.blue_square.position: x=5 is outside the table"),
+    ({"family": "sort_cubes", "objects": {**_objects(), "blue_square": {"position": [0.1, 0.5]}}},
+     "position", "at least 3"),
+    ({"family": "sort_cubes", "scene_seed": -1}, "scene_seed", "greater than or equal"),
+    ({"family": "sort_cubes", "scene_seed": 1, "planner": "gpt"}, "planner", "central"),
+    ({"family": "sort_cubes", "scene_seed": 1, "obstacles": {"wall": {"position": [0, 0.5, 0.3]}}}, "body",
+     "obstacles: unknown name(s) wall"),
+    ({"family": "sort_cubes", "scene_seed": 1, "constraints": ["x" * 200]}, "constraints", "at most 128"),
+    ({"family": "sort_cubes", "scene_seed": 1, "colour": "red"}, "colour", "Extra inputs"),
+])
+def test_bad_tasks_get_a_422_naming_the_field(embedded, body, field, text) -> None:
+    with embedded.client() as c:
+        r = c.post("/v1/tasks", json=body)
+    assert r.status_code == 422, r.text
+    errors = r.json()["detail"]
+    assert any(field in [str(x) for x in e["loc"]] and text in e["msg"] for e in errors), errors
+
+
+def test_non_finite_numbers_are_refused(embedded) -> None:
+    objects = _objects()
+    objects["blue_square"]["position"][0] = math.nan
+    with embedded.client() as c:
+        r = c.post("/v1/tasks", content=f'{{"family": "sort_cubes", "objects": {objects}}}'.replace("'", '"')
+                   .replace("nan", "NaN"), headers={"Content-Type": "application/json"})
+    assert r.status_code == 422
+    assert any("finite" in e["msg"] for e in r.json()["detail"])
+
+
+def test_a_task_is_planned_and_its_plan_read_back(embedded) -> None:
+    with embedded.client() as c:
+        r = c.post("/v1/tasks", params={"wait": 0}, json={"family": "sort_cubes", "scene_seed": 3})
+        assert r.status_code == 202 and r.json()["status"] == "queued"
+        task_id = r.json()["id"]
+        done = c.post("/v1/tasks", params={"wait": 60}, json={"family": "sort_cubes", "objects": _objects(3)})
+        assert done.status_code == 200, done.text
+        task = c.get(f"/v1/tasks/{task_id}").json()
+        assert task["status"] in ("queued", "running", "succeeded")
+    body = done.json()
+    assert body["status"] == "succeeded" and body["source"] in ("llm", "cache", "s_planner")
+    steps = body["plan"]["steps"]
+    assert steps and all(set(s) == {"actions", "waypoints", "trajectory"} for s in steps)
+    first = steps[0]
+    assert set(first["actions"]) == {"Alice", "Bob", "Chad"}
+    assert any(a.startswith("PICK") for a in first["actions"].values())
+    traj = first["trajectory"]
+    n = len(traj["joint_names"])
+    assert n > 12 and all(len(p["q"]) == n for p in traj["points"])
+    assert [p["t"] for p in traj["points"]] == sorted(p["t"] for p in traj["points"])
+    m = body["metrics"]
+    assert set(m) == {"planning_time_s", "search_time_s", "splanner_time_s", "llm_time_s", "motion_planning_time_s",
+                      "sim_time_s", "llm_calls", "prompt_tokens", "completion_tokens"}
+
+
+def test_unknown_task_is_404(embedded) -> None:
+    with embedded.client() as c:
+        r = c.get("/v1/tasks/0123456789abcdef")
+    assert (r.status_code, r.json()["detail"]) == (404, "no task 0123456789abcdef")
+
+
+def test_cache_entries_stats_and_admin_delete(embedded) -> None:
+    with embedded.client() as c:
+        done = c.post("/v1/tasks", params={"wait": 60}, json={"family": "sort_cubes", "scene_seed": 5}).json()
+        assert done["status"] == "succeeded"
+        again = c.post("/v1/tasks", params={"wait": 60}, json={"family": "sort_cubes", "scene_seed": 5}).json()
+        assert (again["source"], again["metrics"]["llm_calls"], again["metrics"]["sim_time_s"]) == ("cache", 0, 0)
+        entries = c.get("/v1/cache/entries", params={"family": "sort_cubes"}).json()
+        ids = {e["id"] for e in entries["data"]}
+        assert again["reference_task"] in ids and entries["count"] == len(entries["data"])
+        ref = c.get(f"/v1/cache/entries/{again['reference_task']}").json()
+        assert ref["frequency"] >= 1 and ref["in_cache_table"] and ref["plan"]["steps"]
+        stats = c.get("/v1/cache/stats").json()["families"]["sort_cubes"]
+        assert stats["hits"] >= 1 and stats["global_table"] == entries["count"]
+        assert stats["frequency_sum"] == stats["hits"] + stats["global_hits"]
+        assert stats["planning_time_s"]["cache"]["count"] >= 1
+    with embedded.client(embedded.admin_key) as c:
+        assert c.delete(f"/v1/cache/entries/{again['reference_task']}").status_code == 204
+        assert c.get(f"/v1/cache/entries/{again['reference_task']}").status_code == 404
+
+
+def test_scenarios_come_back_ready_to_submit(embedded) -> None:
+    with embedded.client() as c:
+        spec = c.post("/v1/scenarios", json={"family": "pack_grocery", "mode": "random", "seed": 4}).json()
+        assert set(spec["objects"]) == set(load("pack_grocery").objects)
+        assert c.post("/v1/tasks", json=spec).status_code == 202
+        bad = c.post("/v1/scenarios", json={"family": "pack_grocery", "mode": "sideways"})
+        assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][-1] == "mode"
+
+
+def test_health_readiness_and_metrics(embedded) -> None:
+    with embedded.client() as c:
+        assert c.get("/healthz").json() == {"status": "ok", "checks": {}}
+        ready = c.get("/readyz")
+        assert ready.status_code == 200 and ready.json()["checks"] == {"database": "ok", "workers": "ok"}
+        text = c.get("/metrics").text
+    assert 'meco_cache_k{family="sort_cubes"} 50.0' in text and "meco_cache_hits_total" in text
+
+
+def test_openapi_lists_the_routes(embedded) -> None:
+    with embedded.client() as c:
+        paths = c.get("/openapi.json").json()["paths"]
+    assert {"/v1/tasks", "/v1/tasks/{job_id}", "/v1/scenarios", "/v1/cache/stats", "/v1/cache/entries",
+            "/v1/cache/entries/{entry_id}", "/healthz", "/readyz", "/metrics", "/dashboard"} <= set(paths)
