@@ -13,7 +13,6 @@ import time
 import httpx
 import uvicorn
 
-
 NEW_TRIES = 5
 
 

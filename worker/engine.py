@@ -23,7 +23,8 @@ from worker.task_model import CachedTask, signature
 
 
 def _same_task(a: TaskSpec, b: TaskSpec) -> bool:
-    """The identical task: its cached plan was validated on exactly this scene, so it is served as it is."""
+    """The identical task: its plan was validated on exactly this scene, so it is served as it is, from the
+    cache table or from further down the global table (where the hit then helps it rise by LFU)."""
     return (a.family, a.objects, a.obstacles, a.constraints) == (b.family, b.objects, b.obstacles, b.constraints)
 
 
@@ -103,7 +104,8 @@ class Engine:
         if memoize and search_cache:
             ts = time.perf_counter()
             table = self.store.cache_table(family.name)
-            same = next((t for t in table if _same_task(t.spec, spec)), None)
+            same = next((t for t in self.store.by_signature(family.name, signature(family, spec))
+                         if _same_task(t.spec, spec)), None)
             if same is not None:
                 record_hit(self.store, same, self.k(family.name))
                 m.search_time_s = m.planning_time_s = time.perf_counter() - ts

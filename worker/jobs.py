@@ -54,6 +54,9 @@ class JobEffects(CacheStore):
     def cache_ids(self, family: str) -> list[str]:
         return self.base.cache_ids(family)
 
+    def by_signature(self, family: str, sig: str) -> list[CachedTask]:
+        return self.base.by_signature(family, sig)
+
     def set_cache_ids(self, family: str, ids: list[str]) -> None:
         """The cache table is derived from the frequencies; nothing to set."""
 

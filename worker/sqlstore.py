@@ -124,6 +124,12 @@ class SqlStore(CacheStore):
                              .where(CacheEntryRow.family == family)).all()
             return [task_of(e, p) for e, p in rows]
 
+    def by_signature(self, family: str, sig: str) -> list[CachedTask]:
+        with self.sessions() as s:
+            rows = s.execute(select(CacheEntryRow, PlanRow).join(PlanRow, PlanRow.id == CacheEntryRow.plan_id)
+                             .where(CacheEntryRow.family == family, CacheEntryRow.signature == sig)).all()
+            return [task_of(e, p) for e, p in rows]
+
     def cache_ids(self, family: str) -> list[str]:
         ids = self._hot("top", lambda h: h.top(family, self.k_of(family)))
         if ids is not None:

@@ -41,6 +41,10 @@ class CacheStore(ABC):
         self.set_cache_ids(family, ids)
         return ids
 
+    def by_signature(self, family: str, sig: str) -> list[CachedTask]:
+        """Tasks of the global table with this canonical signature (where an identical task would be)."""
+        return [t for t in self.global_table(family) if t.signature == sig]
+
     def cache_table(self, family: str) -> list[CachedTask]:
         return [t for t in (self.get(i) for i in self.cache_ids(family)) if t is not None]
 

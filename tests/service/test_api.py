@@ -33,7 +33,7 @@ def test_keys_are_required_and_roles_are_checked(embedded) -> None:
     ({"family": "no_such_family", "scene_seed": 1}, "family", "sort_cubes"),
     ({"family": "sort_cubes", "objects": {**_objects(), "red_ball": {"position": [0, 0.5, 0.2]}}}, "body",
      "objects: unknown name(s) red_ball"),
-    ({"family": "sort_cubes", "objects": {k: v for k, v in list(_objects().items())[:2]}}, "body", "objects: missing"),
+    ({"family": "sort_cubes", "objects": dict(list(_objects().items())[:2])}, "body", "objects: missing"),
     ({"family": "sort_cubes", "objects": {**_objects(), "blue_square": {"position": [5.0, 0.5, 0.2]}}}, "body",
      "objects.blue_square.position: x=5 is outside the table"),
     ({"family": "sort_cubes", "objects": {**_objects(), "blue_square": {"position": [0.1, 0.5]}}},
