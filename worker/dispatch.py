@@ -70,12 +70,23 @@ class LocalPool(Dispatcher):
 
     def __init__(self, settings: Settings) -> None:
         self.unsent = set()
-        self.pool = ProcessPoolExecutor(settings.local_workers, mp_context=multiprocessing.get_context("spawn"),
-                                        initializer=_pool_init, initargs=(settings.model_dump_json(),))
+        self.settings = settings
+        self.pool = self._new_pool()
         self._first = True
+        self._lock = threading.Lock()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(self.settings.local_workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_pool_init, initargs=(self.settings.model_dump_json(),))
 
     def submit(self, job_id: str) -> None:
-        self.pool.submit(_pool_run, job_id).add_done_callback(self._log_crash)
+        """A pool broken by a killed worker process is replaced; its lost jobs come back through the sweeper."""
+        with self._lock:
+            if getattr(self.pool, "_broken", False):
+                log.warning("a local worker process died; starting a new pool")
+                self.pool.shutdown(wait=False, cancel_futures=True)
+                self.pool = self._new_pool()
+            self.pool.submit(_pool_run, job_id).add_done_callback(self._log_crash)
 
     @staticmethod
     def _log_crash(fut: Any) -> None:
@@ -83,7 +94,8 @@ class LocalPool(Dispatcher):
             log.error("local worker crashed: %s", fut.exception())
 
     def workers_alive(self) -> bool:
-        return not getattr(self.pool, "_broken", False) and not getattr(self.pool, "_shutdown_thread", False)
+        """The pool takes jobs (a broken one is replaced on the next submit)."""
+        return not getattr(self.pool, "_shutdown_thread", False)
 
     def queue_lost(self) -> bool:
         """The pool's queue lives in this process: jobs queued by an earlier process are resent once."""

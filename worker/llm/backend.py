@@ -3,7 +3,6 @@ stand-in started on a free local port. Every report names the backend it ran aga
 
 from __future__ import annotations
 
-import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,7 +18,9 @@ class Backend:
 
 
 def open_backend(seed: int = 0) -> Backend:
-    if os.environ.get("MECO_LLM_BASE_URL"):
+    from worker.settings import Settings
+
+    if Settings().llm_base_url:
         client = ChatClient.from_env()
         return Backend(client, f"{client.model} at {client.base_url}", client.close)
     from worker.standin.server import start_in_thread

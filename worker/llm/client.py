@@ -3,7 +3,6 @@ planners see either a reply with its token usage or one clear error."""
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -68,9 +67,11 @@ class ChatClient:
     @classmethod
     def from_env(cls, **kwargs: Any) -> ChatClient:
         """MECO_LLM_BASE_URL, MECO_LLM_MODEL, MECO_LLM_API_KEY (defaults: DeepSeek's endpoint and model, no key)."""
-        return cls(os.environ.get("MECO_LLM_BASE_URL", DEFAULT_BASE_URL),
-                   os.environ.get("MECO_LLM_MODEL", DEFAULT_MODEL),
-                   os.environ.get("MECO_LLM_API_KEY", ""), **kwargs)
+        from worker.settings import Settings
+
+        s = Settings()
+        return cls(s.llm_base_url or DEFAULT_BASE_URL, s.llm_model or DEFAULT_MODEL, s.llm_api_key,
+                   **{"timeout_s": s.llm_timeout_s, **kwargs})
 
     def __enter__(self) -> ChatClient:
         return self
