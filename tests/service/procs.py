@@ -85,3 +85,13 @@ def service(env: dict[str, str]) -> tuple[Proc, str]:
 def worker(env: dict[str, str], name: str, concurrency: int = 1) -> Proc:
     return Proc(name, [MECO, "worker", "--concurrency", str(concurrency), "--name", f"{name}@%h",
                        "--log-level", "info"], env).start()
+
+
+def wait_status(http: httpx.Client, task_id: str, until: tuple[str, ...] = ("succeeded", "failed"),
+                timeout: float = 300) -> dict:
+    """Poll GET /v1/tasks/{id} until its status is one of `until`; returns the task."""
+    deadline = time.monotonic() + timeout
+    while (task := http.get(f"/v1/tasks/{task_id}").json())["status"] not in until:
+        assert time.monotonic() < deadline, f"task {task_id} still {task['status']} after {timeout} s"
+        time.sleep(0.1)
+    return task

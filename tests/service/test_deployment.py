@@ -15,7 +15,7 @@ import pytest
 import redis
 
 from tests.servers import PostgresServer, RedisServer
-from tests.service.procs import MECO, Proc, service, wait_http, worker
+from tests.service.procs import MECO, Proc, service, wait_http, wait_status, worker
 
 K = {"sort_cubes": 2, "pack_grocery": 2}  # small, so that the bound is exercised
 LEASE_S = 4
@@ -70,20 +70,10 @@ def cluster(standin_url, tmp_path_factory):
             c.stop()
 
 
-def finish(http: httpx.Client, task_id: str, timeout: float = 300) -> dict:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        task = http.get(f"/v1/tasks/{task_id}").json()
-        if task["status"] in ("succeeded", "failed"):
-            return task
-        time.sleep(0.3)
-    raise AssertionError(f"task {task_id} still {task['status']} after {timeout} s")
-
-
 def submit(http: httpx.Client, body: dict) -> dict:
     r = http.post("/v1/tasks", json=body)
     assert r.status_code == 202, r.text
-    return finish(http, r.json()["id"])
+    return wait_status(http, r.json()["id"])
 
 
 def stats(http: httpx.Client, family: str) -> dict:
@@ -111,17 +101,14 @@ def test_a_job_whose_worker_is_killed_finishes_on_another_once(cluster) -> None:
     cluster.workers.pop("w2").kill()
     with cluster.http() as http:
         job = http.post("/v1/tasks", json={"family": "pack_grocery", "scene_seed": 12}).json()["id"]
-        deadline = time.monotonic() + 60
-        while http.get(f"/v1/tasks/{job}").json()["status"] != "running":
-            assert time.monotonic() < deadline, "the job never started"
-            time.sleep(0.1)
+        wait_status(http, job, ("running",), timeout=60)
         time.sleep(1.0)
         cluster.workers.pop("w1").kill()  # SIGKILL to the worker and its pool child, mid-job
         time.sleep(LEASE_S + 2)
         assert http.get(f"/v1/tasks/{job}").json()["status"] in ("queued", "running")  # not lost, not done
         cluster.start_worker("w3")
         cluster.start_worker("w4")
-        task = finish(http, job)
+        task = wait_status(http, job)
         assert task["status"] == "succeeded" and task["attempt"] == 2
         entries = http.get("/v1/cache/entries", params={"family": "pack_grocery", "limit": 500}).json()["data"]
         assert [e["job_id"] for e in entries].count(job) == (1 if task["admitted"] else 0)
@@ -139,7 +126,7 @@ def test_redis_restarted_empty_loses_no_job_and_the_hot_table_comes_back(cluster
         assert r.dbsize() == 0
         cluster.start_worker("w5")
         cluster.start_worker("w6")
-        task = finish(http, queued)
+        task = wait_status(http, queued)
         assert task["status"] == "succeeded" and task["source"] == "cache" and task["reference_task"]
         assert r.exists("meco:hot:ready") and r.zcard("meco:hot:rank:sort_cubes") == family_entries
         similar = http.post("/v1/scenarios", json={"family": "sort_cubes", "mode": "similar", "seed": 5}).json()
@@ -169,7 +156,7 @@ def test_eight_concurrent_clients(cluster) -> None:
         rng = random.Random(i)
         with cluster.http() as http:
             ids = [http.post("/v1/tasks", json=rng.choice(specs)).json()["id"] for _ in range(25)]
-            return [finish(http, t, timeout=900) for t in ids]
+            return [wait_status(http, t, timeout=900) for t in ids]
 
     with ThreadPoolExecutor(8) as pool:
         done = [t for batch in pool.map(client, range(8)) for t in batch]

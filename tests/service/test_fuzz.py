@@ -8,17 +8,15 @@ import schemathesis
 from hypothesis import HealthCheck, given, settings
 from hypothesis.errors import Unsatisfiable
 
-from tests.service.conftest import embedded_service
+from tests.service.conftest import running_service
 
 EXAMPLES = 25  # per operation and mode; some operations have few distinct requests
 
 
 @pytest.fixture(scope="module")
 def fuzzed(tmp_path_factory, standin_url):
-    svc, server, thread = embedded_service(tmp_path_factory.mktemp("fuzz"), standin_url)
-    yield svc
-    server.should_exit = True
-    thread.join(30)
+    with running_service(tmp_path_factory.mktemp("fuzz"), standin_url) as svc:
+        yield svc
 
 
 def test_generated_requests_get_no_server_error(fuzzed) -> None:
