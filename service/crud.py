@@ -9,14 +9,16 @@ from typing import Any
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from service.schemas import EntryDetail, EntryPublic, PlanPublic, TaskCreate, TaskPublic
+from service.public import EntryDetail, EntryPublic, PlanPublic, TaskPublic
+from service.schemas import TaskCreate
 from sim.plan import Action
 from worker.db.models import CacheEntryRow, JobRow, PlanRow
 
 
 def create_job(*, session: Session, task: TaskCreate) -> JobRow:
     job = JobRow(id=uuid.uuid4().hex, family=task.family, spec=task.spec_dict(), planner=task.planner,
-                 memoize=task.memoize, status="queued", attempt=0, created_at=time.time())
+                 memoize=task.memoize, search_cache=task.search_cache, admit=task.admit, status="queued", attempt=0,
+                 created_at=time.time())
     session.add(job)
     return job
 
@@ -34,11 +36,11 @@ def plan_public(steps: list[dict[str, Any]]) -> PlanPublic:
 
 def task_public(*, session: Session, job: JobRow) -> TaskPublic:
     plan = session.get(PlanRow, job.plan_id) if job.plan_id else None
-    metrics = job.metrics
     return TaskPublic(id=job.id, status=job.status, family=job.family, planner=job.planner, memoize=job.memoize,
-                      spec=job.spec, source=job.source, reference_task=job.reference_task, similarity=job.similarity,
-                      admitted=job.admitted, plan=plan_public(plan.steps) if plan else None, metrics=metrics,
-                      error=job.error, attempt=job.attempt, created_at=job.created_at, finished_at=job.finished_at)
+                      search_cache=job.search_cache, admit=job.admit, spec=job.spec, source=job.source,
+                      reference_task=job.reference_task, similarity=job.similarity, admitted=job.admitted,
+                      plan=plan_public(plan.steps) if plan else None, metrics=job.metrics, error=job.error,
+                      attempt=job.attempt, created_at=job.created_at, finished_at=job.finished_at)
 
 
 def get_task(*, session: Session, job_id: str) -> TaskPublic | None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from html import escape
 
-from service.schemas import CacheStats
+from service.public import CacheStats
 
 REFRESH_S = 5
 ROWS = (("entries", "cache table entries"), ("k", "k (bound)"), ("global_table", "global table"),

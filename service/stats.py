@@ -9,7 +9,7 @@ import numpy as np
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from service.schemas import CacheStats, FamilyStats, Percentiles, TopEntry
+from service.public import CacheStats, FamilyStats, Percentiles, TopEntry
 from sim.families import ALL
 from worker.db.models import CacheEntryRow, JobRow
 

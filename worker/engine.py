@@ -87,9 +87,10 @@ class Engine:
         return self.cells[family]
 
     def solve(self, spec: TaskSpec, memoize: bool = True, planner: str | None = None, seed: int = 0,
-              search_cache: bool = True) -> Solution:
+              search_cache: bool = True, admit_result: bool = True) -> Solution:
         """Plan and execute one task. memoize=False is plain LLM planning; search_cache=False plans with the
-        LLM but still offers the result to the cache (how a cache is warmed)."""
+        LLM but still offers the result to the cache (how a cache is warmed); admit_result=False uses the cache
+        without offering the result to it (how a benchmark keeps its warm cache as it was)."""
         from worker.llm.planners import PLANNERS
 
         t0 = time.perf_counter()
@@ -139,7 +140,7 @@ class Engine:
         plan = Plan(steps)
         m.planning_time_s = time.perf_counter() - t0 - m.sim_time_s
         admission = None
-        if memoize:
+        if memoize and admit_result:
             task = CachedTask(family.name, spec, plan, len(steps), signature(family, spec))
             admission = admit(self.store, task, family.s_base(spec), self.k(family.name), success)
         return Solution(success, source, plan, m, match.task.id if match else None,

@@ -195,7 +195,8 @@ def run_job(job_id: str, ctx: WorkerContext | None = None) -> str:
             job = s.get(JobRow, job_id)
         effects = JobEffects(ctx.store)
         ctx.engine.store = effects
-        sol = ctx.engine.solve(TaskSpec.from_dict(job.spec), memoize=job.memoize, planner=job.planner)
+        sol = ctx.engine.solve(TaskSpec.from_dict(job.spec), memoize=job.memoize, planner=job.planner,
+                               search_cache=job.search_cache, admit_result=job.admit)
         if not commit(ctx, job, attempt, sol, effects):
             return "skipped"
         return "succeeded" if sol.success else "failed"

@@ -8,7 +8,8 @@ from fastapi import APIRouter, Depends, HTTPException, Path, Query, Response
 
 from service import crud
 from service.deps import RuntimeDep, SessionDep, require_admin, require_submit
-from service.schemas import CacheStats, EntriesPublic, EntryDetail, FamilyName, Message
+from service.public import CacheStats, EntriesPublic, EntryDetail, Message
+from service.schemas import FamilyName
 from service.stats import cache_stats
 
 router = APIRouter(prefix="/v1/cache", tags=["cache"])

@@ -10,7 +10,7 @@ from prometheus_client.exposition import CONTENT_TYPE_LATEST
 from sqlalchemy import text
 
 from service.deps import RuntimeDep
-from service.schemas import Health
+from service.public import Health
 from service.stats import cache_stats
 
 router = APIRouter(tags=["ops"])

@@ -5,7 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter, Depends
 
 from service.deps import RuntimeDep, require_submit
-from service.schemas import ScenarioCreate, TaskSpecPublic
+from service.public import TaskSpecPublic
+from service.schemas import ScenarioCreate
 from sim.families import load
 from sim.runner import Cell
 from worker.scenarios import scenario

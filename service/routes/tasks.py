@@ -12,7 +12,8 @@ from fastapi.responses import JSONResponse
 
 from service import crud
 from service.deps import RuntimeDep, SessionDep, require_submit
-from service.schemas import Message, TaskAccepted, TaskCreate, TaskPublic
+from service.public import Message, TaskAccepted, TaskPublic
+from service.schemas import TaskCreate
 
 router = APIRouter(prefix="/v1/tasks", tags=["tasks"], dependencies=[Depends(require_submit)])
 MAX_WAIT_S = 60.0

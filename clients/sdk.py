@@ -1,0 +1,125 @@
+"""The Python SDK: a small typed client of the planning service over httpx. Responses are parsed into the
+models the service declares (service/public.py); every 4xx and 5xx becomes an APIError carrying the server's
+message."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import httpx
+
+from service.public import CacheStats, EntriesPublic, EntryDetail, TaskAccepted, TaskPublic, TaskSpecPublic
+
+FINISHED = ("succeeded", "failed")
+
+
+class APIError(Exception):
+    """The service refused a call (4xx) or failed (5xx); `detail` is its message, `errors` the field errors."""
+
+    def __init__(self, status: int, detail: str, errors: list[dict[str, Any]] | None = None) -> None:
+        super().__init__(f"HTTP {status}: {detail}")
+        self.status, self.detail, self.errors = status, detail, errors or []
+
+
+class AuthError(APIError):
+    """401 (no or unknown key) or 403 (the key's role may not make this call)."""
+
+
+class NotFound(APIError):
+    pass
+
+
+class InvalidRequest(APIError):
+    """422: `errors` lists each failed check with its field (`loc`) and message (`msg`)."""
+
+
+class ServerError(APIError):
+    pass
+
+
+class Timeout(Exception):
+    """A task did not finish within the time the caller gave it."""
+
+
+def _raise_for(r: httpx.Response) -> None:
+    if r.status_code < 400:
+        return
+    try:
+        body = r.json()
+    except ValueError:
+        body = {"detail": r.text[:500] or r.reason_phrase}
+    detail = body.get("detail") if isinstance(body, dict) else body
+    errors = detail if isinstance(detail, list) else None
+    if errors:
+        detail = "; ".join(f"{'.'.join(str(x) for x in e.get('loc', []))}: {e.get('msg')}" for e in errors)
+    cls = {401: AuthError, 403: AuthError, 404: NotFound, 422: InvalidRequest}.get(
+        r.status_code, ServerError if r.status_code >= 500 else APIError)
+    raise cls(r.status_code, str(detail), errors)
+
+
+class MeCoClient:
+    """MeCoClient(url, key): submit tasks, read them back, make scenario tasks, read the cache's stats."""
+
+    def __init__(self, url: str, key: str, timeout_s: float = 120.0, transport: httpx.BaseTransport | None = None):
+        self.url = url.rstrip("/")
+        self._http = httpx.Client(base_url=self.url, timeout=timeout_s, transport=transport,
+                                  headers={"Authorization": f"Bearer {key}"})
+
+    def __enter__(self) -> MeCoClient:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self._http.close()
+
+    def _call(self, method: str, path: str, **kw: Any) -> httpx.Response:
+        r = self._http.request(method, path, **kw)
+        _raise_for(r)
+        return r
+
+    def submit(self, spec: dict[str, Any], wait: float | None = None, **options: Any) -> TaskPublic | TaskAccepted:
+        """POST a TaskSpec (plus options such as memoize, planner); with `wait` the finished task if it was
+        done within that many seconds (at most 60 per call), else {id, status}."""
+        params = {"wait": wait} if wait else None
+        r = self._call("POST", "/v1/tasks", params=params, json={**spec, **options})
+        return TaskPublic.model_validate(r.json()) if r.status_code == 200 else TaskAccepted.model_validate(r.json())
+
+    def get(self, task_id: str) -> TaskPublic:
+        return TaskPublic.model_validate(self._call("GET", f"/v1/tasks/{task_id}").json())
+
+    def wait(self, task_id: str, timeout_s: float = 900.0, poll_s: float = 0.5) -> TaskPublic:
+        """Poll until the task has succeeded or failed."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            task = self.get(task_id)
+            if task.status in FINISHED:
+                return task
+            if time.monotonic() > deadline:
+                raise Timeout(f"task {task_id} is still {task.status} after {timeout_s} s")
+            time.sleep(poll_s)
+
+    def run(self, spec: dict[str, Any], timeout_s: float = 900.0, **options: Any) -> TaskPublic:
+        """Submit and wait for the finished task."""
+        first = self.submit(spec, wait=min(60.0, timeout_s), **options)
+        return first if isinstance(first, TaskPublic) else self.wait(first.id, timeout_s)
+
+    def scenario(self, family: str, mode: str, seed: int = 0) -> dict[str, Any]:
+        """A MeCoBench task (random, similar, dissimilar) made against the live cache, ready to submit."""
+        r = self._call("POST", "/v1/scenarios", json={"family": family, "mode": mode, "seed": seed})
+        return TaskSpecPublic.model_validate(r.json()).model_dump()
+
+    def stats(self) -> CacheStats:
+        return CacheStats.model_validate(self._call("GET", "/v1/cache/stats").json())
+
+    def entries(self, family: str | None = None, limit: int = 50, offset: int = 0) -> EntriesPublic:
+        params = {"limit": limit, "offset": offset, **({"family": family} if family else {})}
+        return EntriesPublic.model_validate(self._call("GET", "/v1/cache/entries", params=params).json())
+
+    def entry(self, entry_id: str) -> EntryDetail:
+        return EntryDetail.model_validate(self._call("GET", f"/v1/cache/entries/{entry_id}").json())
+
+    def delete_entry(self, entry_id: str) -> None:
+        self._call("DELETE", f"/v1/cache/entries/{entry_id}")

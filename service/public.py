@@ -1,0 +1,159 @@
+"""What the API returns, and the task pose both ways: plain pydantic models with no simulator behind them, so
+the SDK (clients/sdk.py) parses responses with the very models the service declares in its OpenAPI schema."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Status = Literal["queued", "running", "succeeded", "failed"]
+Source = Literal["cache", "s_planner", "llm", "s_planner+llm"]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class Pose(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    position: Annotated[list[Finite], Field(min_length=3, max_length=3, description="x, y, z in the world [m]")]
+    yaw: Annotated[float, Field(allow_inf_nan=False, ge=-100, le=100, description="about z [rad]")] = 0.0
+
+
+class TaskAccepted(BaseModel):
+    id: str
+    status: Status
+
+
+class GraspEventPublic(BaseModel):
+    index: int = Field(description="the trajectory point at which the grasp or release happens")
+    agent: str
+    obj: str
+    grasp: bool
+
+
+class PointPublic(BaseModel):
+    t: float = Field(description="time from the start of the step [s]")
+    q: list[float] = Field(description="joint positions in the order of joint_names [rad or m]")
+
+
+class TrajectoryPublic(BaseModel):
+    joint_names: list[str]
+    points: list[PointPublic]
+    events: list[GraspEventPublic] = Field(default_factory=list)
+
+
+class StepPublic(BaseModel):
+    actions: dict[str, str] = Field(description="each robot's high-level action, e.g. PICK apple")
+    waypoints: dict[str, list[list[float]]] = Field(description="each robot's end-effector path points [m]")
+    trajectory: TrajectoryPublic | None
+
+
+class PlanPublic(BaseModel):
+    steps: list[StepPublic]
+
+
+class MetricsPublic(BaseModel):
+    planning_time_s: float
+    search_time_s: float
+    splanner_time_s: float
+    llm_time_s: float
+    motion_planning_time_s: float
+    sim_time_s: float
+    llm_calls: int
+    prompt_tokens: int
+    completion_tokens: int
+
+
+class TaskPublic(BaseModel):
+    id: str
+    status: Status
+    family: str
+    planner: str
+    memoize: bool
+    search_cache: bool = True
+    admit: bool = True
+    spec: dict[str, Any]
+    source: Source | None = None
+    reference_task: str | None = None
+    similarity: float | None = None
+    admitted: bool | None = None
+    plan: PlanPublic | None = None
+    metrics: MetricsPublic | None = None
+    error: str | None = None
+    attempt: int = 0
+    created_at: float
+    finished_at: float | None = None
+
+
+class TaskSpecPublic(BaseModel):
+    """A task ready to POST to /v1/tasks."""
+
+    family: str
+    objects: dict[str, Pose]
+    obstacles: dict[str, Pose] = Field(default_factory=dict)
+    constraints: list[str] = Field(default_factory=list)
+
+
+class Percentiles(BaseModel):
+    count: int
+    p50: float | None
+    p95: float | None
+
+
+class FamilyStats(BaseModel):
+    entries: int = Field(description="tasks in the cache table (at most k)")
+    k: int
+    global_table: int = Field(description="every admitted task, with its frequency")
+    frequency_sum: int
+    hits: int = Field(description="tasks served from a cache-table reference")
+    global_hits: int = Field(description="cache-table misses credited to a similar task further down the global table")
+    misses: int
+    hit_rate: float | None
+    jobs: dict[str, int]
+    llm_calls: int
+    prompt_tokens: int
+    completion_tokens: int
+    tokens_saved_estimate: int = Field(description="hits x the mean tokens of an LLM-planned task of the family")
+    time_saved_estimate_s: float
+    planning_time_s: dict[str, Percentiles] = Field(description="by source")
+
+
+class TopEntry(BaseModel):
+    id: str
+    frequency: int
+    steps: int
+
+
+class CacheStats(BaseModel):
+    families: dict[str, FamilyStats]
+    top_entries: dict[str, list[TopEntry]]
+
+
+class EntryPublic(BaseModel):
+    id: str
+    family: str
+    signature: str
+    steps: int
+    frequency: int
+    created_at: float
+    last_used_at: float | None
+    job_id: str | None
+    in_cache_table: bool
+    spec: dict[str, Any]
+
+
+class EntryDetail(EntryPublic):
+    plan: PlanPublic
+
+
+class EntriesPublic(BaseModel):
+    data: list[EntryPublic]
+    count: int
+
+
+class Message(BaseModel):
+    detail: str
+
+
+class Health(BaseModel):
+    status: Literal["ok", "unavailable"]
+    checks: dict[str, str] = Field(default_factory=dict)
