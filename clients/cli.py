@@ -66,25 +66,73 @@ def _standin_llm(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from worker.bench import format_table, run_bench
-    from worker.engine import Engine
-    from worker.llm.backend import open_backend
-    from worker.store import InMemoryStore
+    from pathlib import Path
 
-    backend = open_backend(args.seed)
-    try:
-        results = []
-        for family in args.family.split(","):
-            for mode in args.scenario.split(","):
-                results += run_bench(lambda: Engine(InMemoryStore(), backend.client, args.planner), family, mode,
-                                     args.tasks, args.warm, args.planner)
-    finally:
-        backend.close()
-    if args.json:
-        print(json.dumps({"backend": backend.name, "results": results}))
-    else:
-        print(format_table(backend.name, results))
+    if getattr(args, "bench_command", None) == "sweep":
+        return _bench_sweep(args)
+
+    from clients.bench import format_table, run_bench
+    from clients.report import header, write
+
+    with _service(args, None) as client:
+        meta = header(client.info(), client.url)
+        run = run_bench(client, args.families.split(","), args.scenarios.split(","), args.tasks, args.warm,
+                        args.planner, args.concurrency)
+    report = {"meta": meta, "planner": args.planner, "tasks_per_scenario": args.tasks, "warm_per_family": args.warm,
+              **run}
+    if args.out:
+        for path in write(Path(args.out), report):
+            print(path, file=sys.stderr)
+    print(json.dumps(report) if args.json else format_table(meta["llm_backend"], report["results"]))
     return 0
+
+
+def _bench_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from clients.sweep import markdown, run_sweep, write
+
+    if args.url:
+        print("meco bench sweep restarts the service with each k, so it runs on the embedded service; drop --url",
+              file=sys.stderr)
+        return 2
+    ks = [int(k) for k in args.k.split(",")]
+    sweep = run_sweep(lambda k: _service(args, {args.family: k}), args.family, ks, args.tasks, args.scenario,
+                      args.planner, args.concurrency)
+    if args.out:
+        for path in write(Path(args.out), sweep):
+            print(path, file=sys.stderr)
+    print(json.dumps(sweep) if args.json else markdown(sweep))
+    return 0
+
+
+def _service(args: argparse.Namespace, cache_k: dict[str, int] | None):  # noqa: ANN202 (a context manager)
+    """A client of the service at --url, or of the embedded service in a data dir kept for this run."""
+    import contextlib
+    import tempfile
+    from pathlib import Path
+
+    from clients.embedded import serve_embedded
+    from clients.sdk import MeCoClient
+    from worker.settings import get_settings
+
+    @contextlib.contextmanager
+    def opened():  # noqa: ANN202
+        if args.url:
+            if not args.key:
+                raise SystemExit("--url needs --key (an API key of the service: meco keys create --role submit)")
+            with MeCoClient(args.url, args.key) as client:
+                yield client
+            return
+        if not getattr(args, "data_dir", None):
+            args.data_dir = tempfile.mkdtemp(prefix="meco-bench-")
+        settings = get_settings().model_copy(update={
+            "data_dir": Path(args.data_dir), "database_url": "", "redis_url": "", "port": 0,
+            "bootstrap_admin_key": False, "standin_seed": args.seed, **({"cache_k": cache_k} if cache_k else {})})
+        with serve_embedded(settings) as svc, MeCoClient(svc.url, svc.submit_key) as client:
+            yield client
+
+    return opened()
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -166,15 +214,32 @@ def build_parser() -> argparse.ArgumentParser:
     rend.add_argument("--height", type=int, default=720)
     rend.set_defaults(func=_sim_render)
 
-    mbench = sub.add_parser("bench", help="MeCoBench in-process: MeCo against plain LLM planning")
-    mbench.add_argument("--family", required=True, help="a family, or several separated by commas")
-    mbench.add_argument("--scenario", default="similar", help="random, similar, dissimilar (or S1, S2, S3); commas")
-    mbench.add_argument("--tasks", type=int, default=30)
+    mbench = sub.add_parser("bench", help="MeCoBench against the service: MeCo beside plain LLM planning")
+    mbench.add_argument("--url", default=None, help="a running service; without it the embedded one is started")
+    mbench.add_argument("--key", default=os.environ.get("MECO_API_KEY"), help="API key (or MECO_API_KEY)")
+    mbench.add_argument("--families", "--family", default="sort_cubes,pack_grocery", help="commas")
+    mbench.add_argument("--scenarios", "--scenario", default="random,similar,dissimilar",
+                        help="random, similar, dissimilar (or S1, S2, S3); commas")
+    mbench.add_argument("--tasks", type=int, default=30, help="scenario tasks per family and scenario")
     mbench.add_argument("--warm", type=int, default=10, help="random tasks the LLM solves into the cache first")
     mbench.add_argument("--planner", default="central", choices=["central", "roco"])
-    mbench.add_argument("--seed", type=int, default=0, help="the stand-in's seed")
+    mbench.add_argument("--concurrency", type=int, default=2, help="submissions in flight")
+    mbench.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
+    mbench.add_argument("--out", default=None, help="write report.json, report.md and PNG figures here")
     mbench.add_argument("--json", action="store_true")
     mbench.set_defaults(func=_bench)
+    bsub = mbench.add_subparsers(dest="bench_command")
+    sweep = bsub.add_parser("sweep", help="MeCo against the cache's task count k (embedded service)")
+    sweep.add_argument("--family", required=True, choices=sorted(ALL))
+    sweep.add_argument("--k", default="1,5,10,20,40", help="cache bounds, commas")
+    sweep.add_argument("--tasks", type=int, default=10, help="scenario tasks per k")
+    sweep.add_argument("--scenario", default="random", choices=["random", "similar", "dissimilar"])
+    sweep.add_argument("--planner", default="central", choices=["central", "roco"])
+    sweep.add_argument("--concurrency", type=int, default=2)
+    sweep.add_argument("--seed", type=int, default=0)
+    sweep.add_argument("--out", default=None, help="write sweep.json, sweep.md and sweep.png here")
+    sweep.add_argument("--json", action="store_true")
+    sweep.set_defaults(func=_bench)
 
     bench = sim.add_parser("bench", help="medians of the twin's hot paths")
     bench.add_argument("--repeat", type=int, default=200, help="samples per micro-benchmark")

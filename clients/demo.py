@@ -5,40 +5,14 @@ if no task at all succeeded."""
 
 from __future__ import annotations
 
-import socket
 import sys
-import threading
 import time
 
 import httpx
-import uvicorn
+
+from clients.embedded import serve_embedded
 
 NEW_TRIES = 5
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def start_embedded(settings) -> tuple[str, uvicorn.Server, threading.Thread]:  # noqa: ANN001 (worker Settings)
-    from service.app import create_app
-
-    server = uvicorn.Server(uvicorn.Config(create_app(settings), host=settings.host, port=settings.port,
-                                           log_level="warning"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    url = f"http://{settings.host}:{settings.port}"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{url}/readyz", timeout=2).status_code == 200:
-                return url, server, thread
-        except httpx.HTTPError:
-            pass
-        time.sleep(0.5)
-    raise RuntimeError(f"the service at {url} did not become ready within 120 s")
 
 
 def _line(kind: str, task: dict) -> str:
@@ -50,13 +24,13 @@ def _line(kind: str, task: dict) -> str:
 
 
 def run_demo(families: list[str], seed: int, wait_s: float = 600) -> int:
-    from service.security import create_key
-    from worker.db.session import make_engine, sessions
     from worker.settings import get_settings
 
-    settings = get_settings().model_copy(update={"port": _free_port()})
-    url, server, thread = start_embedded(settings)
-    key = create_key(sessions(make_engine(settings.sql_url)), "submit")
+    with serve_embedded(get_settings().model_copy(update={"port": 0})) as svc:
+        return _demo(svc.url, svc.submit_key, families, seed, wait_s)
+
+
+def _demo(url: str, key: str, families: list[str], seed: int, wait_s: float) -> int:
     solved = 0
     with httpx.Client(base_url=url, headers={"Authorization": f"Bearer {key}"}, timeout=wait_s + 30) as http:
         print(f"embedded service at {url} (OpenAPI at {url}/docs, dashboard at {url}/dashboard)")
@@ -78,8 +52,6 @@ def run_demo(families: list[str], seed: int, wait_s: float = 600) -> int:
             st = stats[family]
             print(f"{family}: cache {st['entries']}/{st['k']} entries, hits {st['hits']}, misses {st['misses']}, "
                   f"LLM calls {st['llm_calls']}, tokens {st['prompt_tokens'] + st['completion_tokens']}")
-    server.should_exit = True
-    thread.join(30)
     return 0 if solved else 1
 
 

@@ -111,6 +111,10 @@ class MeCoClient:
         r = self._call("POST", "/v1/scenarios", json={"family": family, "mode": mode, "seed": seed})
         return TaskSpecPublic.model_validate(r.json()).model_dump()
 
+    def info(self) -> dict[str, Any]:
+        """The service's LLM backend, database, queue and k per family (what a report names)."""
+        return self._call("GET", "/v1/info").json()
+
     def stats(self) -> CacheStats:
         return CacheStats.model_validate(self._call("GET", "/v1/cache/stats").json())
 

@@ -157,3 +157,13 @@ class Message(BaseModel):
 class Health(BaseModel):
     status: Literal["ok", "unavailable"]
     checks: dict[str, str] = Field(default_factory=dict)
+
+
+class Info(BaseModel):
+    """What a benchmark report names: the service's version, LLM backend, storage and queue, k per family."""
+
+    version: str
+    llm_backend: str
+    database: str
+    queue: str
+    k: dict[str, int]

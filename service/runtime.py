@@ -32,6 +32,7 @@ class Runtime:
     k_of: Callable[[str], int]
     backend: str
     stops: list[Callable[[], None]] = field(default_factory=list)
+    version: str = field(default_factory=lambda: _version())
     cells: dict[str, Cell] = field(default_factory=dict)
     cell_lock: threading.Lock = field(default_factory=threading.Lock)
 
@@ -40,6 +41,15 @@ class Runtime:
         self.dispatcher.close()
         for stop in reversed(self.stops):
             stop()
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("meco")
+    except PackageNotFoundError:
+        return "unknown"
 
 
 def say(text: str) -> None:
@@ -54,14 +64,15 @@ def start(settings: Settings) -> Runtime:
     if settings.bootstrap_admin_key and key_count(sm) == 0:
         say(f"first start: created an admin API key (shown once): {create_key(sm, 'admin')}")
     stops: list[Callable[[], None]] = []
-    backend = f"{settings.llm_model} at {settings.llm_base_url}" if settings.llm_base_url else "workers' own"
+    backend = (f"{settings.llm_model} at {settings.llm_base_url}" if settings.llm_base_url
+               else "each worker's own offline stand-in (MECO_LLM_BASE_URL unset)")
     if not settings.redis_url and not settings.llm_base_url:
         from worker.standin.server import start_in_thread
 
         url, stop = start_in_thread(seed=settings.standin_seed, quiet=True)
         stops.append(stop)
         settings = settings.model_copy(update={"llm_base_url": url, "llm_model": "meco-standin"})
-        backend = f"offline stand-in at {url} (seed {settings.standin_seed})"
+        backend = f"offline stand-in at {url} (seed {settings.standin_seed}, default error model, DeepSeek tokenizer)"
         say(f"no LLM endpoint configured (MECO_LLM_BASE_URL): started the offline stand-in at {url}")
     kf = k_of(settings)
     store = SqlStore(sm, kf, redis_client(settings))

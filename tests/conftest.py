@@ -27,3 +27,13 @@ def cell_of(cells: dict[str, Cell]):
         return cells[name]
 
     return get
+
+
+@pytest.fixture(scope="session")
+def standin_url():
+    """A stand-in LLM server process that makes no mistakes, so service outcomes are deterministic."""
+    from tests.service.procs import standin
+
+    proc, url = standin(error_rate=0.0)
+    yield url
+    proc.stop()

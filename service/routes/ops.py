@@ -10,7 +10,7 @@ from prometheus_client.exposition import CONTENT_TYPE_LATEST
 from sqlalchemy import text
 
 from service.deps import RuntimeDep
-from service.public import Health
+from service.public import Health, Info
 from service.stats import cache_stats
 
 router = APIRouter(tags=["ops"])
@@ -20,6 +20,18 @@ router = APIRouter(tags=["ops"])
 def healthz() -> Health:
     """The process answers."""
     return Health(status="ok")
+
+
+@router.get("/v1/info", response_model=Info)
+def info(rt: RuntimeDep) -> Info:
+    """The LLM backend, database and queue this service runs on (no secrets: hosts only)."""
+    from sim.families import ALL
+
+    db = rt.settings.sql_url.split("@")[-1] if "@" in rt.settings.sql_url else rt.settings.sql_url
+    queue = f"celery on {rt.settings.redis_url.split('@')[-1]}" if rt.settings.redis_url else (
+        f"{rt.settings.local_workers} local worker processes")
+    return Info(version=rt.version, llm_backend=rt.backend, database=db, queue=queue,
+                k={f: rt.k_of(f) for f in sorted(ALL)})
 
 
 @router.get("/readyz", response_model=Health, responses={503: {"model": Health}})

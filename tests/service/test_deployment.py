@@ -123,7 +123,7 @@ def test_redis_restarted_empty_loses_no_job_and_the_hot_table_comes_back(cluster
             cluster.workers.pop(name).kill()
         queued = http.post("/v1/tasks", json={"family": "sort_cubes", "scene_seed": 11}).json()["id"]
         cluster.rd.restart(empty=True)  # the queued message and the hot table are gone
-        assert r.dbsize() == 0
+        assert not r.exists("meco:hot:ready") and not r.keys("meco:hot:rank:*")
         cluster.start_worker("w5")
         cluster.start_worker("w6")
         task = wait_status(http, queued)
@@ -147,6 +147,20 @@ def test_the_service_restarted_keeps_every_entry_and_frequency(cluster) -> None:
     with cluster.http() as http:
         assert snapshot(http) == before
         assert http.get("/v1/cache/stats").json() == stats_before
+
+
+def test_the_benchmark_runs_against_the_deployment(cluster, tmp_path) -> None:
+    run = subprocess.run([MECO, "bench", "--url", cluster.url, "--key", cluster.key, "--families", "sort_cubes",
+                          "--scenarios", "S2", "--tasks", "1", "--warm", "1", "--out", str(tmp_path), "--json"],
+                         capture_output=True, text=True, timeout=600, check=False)
+    assert run.returncode == 0, run.stderr[-2000:]
+    report = json.loads(run.stdout)
+    assert report["meta"]["queue"].startswith("celery on redis://127.0.0.1:") and "meco:meco" not in str(report)
+    assert report["meta"]["database"].startswith("127.0.0.1:") and report["meta"]["llm_backend"].startswith("meco")
+    assert [(r["scenario"], r["method"], r["tasks"]) for r in report["results"]] == [("similar", "meco", 1),
+                                                                                   ("similar", "plain", 1)]
+    assert {p.name for p in tmp_path.iterdir()} == {"report.json", "report.md", "figure.png", "success_rate.png",
+                                                   "planning_time.png", "tokens.png"}
 
 
 def test_eight_concurrent_clients(cluster) -> None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 import signal
 
-from tests.service.conftest import running_service
+from tests.embedded import running_service
 from tests.service.procs import wait_status
 
 

@@ -8,7 +8,7 @@ import schemathesis
 from hypothesis import HealthCheck, given, settings
 from hypothesis.errors import Unsatisfiable
 
-from tests.service.conftest import running_service
+from tests.embedded import running_service
 
 EXAMPLES = 25  # per operation and mode; some operations have few distinct requests
 

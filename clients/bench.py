@@ -1,0 +1,167 @@
+"""MeCoBench against the service (paper, section 4): warm the cache with LLM-solved random tasks, generate
+scenario tasks against it (POST /v1/scenarios), run each with MeCo and with plain LLM planning, and compare.
+Everything goes over HTTP through the SDK, so the same run works on the embedded default or a deployment."""
+
+from __future__ import annotations
+
+import statistics
+import sys
+from collections.abc import Callable, Iterable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from clients.sdk import MeCoClient
+from service.public import TaskPublic
+
+WARM_SEED = 10_000  # warm-up tasks use other seeds than the scenarios
+TSTD_TAU = 5.0  # the paper's truncated std: drop values more than 5 std from the mean
+ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}
+MODES = ("random", "similar", "dissimilar")
+
+
+@dataclass(frozen=True)
+class Record:
+    """One task of a run, as the service reported it."""
+
+    id: str
+    family: str
+    scenario: str
+    method: str  # "meco" or "plain"
+    success: bool
+    source: str
+    planning_time_s: float
+    llm_calls: int
+    prompt_tokens: int
+    completion_tokens: int
+
+    @property
+    def tokens(self) -> int:
+        return self.prompt_tokens + self.completion_tokens
+
+    @classmethod
+    def of(cls, task: TaskPublic, scenario: str, method: str) -> Record:
+        m = task.metrics
+        return cls(task.id, task.family, scenario, method, task.status == "succeeded", task.source or "none",
+                   m.planning_time_s if m else 0.0, m.llm_calls if m else 0, m.prompt_tokens if m else 0,
+                   m.completion_tokens if m else 0)
+
+
+def truncated_std(values: list[float], tau: float = TSTD_TAU) -> float:
+    if len(values) < 2:
+        return 0.0
+    mean, std = statistics.fmean(values), statistics.pstdev(values)
+    kept = [v for v in values if std == 0 or abs(v - mean) <= tau * std]
+    return statistics.pstdev(kept) if len(kept) > 1 else 0.0
+
+
+def summary(records: list[Record]) -> dict[str, Any]:
+    """Success rate, planning time (mean, truncated std, p50, p95), LLM calls, tokens, share by source."""
+    n = len(records)
+    times = [r.planning_time_s for r in records]
+    tokens = [float(r.tokens) for r in records]
+    mean = statistics.fmean
+    sources: dict[str, int] = {}
+    for r in records:
+        sources[r.source] = sources.get(r.source, 0) + 1
+    p50, p95 = np.percentile(times, [50, 95]) if times else (0.0, 0.0)
+    return {
+        "tasks": n,
+        "success_rate": round(sum(r.success for r in records) / n, 4) if n else 0.0,
+        "planning_time_s": {"mean": round(mean(times), 3) if n else 0.0, "tstd": round(truncated_std(times), 3),
+                            "p50": round(float(p50), 3), "p95": round(float(p95), 3)},
+        "llm_calls": {"mean": round(mean(r.llm_calls for r in records), 3) if n else 0.0},
+        "prompt_tokens": {"mean": round(mean(r.prompt_tokens for r in records), 1) if n else 0.0},
+        "completion_tokens": {"mean": round(mean(r.completion_tokens for r in records), 1) if n else 0.0},
+        "tokens": {"mean": round(mean(tokens), 1) if n else 0.0, "tstd": round(truncated_std(tokens), 1)},
+        "sources": {k: round(v / n, 3) for k, v in sorted(sources.items())},
+    }
+
+
+def compare(family: str, scenario: str, planner: str, records: list[Record]) -> list[dict[str, Any]]:
+    """The two result rows (meco, plain) of one family and scenario; the meco row carries MeCo / plain ratios."""
+    out = [{"family": family, "scenario": scenario, "method": method, "planner": planner,
+            **summary([r for r in records if r.method == method])} for method in ("meco", "plain")]
+    m, p = out
+    m["success_rate_ratio"] = round(m["success_rate"] / p["success_rate"], 3) if p["success_rate"] else None
+    for key in ("planning_time_s", "tokens", "llm_calls"):
+        m[f"{key}_ratio"] = round(m[key]["mean"] / p[key]["mean"], 3) if p[key]["mean"] else None
+    return out
+
+
+def parallel(fn: Callable[[Any], TaskPublic], items: Iterable[Any], concurrency: int,
+             bar: tqdm) -> list[TaskPublic]:
+    """fn over items with `concurrency` submissions in flight, in order, ticking the progress bar."""
+
+    def step(item: Any) -> TaskPublic:
+        out = fn(item)
+        bar.update()
+        return out
+
+    with ThreadPoolExecutor(max(1, concurrency)) as pool:
+        return list(pool.map(step, items))
+
+
+def warm_up(client: MeCoClient, family: str, warm: int, planner: str, concurrency: int, bar: tqdm,
+            start: int = WARM_SEED) -> list[TaskPublic]:
+    """`warm` random tasks planned by the LLM and offered to the cache."""
+    return parallel(lambda i: client.run({"family": family, "scene_seed": start + i}, memoize=True,
+                                          search_cache=False, planner=planner), range(warm), concurrency, bar)
+
+
+def run_pairs(client: MeCoClient, specs: list[dict[str, Any]], scenario: str, planner: str, concurrency: int,
+              bar: tqdm) -> list[Record]:
+    """Each task with MeCo (the cache read but left as it was) and with plain LLM planning."""
+    jobs = [(spec, method) for spec in specs for method in ("meco", "plain")]
+
+    def one(job: tuple[dict[str, Any], str]) -> TaskPublic:
+        spec, method = job
+        options = {"memoize": True, "admit": False} if method == "meco" else {"memoize": False}
+        return client.run(spec, planner=planner, **options)
+
+    tasks = parallel(one, jobs, concurrency, bar)
+    return [Record.of(t, scenario, method) for t, (_, method) in zip(tasks, jobs, strict=True)]
+
+
+def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tasks: int, warm: int,
+              planner: str = "central", concurrency: int = 2, progress: bool | None = None) -> dict[str, Any]:
+    """Per family: warm once, then per scenario `tasks` scenario tasks, each with both methods."""
+    show = sys.stderr.isatty() if progress is None else progress
+    scenarios = [ALIASES.get(s, s) for s in scenarios]
+    bad = [s for s in scenarios if s not in MODES]
+    if bad:
+        raise ValueError(f"unknown scenario {', '.join(bad)}; valid: {', '.join(MODES)} (or S1, S2, S3)")
+    results, records, warmed = [], [], {}
+    total = len(families) * (warm + 2 * tasks * len(scenarios))
+    with tqdm(total=total, desc="meco bench", disable=not show, unit="task") as bar:
+        for family in families:
+            bar.set_postfix_str(f"{family} warm-up")
+            warm_tasks = warm_up(client, family, warm, planner, concurrency, bar)
+            warmed[family] = {"tasks": warm, "admitted": sum(bool(t.admitted) for t in warm_tasks),
+                              "cache_entries": client.stats().families[family].entries}
+            for mode in scenarios:
+                bar.set_postfix_str(f"{family} {mode}")
+                specs = [client.scenario(family, mode, seed) for seed in range(tasks)]
+                recs = run_pairs(client, specs, mode, planner, concurrency, bar)
+                records += recs
+                results += compare(family, mode, planner, recs)
+    return {"results": results, "warm": warmed, "tasks": [asdict(r) for r in records]}
+
+
+def format_table(backend: str, results: list[dict[str, Any]]) -> str:
+    lines = [f"LLM backend: {backend}",
+             f"{'family':13} {'scenario':10} {'method':6} {'tasks':>5} {'success':>7} {'time s':>8} {'p95':>7} "
+             f"{'calls':>6} {'tokens':>8} {'tstd':>7}  sources"]
+    for r in results:
+        lines.append(f"{r['family']:13} {r['scenario']:10} {r['method']:6} {r['tasks']:5d} {r['success_rate']:7.2f} "
+                     f"{r['planning_time_s']['mean']:8.2f} {r['planning_time_s']['p95']:7.2f} "
+                     f"{r['llm_calls']['mean']:6.1f} {r['tokens']['mean']:8.0f} {r['tokens']['tstd']:7.0f}  "
+                     + ", ".join(f"{k} {v:.0%}" for k, v in r["sources"].items()))
+        if r["method"] == "meco":
+            lines.append(f"{'':13} {'':10} {'ratio':6} {'':5} {r['success_rate_ratio'] or 0:7.2f} "
+                         f"{r['planning_time_s_ratio'] or 0:8.2f} {'':7} {r['llm_calls_ratio'] or 0:6.2f} "
+                         f"{r['tokens_ratio'] or 0:8.2f}   (MeCo / plain)")
+    return "\n".join(lines)

@@ -1,0 +1,118 @@
+"""A benchmark's files: report.json (everything, with every task's id and metrics), report.md (a table per
+family and scenario, both methods and the ratios, with the backend, machine and date on top) and PNG figures
+laid out like the paper's main figure: rows success rate, planning time, tokens; a column per family; bars per
+scenario, MeCo beside plain."""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import os
+import platform
+import textwrap
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+METRICS = (("success_rate", "success rate", lambda r: r["success_rate"]),
+           ("planning_time", "planning time [s]", lambda r: r["planning_time_s"]["mean"]),
+           ("tokens", "tokens per task", lambda r: r["tokens"]["mean"]))
+LABEL = {"random": "S1 random", "similar": "S2 similar", "dissimilar": "S3 dissimilar"}
+COLOURS = {"meco": "#2c7fb8", "plain": "#bdbdbd"}
+
+
+def machine() -> dict[str, Any]:
+    return {"host": platform.node(), "platform": platform.platform(), "python": platform.python_version(),
+            "cpus": os.cpu_count(), "processor": platform.processor() or platform.machine()}
+
+
+def header(info: dict[str, Any], url: str) -> dict[str, Any]:
+    return {"date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"), "machine": machine(), "service": url,
+            "llm_backend": info["llm_backend"], "database": info["database"], "queue": info["queue"], "k": info["k"]}
+
+
+def _pct(share: dict[str, float]) -> str:
+    return ", ".join(f"{k} {v:.0%}" for k, v in share.items())
+
+
+def markdown(report: dict[str, Any]) -> str:
+    h = report["meta"]
+    m = h["machine"]
+    lines = [f"# MeCoBench: MeCo beside plain LLM planning ({report['planner']} planner)", "",
+             f"- LLM backend: **{h['llm_backend']}**",
+             f"- service: {h['service']} (database {h['database']}; {h['queue']}; k {h['k']})",
+             f"- machine: {m['host']}, {m['platform']}, {m['cpus']} CPUs, Python {m['python']}",
+             f"- date: {h['date']}",
+             f"- {report['tasks_per_scenario']} tasks per scenario, each with both methods; the cache warmed with "
+             f"{report['warm_per_family']} LLM-solved random tasks per family; MeCo reads the cache but does not "
+             "add to it, so every scenario meets the same warm cache", ""]
+    rows = report["results"]
+    for family in dict.fromkeys(r["family"] for r in rows):
+        for scenario in dict.fromkeys(r["scenario"] for r in rows if r["family"] == family):
+            meco, plain = (next(r for r in rows if (r["family"], r["scenario"], r["method"]) == (family, scenario, x))
+                           for x in ("meco", "plain"))
+            lines += [f"## {family}, {LABEL.get(scenario, scenario)}", "",
+                      "| method | tasks | success | planning time s (mean / tstd / p50 / p95) | LLM calls | tokens "
+                      "(mean / tstd) | sources |", "| --- | --- | --- | --- | --- | --- | --- |"]
+            for name, r in (("MeCo", meco), ("plain", plain)):
+                t = r["planning_time_s"]
+                lines.append(f"| {name} | {r['tasks']} | {r['success_rate']:.2f} | {t['mean']:.2f} / {t['tstd']:.2f} "
+                             f"/ {t['p50']:.2f} / {t['p95']:.2f} | {r['llm_calls']['mean']:.1f} | "
+                             f"{r['tokens']['mean']:,.0f} / {r['tokens']['tstd']:,.0f} | {_pct(r['sources'])} |")
+
+            def ratio(v: float | None) -> str:
+                return "-" if v is None else f"{v:.2f}"
+
+            lines += [f"| MeCo / plain | | {ratio(meco['success_rate_ratio'])} | "
+                      f"{ratio(meco['planning_time_s_ratio'])} | {ratio(meco['llm_calls_ratio'])} | "
+                      f"{ratio(meco['tokens_ratio'])} | |", ""]
+    return "\n".join(lines)
+
+
+def figure(results: list[dict[str, Any]], metrics: tuple = METRICS, title: str = "") -> plt.Figure:
+    families = list(dict.fromkeys(r["family"] for r in results))
+    scenarios = list(dict.fromkeys(r["scenario"] for r in results))
+    fig, axes = plt.subplots(len(metrics), len(families), figsize=(4.2 * len(families), 3.0 * len(metrics)),
+                             squeeze=False)
+    width = 0.38
+    for col, family in enumerate(families):
+        for row, (key, label, value) in enumerate(metrics):
+            ax = axes[row][col]
+            for i, method in enumerate(("meco", "plain")):
+                ys = [value(next(r for r in results if (r["family"], r["scenario"], r["method"]) ==
+                                 (family, s, method))) for s in scenarios]
+                xs = [j + (i - 0.5) * width for j in range(len(scenarios))]
+                ax.bar(xs, ys, width, color=COLOURS[method], label="MeCo" if method == "meco" else "plain LLM")
+            ax.set_xticks(range(len(scenarios)), [LABEL.get(s, s).split()[0] for s in scenarios])
+            if row == 0:
+                ax.set_title(family)
+            if key == "success_rate":
+                ax.set_ylim(0, 1.05)
+            if col == 0:
+                ax.set_ylabel(label)
+            ax.grid(axis="y", alpha=0.3)
+    axes[0][0].legend(loc="upper right", fontsize=8)
+    if title:
+        fig.suptitle(textwrap.fill(title, 34 * len(families) + 10), fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def write(out: Path, report: dict[str, Any]) -> list[Path]:
+    """All the files of one benchmark run; returns their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "report.json", out / "report.md"]
+    paths[0].write_text(json.dumps(report, indent=2))
+    paths[1].write_text(markdown(report))
+    title = f"MeCoBench, {report['planner']} planner; LLM: {report['meta']['llm_backend']}"
+    for name, metrics in (("figure", METRICS), *((key, (m,)) for m in METRICS for key in [m[0]])):
+        fig = figure(report["results"], metrics, title)
+        path = out / f"{name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths

@@ -1,0 +1,117 @@
+"""`meco bench sweep`: MeCo's success, planning time and tokens against the cache's task count k (paper,
+section 5.2). One cache is warmed with max(k) LLM-solved tasks; the service is then started once per k with
+that bound, and the same scenario tasks run against each (MeCo reads the cache and leaves it as it is).
+Plain LLM planning on the same tasks is the k = 0 line."""
+
+from __future__ import annotations
+
+import json
+import sys
+import textwrap
+from collections.abc import Callable
+from contextlib import AbstractContextManager
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
+from clients.bench import WARM_SEED, Record, parallel, summary  # noqa: E402
+from clients.report import header  # noqa: E402
+from clients.sdk import MeCoClient  # noqa: E402
+
+WARM_TRIES = 3  # warm-up tasks tried per wanted cache entry (the LLM fails some, S > S_base is refused)
+Service = Callable[[int], AbstractContextManager[MeCoClient]]
+
+
+def warm_to(client: MeCoClient, family: str, want: int, planner: str, concurrency: int, bar: tqdm) -> int:
+    """Submit LLM-planned random tasks until the global table holds `want` entries; returns how many it holds."""
+    seed = WARM_SEED
+    while (have := client.stats().families[family].global_table) < want and seed < WARM_SEED + WARM_TRIES * want:
+        batch = range(seed, min(seed + max(concurrency, want - have), WARM_SEED + WARM_TRIES * want))
+        parallel(lambda s: client.run({"family": family, "scene_seed": s}, memoize=True, search_cache=False,
+                                       planner=planner), batch, concurrency, bar)
+        seed = batch.stop
+    return client.stats().families[family].global_table
+
+
+def run_sweep(service: Service, family: str, ks: list[int], tasks: int, scenario: str = "random",
+              planner: str = "central", concurrency: int = 2, progress: bool | None = None) -> dict[str, Any]:
+    show = sys.stderr.isatty() if progress is None else progress
+    ks = sorted(set(ks))
+    rows, records = [], []
+    with tqdm(total=None, desc=f"sweep {family}", disable=not show, unit="task") as bar:
+        with service(ks[-1]) as client:
+            held = warm_to(client, family, ks[-1], planner, concurrency, bar)
+            specs = [client.scenario(family, scenario, seed) for seed in range(tasks)]
+            plain = parallel(lambda s: client.run(s, memoize=False, planner=planner), specs, concurrency, bar)
+            plain_records = [Record.of(t, scenario, "plain") for t in plain]
+            meta = header(client.info(), client.url)
+        for k in ks:
+            bar.set_postfix_str(f"k={k}")
+            with service(k) as client:
+                done = parallel(lambda s: client.run(s, memoize=True, admit=False, planner=planner), specs,
+                                 concurrency, bar)
+                cached = client.stats().families[family].entries
+            recs = [Record.of(t, scenario, "meco") for t in done]
+            records += [{"k": k, **asdict(r)} for r in recs]
+            rows.append({"k": k, "cache_entries": cached, **summary(recs)})
+    return {"family": family, "scenario": scenario, "planner": planner, "warm_entries": held, "ks": ks,
+            "rows": rows, "plain": summary(plain_records), "meta": meta,
+            "tasks": records + [{"k": 0, **asdict(r)} for r in plain_records]}
+
+
+def markdown(sweep: dict[str, Any]) -> str:
+    h = sweep["meta"]
+    lines = [f"# Performance against the cache's task count k: {sweep['family']}, {sweep['scenario']} tasks", "",
+             f"- LLM backend: **{h['llm_backend']}**; {h['queue']}; machine {h['machine']['host']} "
+             f"({h['machine']['cpus']} CPUs); date {h['date']}",
+             f"- {sweep['rows'][0]['tasks'] if sweep['rows'] else 0} tasks per k, the same for every k; the cache "
+             f"warmed to {sweep['warm_entries']} entries", "",
+             "| k | cache entries | success | planning time s (mean / p95) | LLM calls | tokens | sources |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    p = sweep["plain"]
+    lines.append(f"| plain (0) | 0 | {p['success_rate']:.2f} | {p['planning_time_s']['mean']:.2f} / "
+                 f"{p['planning_time_s']['p95']:.2f} | {p['llm_calls']['mean']:.1f} | {p['tokens']['mean']:,.0f} | |")
+    for r in sweep["rows"]:
+        src = ", ".join(f"{k} {v:.0%}" for k, v in r["sources"].items())
+        lines.append(f"| {r['k']} | {r['cache_entries']} | {r['success_rate']:.2f} | {r['planning_time_s']['mean']:.2f}"
+                     f" / {r['planning_time_s']['p95']:.2f} | {r['llm_calls']['mean']:.1f} | "
+                     f"{r['tokens']['mean']:,.0f} | {src} |")
+    return "\n".join(lines) + "\n"
+
+
+def plot(sweep: dict[str, Any]) -> plt.Figure:
+    ks = [r["k"] for r in sweep["rows"]]
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
+    for ax, (label, get) in zip(axes, (("success rate", lambda r: r["success_rate"]),
+                                       ("planning time [s]", lambda r: r["planning_time_s"]["mean"]),
+                                       ("tokens per task", lambda r: r["tokens"]["mean"])), strict=True):
+        ax.plot(ks, [get(r) for r in sweep["rows"]], "o-", color="#2c7fb8", label="MeCo")
+        ax.axhline(get(sweep["plain"]), color="#888888", linestyle="--", label="plain LLM")
+        ax.set_xscale("log")
+        ax.set_xticks(ks, [str(k) for k in ks])
+        ax.set_xlabel("cache task count k")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylim(0, 1.05)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(textwrap.fill(f"{sweep['family']}: MeCo against k ({sweep['scenario']} tasks); LLM: "
+                               f"{sweep['meta']['llm_backend']}", 130), fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def write(out: Path, sweep: dict[str, Any]) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "sweep.json", out / "sweep.md", out / "sweep.png"]
+    paths[0].write_text(json.dumps(sweep, indent=2))
+    paths[1].write_text(markdown(sweep))
+    fig = plot(sweep)
+    fig.savefig(paths[2], dpi=110)
+    plt.close(fig)
+    return paths

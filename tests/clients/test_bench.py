@@ -1,0 +1,91 @@
+"""A small MeCoBench end to end over HTTP on the embedded service: the report's numbers are recomputed from the
+tasks' own metrics (GET /v1/tasks/{id}), the Markdown carries the JSON's numbers, the figures are PNGs."""
+
+from __future__ import annotations
+
+import json
+import re
+import statistics
+from contextlib import contextmanager
+
+import png
+import pytest
+
+from clients.bench import run_bench
+from clients.report import header, write
+from clients.sdk import MeCoClient
+from clients.sweep import run_sweep
+from clients.sweep import write as write_sweep
+from tests.embedded import running_service
+
+
+def _png_size(path) -> tuple[int, int]:  # noqa: ANN001
+    w, h, _, _ = png.Reader(filename=str(path)).read()
+    return w, h
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory, standin_url):
+    with running_service(tmp_path_factory.mktemp("bench"), standin_url, local_workers=2) as svc, \
+            MeCoClient(svc.url, svc.submit_key) as client:
+        run = run_bench(client, ["sort_cubes"], ["S1", "S2"], tasks=2, warm=2, concurrency=2, progress=False)
+        tasks = {t["id"]: client.get(t["id"]) for t in run["tasks"]}
+        meta = header(client.info(), client.url)
+    return {"meta": meta, "planner": "central", "tasks_per_scenario": 2, "warm_per_family": 2, **run}, tasks
+
+
+def test_report_numbers_are_the_tasks_own(report) -> None:
+    rep, tasks = report
+    assert [(r["scenario"], r["method"]) for r in rep["results"]] == [
+        ("random", "meco"), ("random", "plain"), ("similar", "meco"), ("similar", "plain")]
+    for row in rep["results"]:
+        mine = [tasks[t["id"]] for t in rep["tasks"] if (t["scenario"], t["method"]) == (row["scenario"],
+                                                                                            row["method"])]
+        assert len(mine) == row["tasks"] == 2
+        assert row["success_rate"] == sum(t.status == "succeeded" for t in mine) / 2
+        assert row["planning_time_s"]["mean"] == round(statistics.fmean(t.metrics.planning_time_s for t in mine), 3)
+        assert row["tokens"]["mean"] == round(statistics.fmean(
+            t.metrics.prompt_tokens + t.metrics.completion_tokens for t in mine), 1)
+        assert row["llm_calls"]["mean"] == round(statistics.fmean(t.metrics.llm_calls for t in mine), 3)
+        assert sum(row["sources"].values()) == pytest.approx(1.0)
+        for t in mine:
+            assert t.memoize == (row["method"] == "meco") and (t.admit is False or not t.memoize)
+    similar_meco = rep["results"][2]
+    assert similar_meco["llm_calls"]["mean"] == 0 and similar_meco["tokens_ratio"] == 0
+    assert rep["warm"]["sort_cubes"]["cache_entries"] == rep["warm"]["sort_cubes"]["admitted"] >= 1
+
+
+def test_report_files(report, tmp_path) -> None:
+    rep, _ = report
+    paths = write(tmp_path, rep)
+    assert sorted(p.name for p in paths) == ["figure.png", "planning_time.png", "report.json", "report.md",
+                                            "success_rate.png", "tokens.png"]
+    assert json.loads((tmp_path / "report.json").read_text()) == json.loads(json.dumps(rep))
+    md = (tmp_path / "report.md").read_text()
+    assert rep["meta"]["llm_backend"] in md and rep["meta"]["date"] in md
+    for row in rep["results"]:
+        t = row["planning_time_s"]
+        cells = f"| {row['success_rate']:.2f} | {t['mean']:.2f} / {t['tstd']:.2f} / {t['p50']:.2f} / {t['p95']:.2f} |"
+        assert cells in md, cells
+    assert len(re.findall(r"^\| MeCo / plain \|", md, flags=re.M)) == 2
+    w, h = _png_size(tmp_path / "figure.png")
+    assert w > 300 and h > 2 * w  # one family: a column of three panels
+    assert _png_size(tmp_path / "tokens.png")[1] < h
+
+
+def test_sweep_runs_and_plots(tmp_path, standin_url) -> None:
+    @contextmanager
+    def service(k: int):
+        with running_service(tmp_path / "data", standin_url, local_workers=2, cache_k={"sort_cubes": k}) as svc, \
+                MeCoClient(svc.url, svc.submit_key) as client:
+            yield client
+
+    (tmp_path / "data").mkdir()
+    sweep = run_sweep(service, "sort_cubes", [3, 1], tasks=3, scenario="similar", progress=False)
+    assert [r["k"] for r in sweep["rows"]] == [1, 3] and sweep["warm_entries"] >= 3
+    assert [r["cache_entries"] for r in sweep["rows"]] == [1, 3]
+    assert all(r["tasks"] == 3 for r in sweep["rows"]) and sweep["plain"]["llm_calls"]["mean"] > 0
+    assert sweep["rows"][1]["tokens"]["mean"] <= sweep["rows"][0]["tokens"]["mean"]
+    paths = write_sweep(tmp_path / "out", sweep)
+    assert [p.name for p in paths] == ["sweep.json", "sweep.md", "sweep.png"]
+    assert _png_size(paths[2])[0] > 1000
