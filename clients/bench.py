@@ -18,6 +18,7 @@ from clients.sdk import MeCoClient
 from service.public import TaskPublic
 
 WARM_SEED = 10_000  # warm-up tasks use other seeds than the scenarios
+WARM_TRIES = 3  # warm-up seeds tried per wanted cache entry
 TSTD_TAU = 5.0  # the paper's truncated std: drop values more than 5 std from the mean
 ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}
 MODES = ("random", "similar", "dissimilar")
@@ -105,11 +106,17 @@ def parallel(fn: Callable[[Any], TaskPublic], items: Iterable[Any], concurrency:
         return list(pool.map(step, items))
 
 
-def warm_up(client: MeCoClient, family: str, warm: int, planner: str, concurrency: int, bar: tqdm,
-            start: int = WARM_SEED) -> list[TaskPublic]:
-    """`warm` random tasks planned by the LLM and offered to the cache."""
-    return parallel(lambda i: client.run({"family": family, "scene_seed": start + i}, memoize=True,
-                                          search_cache=False, planner=planner), range(warm), concurrency, bar)
+def warm_up(client: MeCoClient, family: str, want: int, planner: str, concurrency: int, bar: tqdm) -> dict[str, int]:
+    """Random tasks planned by the LLM and offered to the cache until the family's global table holds `want`
+    entries (the LLM fails some, and S > S_base is refused), trying at most WARM_TRIES x want seeds."""
+    seed, stop = WARM_SEED, WARM_SEED + WARM_TRIES * want
+    while (have := client.stats().families[family].global_table) < want and seed < stop:
+        batch = range(seed, min(seed + max(concurrency, want - have), stop))
+        parallel(lambda s: client.run({"family": family, "scene_seed": s}, memoize=True, search_cache=False,
+                                      planner=planner), batch, concurrency, bar)
+        seed = batch.stop
+    st = client.stats().families[family]
+    return {"wanted": want, "tried": seed - WARM_SEED, "global_table": st.global_table, "cache_entries": st.entries}
 
 
 def run_pairs(client: MeCoClient, specs: list[dict[str, Any]], scenario: str, planner: str, concurrency: int,
@@ -135,13 +142,11 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
     if bad:
         raise ValueError(f"unknown scenario {', '.join(bad)}; valid: {', '.join(MODES)} (or S1, S2, S3)")
     results, records, warmed = [], [], {}
-    total = len(families) * (warm + 2 * tasks * len(scenarios))
+    total = len(families) * (warm + 2 * tasks * len(scenarios))  # the warm-up may need more
     with tqdm(total=total, desc="meco bench", disable=not show, unit="task") as bar:
         for family in families:
             bar.set_postfix_str(f"{family} warm-up")
-            warm_tasks = warm_up(client, family, warm, planner, concurrency, bar)
-            warmed[family] = {"tasks": warm, "admitted": sum(bool(t.admitted) for t in warm_tasks),
-                              "cache_entries": client.stats().families[family].entries}
+            warmed[family] = warm_up(client, family, warm, planner, concurrency, bar)
             for mode in scenarios:
                 bar.set_postfix_str(f"{family} {mode}")
                 specs = [client.scenario(family, mode, seed) for seed in range(tasks)]

@@ -48,14 +48,18 @@ def markdown(report: dict[str, Any]) -> str:
              f"- machine: {m['host']}, {m['platform']}, {m['cpus']} CPUs, Python {m['python']}",
              f"- date: {h['date']}",
              f"- {report['tasks_per_scenario']} tasks per scenario, each with both methods; the cache warmed with "
-             f"{report['warm_per_family']} LLM-solved random tasks per family; MeCo reads the cache but does not "
-             "add to it, so every scenario meets the same warm cache", ""]
+             f"up to {report['warm_per_family']} LLM-solved random tasks per family; MeCo reads the cache but does "
+             "not add to it, so every scenario meets the same warm cache",
+             "- warm-up: " + "; ".join(f"{f} {w['global_table']} entries from {w['tried']} tasks tried"
+                                       for f, w in report["warm"].items()), ""]
     rows = report["results"]
     for family in dict.fromkeys(r["family"] for r in rows):
         for scenario in dict.fromkeys(r["scenario"] for r in rows if r["family"] == family):
             meco, plain = (next(r for r in rows if (r["family"], r["scenario"], r["method"]) == (family, scenario, x))
                            for x in ("meco", "plain"))
-            lines += [f"## {family}, {LABEL.get(scenario, scenario)}", "",
+            note = (" (the cache is empty, so these are random tasks)" if scenario == "similar"
+                    and not report["warm"][family]["global_table"] else "")
+            lines += [f"## {family}, {LABEL.get(scenario, scenario)}{note}", "",
                       "| method | tasks | success | planning time s (mean / tstd / p50 / p95) | LLM calls | tokens "
                       "(mean / tstd) | sources |", "| --- | --- | --- | --- | --- | --- | --- |"]
             for name, r in (("MeCo", meco), ("plain", plain)):

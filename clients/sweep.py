@@ -20,23 +20,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from clients.bench import WARM_SEED, Record, parallel, summary  # noqa: E402
+from clients.bench import Record, parallel, summary, warm_up  # noqa: E402
 from clients.report import header  # noqa: E402
 from clients.sdk import MeCoClient  # noqa: E402
 
-WARM_TRIES = 3  # warm-up tasks tried per wanted cache entry (the LLM fails some, S > S_base is refused)
 Service = Callable[[int], AbstractContextManager[MeCoClient]]
-
-
-def warm_to(client: MeCoClient, family: str, want: int, planner: str, concurrency: int, bar: tqdm) -> int:
-    """Submit LLM-planned random tasks until the global table holds `want` entries; returns how many it holds."""
-    seed = WARM_SEED
-    while (have := client.stats().families[family].global_table) < want and seed < WARM_SEED + WARM_TRIES * want:
-        batch = range(seed, min(seed + max(concurrency, want - have), WARM_SEED + WARM_TRIES * want))
-        parallel(lambda s: client.run({"family": family, "scene_seed": s}, memoize=True, search_cache=False,
-                                       planner=planner), batch, concurrency, bar)
-        seed = batch.stop
-    return client.stats().families[family].global_table
 
 
 def run_sweep(service: Service, family: str, ks: list[int], tasks: int, scenario: str = "random",
@@ -46,7 +34,7 @@ def run_sweep(service: Service, family: str, ks: list[int], tasks: int, scenario
     rows, records = [], []
     with tqdm(total=None, desc=f"sweep {family}", disable=not show, unit="task") as bar:
         with service(ks[-1]) as client:
-            held = warm_to(client, family, ks[-1], planner, concurrency, bar)
+            held = warm_up(client, family, ks[-1], planner, concurrency, bar)["global_table"]
             specs = [client.scenario(family, scenario, seed) for seed in range(tasks)]
             plain = parallel(lambda s: client.run(s, memoize=False, planner=planner), specs, concurrency, bar)
             plain_records = [Record.of(t, scenario, "plain") for t in plain]

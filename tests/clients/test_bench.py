@@ -52,7 +52,7 @@ def test_report_numbers_are_the_tasks_own(report) -> None:
             assert t.memoize == (row["method"] == "meco") and (t.admit is False or not t.memoize)
     similar_meco = rep["results"][2]
     assert similar_meco["llm_calls"]["mean"] == 0 and similar_meco["tokens_ratio"] == 0
-    assert rep["warm"]["sort_cubes"]["cache_entries"] == rep["warm"]["sort_cubes"]["admitted"] >= 1
+    assert rep["warm"]["sort_cubes"]["cache_entries"] == rep["warm"]["sort_cubes"]["global_table"] == 2
 
 
 def test_report_files(report, tmp_path) -> None:

@@ -12,8 +12,10 @@ class ErrorModel:
     fix_rate: float  # chance that a plan answering feedback is the correct one
 
 
+# Sort's 0.135 gave plain Central planning 0.513 over 150 fresh tasks (paper 0.51); Pack's 0.16 gave 0.267
+# over 90 (paper 0.24).
 DEFAULT_ERRORS = {
-    "sort_cubes": ErrorModel(0.9, 0.17),
+    "sort_cubes": ErrorModel(0.9, 0.135),
     "pack_grocery": ErrorModel(0.9, 0.16),
 }
 FALLBACK_ERRORS = ErrorModel(0.5, 0.5)
