@@ -18,6 +18,7 @@ from worker.dispatch import Dispatcher, Sweeper, make_dispatcher
 from worker.jobs import k_of, redis_client
 from worker.settings import Settings
 from worker.sqlstore import SqlStore
+from worker.standin.server import MODEL as STANDIN_MODEL
 
 log = logging.getLogger("meco.service")
 
@@ -66,12 +67,14 @@ def start(settings: Settings) -> Runtime:
     stops: list[Callable[[], None]] = []
     backend = (f"{settings.llm_model} at {settings.llm_base_url}" if settings.llm_base_url
                else "each worker's own offline stand-in (MECO_LLM_BASE_URL unset)")
+    if settings.llm_model == STANDIN_MODEL:
+        backend = f"offline stand-in ({STANDIN_MODEL}) at {settings.llm_base_url}"
     if not settings.redis_url and not settings.llm_base_url:
         from worker.standin.server import start_in_thread
 
         url, stop = start_in_thread(seed=settings.standin_seed, quiet=True)
         stops.append(stop)
-        settings = settings.model_copy(update={"llm_base_url": url, "llm_model": "meco-standin"})
+        settings = settings.model_copy(update={"llm_base_url": url, "llm_model": STANDIN_MODEL})
         backend = f"offline stand-in at {url} (seed {settings.standin_seed}, default error model, DeepSeek tokenizer)"
         say(f"no LLM endpoint configured (MECO_LLM_BASE_URL): started the offline stand-in at {url}")
     kf = k_of(settings)

@@ -29,7 +29,7 @@ def test_submit_wait_get_scenario_stats(svc) -> None:
         stats = c.stats()
         assert isinstance(stats, CacheStats) and stats.families["sort_cubes"].hits == 1
         assert c.entries("sort_cubes").count == 2 and c.entry(hit.reference_task).frequency == 1
-        assert c.info()["llm_backend"].startswith("meco-standin at ")
+        assert c.info()["llm_backend"].startswith("offline stand-in (meco-standin) at http://127.0.0.1:")
 
 
 def test_errors_carry_the_server_message(svc) -> None:

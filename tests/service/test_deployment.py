@@ -156,7 +156,8 @@ def test_the_benchmark_runs_against_the_deployment(cluster, tmp_path) -> None:
     assert run.returncode == 0, run.stderr[-2000:]
     report = json.loads(run.stdout)
     assert report["meta"]["queue"].startswith("celery on redis://127.0.0.1:") and "meco:meco" not in str(report)
-    assert report["meta"]["database"].startswith("127.0.0.1:") and report["meta"]["llm_backend"].startswith("meco")
+    assert report["meta"]["database"].startswith("127.0.0.1:")
+    assert report["meta"]["llm_backend"].startswith("offline stand-in (meco-standin) at http://127.0.0.1:")
     assert [(r["scenario"], r["method"], r["tasks"]) for r in report["results"]] == [("similar", "meco", 1),
                                                                                    ("similar", "plain", 1)]
     assert {p.name for p in tmp_path.iterdir()} == {"report.json", "report.md", "figure.png", "success_rate.png",
