@@ -26,6 +26,9 @@ def pose_change(a: tuple[float, ...], b: tuple[float, ...], rot_weight: float = 
     return math.dist(a[:3], b[:3]) + rot_weight * angle_between(a[3:], b[3:])
 
 
+EVEN_MARGIN = 0.8  # key points are thinned until the PATH spread is this far below the family's threshold
+
+
 def key_points(z: np.ndarray, eta: float) -> list[int]:
     """Key sampling points of a path with heights z: the peak, then steps of floor(eta * N) both ways until
     the ends (paper: K = {P_peak} u K_left u K_right)."""
@@ -126,9 +129,39 @@ def _high_step(cell: Cell, ref_step: Step, eta: float) -> tuple[Step, HighGuide]
             paths[a].append(tuple(round(float(v), 3) for v in checker.data.site_xpos[r.ee_site]))
     checker.sync()
     path_mode = cell.family.path_mode
+    if path_mode and configs:
+        keep = _even_subset(cell, state, ref_step, {a: paths[a] for a in targets})
+        configs = [configs[i] for i in keep]
+        paths = {a: [p[i] for i in keep] for a, p in paths.items()}
     actions = {a: Action(act.verb, act.obj, act.target, tuple(paths[a]) if path_mode else None)
                for a, act in ref_step.actions.items()}
     return Step(actions), HighGuide(configs)
+
+
+def _spread(points: list) -> float:
+    return float(np.std(np.linalg.norm(np.diff(np.array(points, dtype=float), axis=0), axis=1)))
+
+
+def _even_subset(cell: Cell, state, ref_step: Step, paths: dict[str, list]) -> list[int]:  # noqa: ANN001
+    """Indices of the key points to keep so that every moving robot's PATH passes the family's evenness rule
+    (measured as the validator does, from the current end effector to the target): greedily drop the point
+    whose removal evens the worst robot's spacing most. Key points of two robots' motions can crowd each other."""
+    ends = {}
+    for a in paths:
+        act = ref_step.actions[a]
+        phases = cell.family.expand(state, a, Action(act.verb, act.obj, act.target, tuple(paths[a]) or None))
+        target = next((ph.target for ph in phases if ph.waypoints and ph.target is not None), None)
+        if target is not None:
+            ends[a] = target.position
+    limit = EVEN_MARGIN * cell.family.evenness_threshold
+
+    def worst(idx: list[int]) -> float:
+        return max((_spread([state.ee[a][0], *[paths[a][i] for i in idx], ends[a]]) for a in ends), default=0.0)
+
+    keep = list(range(len(next(iter(paths.values()), []))))
+    while keep and worst(keep) > limit:
+        keep = min((keep[:j] + keep[j + 1:] for j in range(len(keep))), key=worst)
+    return keep
 
 
 def run_splanner(cell: Cell, ref: CachedTask, rng: np.random.Generator) -> SPlannerRun:
