@@ -6,60 +6,55 @@ if no task at all succeeded."""
 from __future__ import annotations
 
 import sys
-import time
-
-import httpx
 
 from clients.embedded import serve_embedded
+from clients.sdk import MeCoClient, Timeout
+from service.public import TaskPublic
 
 NEW_TRIES = 5
 
 
-def _line(kind: str, task: dict) -> str:
-    m = task.get("metrics") or {}
-    return (f"{task['family']:13s} {kind:9s} {task['status']:9s} source {task.get('source') or '-':14s} "
-            f"steps {len((task.get('plan') or {}).get('steps', [])):2d}  planning {m.get('planning_time_s', 0):6.2f} s"
-            f"  sim {m.get('sim_time_s', 0):5.1f} s  LLM calls {m.get('llm_calls', 0):2d}  tokens "
-            f"{m.get('prompt_tokens', 0) + m.get('completion_tokens', 0):6d}")
+def _line(kind: str, task: TaskPublic) -> str:
+    m = task.metrics
+    steps = len(task.plan.steps) if task.plan else 0
+    return (f"{task.family:13s} {kind:9s} {task.status:9s} source {task.source or '-':14s} steps {steps:2d}  "
+            f"planning {m.planning_time_s if m else 0:6.2f} s  sim {m.sim_time_s if m else 0:5.1f} s  "
+            f"LLM calls {m.llm_calls if m else 0:2d}  tokens {m.prompt_tokens + m.completion_tokens if m else 0:6d}")
 
 
 def run_demo(families: list[str], seed: int, wait_s: float = 600) -> int:
     from worker.settings import get_settings
 
-    with serve_embedded(get_settings().model_copy(update={"port": 0})) as svc:
-        return _demo(svc.url, svc.submit_key, families, seed, wait_s)
+    with serve_embedded(get_settings().model_copy(update={"port": 0})) as svc, \
+            MeCoClient(svc.url, svc.submit_key, timeout_s=wait_s + 30) as client:
+        return _demo(client, families, seed, wait_s)
 
 
-def _demo(url: str, key: str, families: list[str], seed: int, wait_s: float) -> int:
+def _run(client: MeCoClient, spec: dict, kind: str, wait_s: float) -> bool:
+    """One task to its end, printed; True if it succeeded."""
+    try:
+        task = client.run(spec, timeout_s=wait_s)
+    except Timeout as e:
+        print(e, file=sys.stderr)
+        return False
+    print(_line(kind, task), flush=True)
+    return task.status == "succeeded"
+
+
+def _demo(client: MeCoClient, families: list[str], seed: int, wait_s: float) -> int:
+    url = client.url
+    print(f"embedded service at {url} (OpenAPI at {url}/docs, dashboard at {url}/dashboard)")
     solved = 0
-    with httpx.Client(base_url=url, headers={"Authorization": f"Bearer {key}"}, timeout=wait_s + 30) as http:
-        print(f"embedded service at {url} (OpenAPI at {url}/docs, dashboard at {url}/dashboard)")
-        for family in families:
-            for attempt in range(NEW_TRIES):  # the stand-in, like an LLM, fails some tasks
-                spec = {"family": family, "scene_seed": seed + attempt}
-                first = _finish(http, http.post("/v1/tasks", params={"wait": 60}, json=spec).json(), wait_s)
-                print(_line("new", first), flush=True)
-                if first["status"] == "succeeded":
-                    break
-            similar = http.post("/v1/scenarios", json={"family": family, "mode": "similar", "seed": seed}).json()
-            second = _finish(http, http.post("/v1/tasks", params={"wait": 60}, json=similar).json(), wait_s)
-            print(_line("similar", second), flush=True)
-            third = _finish(http, http.post("/v1/tasks", params={"wait": 60}, json=similar).json(), wait_s)
-            print(_line("same", third), flush=True)
-            solved += sum(t["status"] == "succeeded" for t in (first, second, third))
-        stats = http.get("/v1/cache/stats").json()["families"]
-        for family in families:
-            st = stats[family]
-            print(f"{family}: cache {st['entries']}/{st['k']} entries, hits {st['hits']}, misses {st['misses']}, "
-                  f"LLM calls {st['llm_calls']}, tokens {st['prompt_tokens'] + st['completion_tokens']}")
+    for family in families:
+        for attempt in range(NEW_TRIES):  # the stand-in, like an LLM, fails some tasks
+            first = _run(client, {"family": family, "scene_seed": seed + attempt}, "new", wait_s)
+            if first:
+                break
+        similar = client.scenario(family, "similar", seed)
+        solved += first + _run(client, similar, "similar", wait_s) + _run(client, similar, "same", wait_s)
+    stats = client.stats().families
+    for family in families:
+        st = stats[family]
+        print(f"{family}: cache {st.entries}/{st.k} entries, hits {st.hits}, misses {st.misses}, "
+              f"LLM calls {st.llm_calls}, tokens {st.prompt_tokens + st.completion_tokens}")
     return 0 if solved else 1
-
-
-def _finish(http: httpx.Client, task: dict, wait_s: float) -> dict:
-    deadline = time.monotonic() + wait_s
-    while task.get("status") in ("queued", "running") and time.monotonic() < deadline:
-        time.sleep(0.5)
-        task = http.get(f"/v1/tasks/{task['id']}").json()
-    if task.get("status") in ("queued", "running"):
-        print(f"task {task['id']} did not finish within {wait_s} s", file=sys.stderr)
-    return task

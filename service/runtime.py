@@ -82,6 +82,5 @@ def start(settings: Settings) -> Runtime:
     dispatcher = make_dispatcher(settings)
     sweeper = Sweeper(sm, dispatcher, settings.sweep_interval_s)
     sweeper.start()
-    mode = f"Celery on {settings.redis_url}" if settings.redis_url else f"{settings.local_workers} local workers"
-    say(f"database {settings.sql_url.split('@')[-1]}; jobs: {mode}; LLM: {backend}")
+    say(f"database {settings.database_label}; jobs: {settings.queue_label}; LLM: {backend}")
     return Runtime(settings, sm, store, dispatcher, sweeper, kf, backend, stops)

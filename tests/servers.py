@@ -17,7 +17,6 @@ import pwd
 import shlex
 import shutil
 import signal
-import socket
 import stat
 import subprocess
 import tempfile
@@ -25,6 +24,8 @@ import time
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Self
+
+from clients.embedded import free_port
 
 if TYPE_CHECKING:
     import psycopg
@@ -38,11 +39,6 @@ class ServerError(RuntimeError):
     """A test server (or Chromium) failed to start, answer or finish in time."""
 
 
-def free_port() -> int:
-    """A TCP port on 127.0.0.1 that is free right now (the OS picks it; a race with others is possible)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _tail(*paths: Path, lines: int = 30) -> str:

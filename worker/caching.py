@@ -3,6 +3,7 @@ cache table, admission only for plans with S <= S_base, de-duplication by signat
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from worker.store import CacheStore
@@ -13,6 +14,13 @@ from worker.task_model import CachedTask
 class Admission:
     admitted: bool
     reason: str
+
+
+def cache_k(family: str, overrides: Mapping[str, int]) -> int:
+    """The family's bound k: the operator's override if there is one, else the family's default (the paper's)."""
+    from sim.families import load
+
+    return overrides.get(family, load(family).memo.k)
 
 
 def top_k(tasks: list[CachedTask], k: int) -> list[str]:

@@ -108,14 +108,13 @@ class LocalPool(Dispatcher):
 
 class CeleryDispatcher(Dispatcher):
     def __init__(self, settings: Settings) -> None:
-        import redis
-
         from worker.celery_app import JOB_TASK, make_app
+        from worker.jobs import redis_client
 
         self.unsent = set()
         self.app = make_app(settings)
         self.task = JOB_TASK
-        self.redis = redis.Redis.from_url(settings.redis_url, socket_timeout=5, socket_connect_timeout=5)
+        self.redis = redis_client(settings)
 
     def submit(self, job_id: str) -> None:
         self.app.send_task(self.task, args=[job_id])

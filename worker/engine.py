@@ -14,7 +14,7 @@ from sim.families import load
 from sim.plan import Plan
 from sim.runner import Cell
 from sim.task import TaskSpec
-from worker.caching import Admission, admit, record_hit
+from worker.caching import Admission, admit, cache_k, record_hit
 from worker.llm.loop import plan_with_llm
 from worker.similarity import Match, search
 from worker.splanner import run_splanner
@@ -79,7 +79,7 @@ class Engine:
     k_override: dict[str, int] = field(default_factory=dict)  # k per family instead of the paper's
 
     def k(self, family: str) -> int:
-        return self.k_override.get(family, load(family).memo.k)
+        return cache_k(family, self.k_override)
 
     def cell(self, family: str) -> Cell:
         if family not in self.cells:
@@ -96,23 +96,23 @@ class Engine:
         t0 = time.perf_counter()
         cell = self.cell(spec.family)
         family = cell.family
+        m = Metrics()
+        if memoize and search_cache:
+            same = next((t for t in self.store.by_signature(family.name, signature(family, spec))
+                         if _same_task(t.spec, spec)), None)
+            if same is not None:  # served before the twin is even reset
+                record_hit(self.store, same, self.k(family.name))
+                m.search_time_s = m.planning_time_s = time.perf_counter() - t0
+                return Solution(True, "cache", same.plan, m, same.id, 1.0,
+                                admission=Admission(False, "identical to a cached task"))
         cell.reset(spec)
         rng = np.random.default_rng(seed)
         llm_planner = PLANNERS[planner or self.planner]()
-        m = Metrics()
         match: Match | None = None
         credited = None
         if memoize and search_cache:
             ts = time.perf_counter()
-            table = self.store.cache_table(family.name)
-            same = next((t for t in self.store.by_signature(family.name, signature(family, spec))
-                         if _same_task(t.spec, spec)), None)
-            if same is not None:
-                record_hit(self.store, same, self.k(family.name))
-                m.search_time_s = m.planning_time_s = time.perf_counter() - ts
-                return Solution(True, "cache", same.plan, m, same.id, 1.0,
-                                admission=Admission(False, "identical to a cached task"))
-            match = search(cell, table, spec)
+            match = search(cell, self.store.cache_table(family.name), spec)
             if match is None:
                 credited = self._credit_global(cell, spec)
             m.search_time_s = time.perf_counter() - ts

@@ -8,9 +8,8 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
 
 import redis
 from sqlalchemy import update
@@ -18,6 +17,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from sim.errors import MecoError
 from sim.task import TaskSpec
+from worker.caching import cache_k
 from worker.db.models import JobRow
 from worker.db.session import make_engine, sessions
 from worker.engine import Engine, Solution
@@ -28,7 +28,6 @@ from worker.store import CacheStore
 from worker.task_model import CachedTask
 
 log = logging.getLogger(__name__)
-ACTIVE = ("queued", "running")
 
 
 class JobEffects(CacheStore):
@@ -77,7 +76,6 @@ class WorkerContext:
     sessions: sessionmaker[Session]
     store: SqlStore
     engine: Engine
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 def redis_client(settings: Settings) -> redis.Redis | None:
@@ -88,9 +86,7 @@ def redis_client(settings: Settings) -> redis.Redis | None:
 
 
 def k_of(settings: Settings):  # noqa: ANN201 (a str -> int function)
-    from sim.families import load
-
-    return lambda family: settings.cache_k.get(family, load(family).memo.k)
+    return lambda family: cache_k(family, settings.cache_k)
 
 
 def llm_client(settings: Settings) -> ChatClient:

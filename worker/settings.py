@@ -44,6 +44,16 @@ class Settings(BaseSettings):
             return self.database_url
         return f"sqlite:///{(self.data_dir / 'meco.db').resolve()}"
 
+    @property
+    def database_label(self) -> str:
+        """The database URL without user and password, for logs and reports."""
+        return self.sql_url.split("@")[-1]
+
+    @property
+    def queue_label(self) -> str:
+        return (f"celery on {self.redis_url.split('@')[-1]}" if self.redis_url
+                else f"{self.local_workers} local worker processes")
+
 
 @lru_cache
 def get_settings() -> Settings:

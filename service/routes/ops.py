@@ -27,11 +27,8 @@ def info(rt: RuntimeDep) -> Info:
     """The LLM backend, database and queue this service runs on (no secrets: hosts only)."""
     from sim.families import ALL
 
-    db = rt.settings.sql_url.split("@")[-1] if "@" in rt.settings.sql_url else rt.settings.sql_url
-    queue = f"celery on {rt.settings.redis_url.split('@')[-1]}" if rt.settings.redis_url else (
-        f"{rt.settings.local_workers} local worker processes")
-    return Info(version=rt.version, llm_backend=rt.backend, database=db, queue=queue,
-                k={f: rt.k_of(f) for f in sorted(ALL)})
+    return Info(version=rt.version, llm_backend=rt.backend, database=rt.settings.database_label,
+                queue=rt.settings.queue_label, k={f: rt.k_of(f) for f in sorted(ALL)})
 
 
 @router.get("/readyz", response_model=Health, responses={503: {"model": Health}})
