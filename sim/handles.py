@@ -32,6 +32,8 @@ class RobotHandle:
     lo: np.ndarray
     hi: np.ndarray
     home: np.ndarray
+    vmax: np.ndarray  # joint velocity limits [rad/s, m/s]
+    amax: np.ndarray  # joint acceleration limits [rad/s^2, m/s^2]
     rail: bool  # the first planning joint is a rail along world x
 
     @classmethod
@@ -55,6 +57,8 @@ class RobotHandle:
             lo=np.array([model.jnt_range[j][0] for j in jids]),
             hi=np.array([model.jnt_range[j][1] for j in jids]),
             home=np.array(robot.home, dtype=float),
+            vmax=np.array(robot.vmax, dtype=float),
+            amax=np.array(robot.amax, dtype=float),
             rail=robot.rail is not None,
         )
 

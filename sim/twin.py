@@ -5,6 +5,7 @@ The model is compiled once per family and reused across tasks; `reset` puts a ta
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import mujoco
@@ -97,10 +98,14 @@ class Twin:
         self.lo = np.concatenate([self.robots[a.name].lo for a in family.agents])
         self.hi = np.concatenate([self.robots[a.name].hi for a in family.agents])
         self.home = np.concatenate([self.robots[a.name].home for a in family.agents])
+        self.vmax = np.concatenate([self.robots[a.name].vmax for a in family.agents])
+        self.amax = np.concatenate([self.robots[a.name].amax for a in family.agents])
         self.joint_names = [n for a in family.agents for n in self.robots[a.name].joint_names]
-        # A position servo on a damped joint lags a moving set point by damping / kp [s] times its speed.
+        # A position servo lags a set point moving at v by (joint damping + actuator kv) / kp [s] times v; the
+        # set point leads by as much (velocity feed-forward), so the joint follows the trajectory itself.
         dofs = np.concatenate([self.robots[a.name].dofadr for a in family.agents])
-        self.servo_lead = self.model.dof_damping[dofs] / self.model.actuator_gainprm[self.ctrl_ids, 0]
+        kp, kv = self.model.actuator_gainprm[self.ctrl_ids, 0], -self.model.actuator_biasprm[self.ctrl_ids, 2]
+        self.servo_lead = (self.model.dof_damping[dofs] + kv) / kp
         self.body_names = [self.model.body(b).name for b in range(self.model.nbody)]
         self._movable_of_body = movable_of_body(self.model, self.objects)
         robot_bodies = set().union(*(r.bodies for r in self.robots.values()))
@@ -153,7 +158,7 @@ class Twin:
         while steps < max_steps:
             mujoco.mj_step(m, d)
             steps += 1
-            if steps >= SETTLE_STEPS and steps % 10 == 0 and not self._moving():
+            if steps >= SETTLE_STEPS and steps % 10 == 0 and not self.moving():
                 break
         self.task = task
         moved = {}
@@ -161,7 +166,7 @@ class Twin:
             dist = math.dist(pose.position, d.xpos[self.objects[name].body])
             if dist > MOVED_TOL:
                 moved[name] = round(dist, 4)
-        return Settling(round(steps * m.opt.timestep, 4), moved, penetrating, tuple(self._moving()))
+        return Settling(round(steps * m.opt.timestep, 4), moved, penetrating, tuple(self.moving()))
 
     def _place_obstacles(self, poses: dict[str, ObjectPose]) -> None:
         """Each obstacle at the task's pose, or where `build` put it when the task names none."""
@@ -202,10 +207,12 @@ class Twin:
             if r.gripper is not None:
                 d.ctrl[r.gripper] = GRIPPER_CLOSED
 
-    def _moving(self) -> list[str]:
+    def moving(self, names: Iterable[str] | None = None) -> list[str]:
+        """The objects (of `names`, default all) not at rest."""
         d = self.data
         out = []
-        for name, h in self.objects.items():
+        for name in self.objects if names is None else names:
+            h = self.objects[name]
             if h.kind is BodyKind.FREE:
                 moving = (np.linalg.norm(d.qvel[h.dofadr:h.dofadr + 3]) > REST_SPEED
                           or np.linalg.norm(d.qvel[h.dofadr + 3:h.dofadr + 6]) > REST_SPIN)

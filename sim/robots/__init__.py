@@ -74,6 +74,12 @@ class RobotModel:
     """The published DH table the arm bodies are built from (checked by the tests)."""
     tcp_offset: float
     """Distance of the TCP beyond the tool flange along the approach direction (m)."""
+    vmax: tuple[float, ...]
+    """Joint velocity limits, same order as ``joint_names`` (rad/s; the rail m/s), from the maker's data sheet."""
+    amax: tuple[float, ...]
+    """Joint acceleration limits, same order (rad/s^2; the rail m/s^2); see each robot's README for the source."""
+    controller_joints: tuple[str, ...]
+    """The joint names the robot's own trajectory controller uses (ROS 2 drivers), same order."""
     rail: str | None = "rail"
     """The prismatic base joint along world x, first of ``joint_names``; None for a fixed base."""
     mount_body: str = "mount"
@@ -89,7 +95,8 @@ class RobotModel:
         """The same arm on a fixed base: no rail among the planning joints or in the home pose."""
         if self.rail is None:
             return self
-        return dataclasses.replace(self, joint_names=self.joint_names[1:], home=self.home[1:], rail=None)
+        return dataclasses.replace(self, joint_names=self.joint_names[1:], home=self.home[1:], vmax=self.vmax[1:],
+                                   amax=self.amax[1:], controller_joints=self.controller_joints[1:], rail=None)
 
 
 _PI = math.pi
@@ -113,6 +120,15 @@ PANDA_DH = DHTable(
 
 _UR5E_JOINTS = ("rail", "shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 _UR5E_HOME = (0.0, -_PI / 2, -_PI / 2, _PI / 2, -_PI / 2, -_PI / 2, 0.0)
+# The rail is ours (no maker's axis is modelled): 1 m/s and 2 m/s^2, what linear 7th axes for cobots offer.
+_RAIL_V, _RAIL_A = 1.0, 2.0
+_RAIL_JOINT = "rail_joint"
+# UR5e: 180 deg/s on every joint (UR5e data sheet and user manual). UR publishes no acceleration limit (only
+# torques); 5 rad/s^2 is what ur_moveit_config gives MoveIt's time parametrisation.
+_UR5E_V = (_RAIL_V,) + (_PI,) * 6
+_UR5E_A = (_RAIL_A,) + (5.0,) * 6
+_UR5E_CONTROLLER = (_RAIL_JOINT, "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+                    "wrist_2_joint", "wrist_3_joint")
 
 ROBOTS: dict[str, RobotModel] = {
     "ur5e_gripper": RobotModel(
@@ -124,6 +140,9 @@ ROBOTS: dict[str, RobotModel] = {
         ee_bodies=("gripper_base", "left_finger", "right_finger", "tcp"),
         dh=UR5E_DH,
         tcp_offset=0.15,
+        vmax=_UR5E_V,
+        amax=_UR5E_A,
+        controller_joints=_UR5E_CONTROLLER,
     ),
     "ur5e_suction": RobotModel(
         key="ur5e_suction",
@@ -134,6 +153,9 @@ ROBOTS: dict[str, RobotModel] = {
         ee_bodies=("suction_cup", "tcp"),
         dh=UR5E_DH,
         tcp_offset=0.15,
+        vmax=_UR5E_V,
+        amax=_UR5E_A,
+        controller_joints=_UR5E_CONTROLLER,
     ),
     "panda": RobotModel(
         key="panda",
@@ -144,6 +166,10 @@ ROBOTS: dict[str, RobotModel] = {
         ee_bodies=("hand", "left_finger", "right_finger", "tcp"),
         dh=PANDA_DH,
         tcp_offset=0.1034,
+        # Franka's "Robot and interface specifications" (Panda): q_dot_max and q_ddot_max per joint.
+        vmax=(_RAIL_V, 2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
+        amax=(_RAIL_A, 15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
+        controller_joints=(_RAIL_JOINT,) + tuple(f"panda_joint{i}" for i in range(1, 8)),
     ),
 }
 """All robot models by key."""

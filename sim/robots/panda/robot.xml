@@ -12,13 +12,14 @@
 
   <default>
     <default class="panda">
-      <joint axis="0 0 1" armature="0.1" damping="15"/>
+      <!-- The servo's damping is the actuator's (kv), not the joint's: a force-limited actuator then need not
+           overcome it to move fast, and with velocity feed-forward it damps the tracking error only. -->
+      <joint axis="0 0 1" armature="0.1" damping="1"/>
       <geom contype="1" conaffinity="1" condim="3" group="0"/>
       <site group="4" size="0.006" rgba="1 0.2 0.2 1"/>
-      <position forcerange="-87 87"/>
+      <position forcerange="-87 87" kv="14"/>
       <default class="panda_large">
-        <joint damping="150"/>
-        <position kp="4500"/>
+        <position kp="4500" kv="149"/>
       </default>
       <default class="panda_medium">
         <position kp="3500"/>

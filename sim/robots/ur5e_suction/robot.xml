@@ -15,13 +15,15 @@
       <joint axis="0 0 1" armature="0.1"/>
       <geom contype="1" conaffinity="1" condim="3" group="0"/>
       <site group="4" size="0.006" rgba="1 0.2 0.2 1"/>
+      <!-- The servo's damping is the actuator's (kv), not the joint's: a force-limited actuator then need not
+           overcome it to move fast, and with velocity feed-forward it damps the tracking error only. -->
       <default class="ur5e_suction_large">
-        <joint damping="200"/>
-        <position kp="3500" forcerange="-150 150"/>
+        <joint damping="2"/>
+        <position kp="3500" kv="198" forcerange="-150 150"/>
       </default>
       <default class="ur5e_suction_small">
-        <joint damping="15"/>
-        <position kp="3000" forcerange="-28 28"/>
+        <joint damping="1"/>
+        <position kp="3000" kv="14" forcerange="-28 28"/>
       </default>
       <!-- Light grey tubes, blue-grey base, dark joint drums, dark grey suction tool. -->
       <default class="ur5e_suction_link">
