@@ -4,6 +4,8 @@ a weld the twin refused (the gripper was not at the object) or an object nobody 
 
 from __future__ import annotations
 
+import time
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import mujoco
@@ -16,7 +18,8 @@ from sim.validation import Reason
 HOLD_TOL = 0.003  # [rad] tracking error under which a robot counts as arrived
 MAX_HOLD_S = 1.0  # [s] longest wait for arrival before a grasp or at the end
 GRASP_SETTLE_S = 0.15  # [s] after a weld goes on
-RELEASE_SETTLE_S = 0.4  # [s] after a weld goes off, for the object to drop and rest
+RELEASE_SETTLE_S = 0.4  # [s] after a weld goes off, at most, for the object to drop and rest
+RELEASE_MIN_S = 0.1  # [s] after a weld goes off, at least (then until the object rests)
 SHOVE_TOL = 0.01  # [m] an object no robot handles in a step may move this far in it
 WATCH_EVERY = 10  # physics steps between two looks at the unhandled objects
 
@@ -25,8 +28,9 @@ WATCH_EVERY = 10  # physics steps between two looks at the unhandled objects
 class ExecutionTrace:
     sim_time_s: float  # simulated time
     physics_steps: int
-    max_tracking_error: float  # [rad] worst joint error seen at a trajectory point
+    max_tracking_error: float  # [rad] worst joint error seen at a grasp, a release or the trajectory's end
     faults: list[Reason] = field(default_factory=list)  # execution stopped at the first
+    wall_s: float = 0.0  # wall time the physics took [s]
 
 
 class _Watch:
@@ -88,8 +92,31 @@ class _Watch:
         return None, name
 
 
-def _advance(twin: Twin, ctrl: np.ndarray | None, n: int, watch: _Watch) -> tuple[int, Reason | None]:
+def _set_points(twin: Twin, traj: Trajectory, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The servo set point of every physics step of the trajectory, and the step by which each point is
+    reached: the trajectory there (cubic Hermite on positions and velocities, or linear where it has no
+    velocities), leading by the servo's lag times the velocity (feed-forward), so the joints follow the
+    trajectory itself. Computed at once, so following a trajectory costs physics and nothing per point."""
+    h = np.diff(traj.t)
+    n = np.maximum(1, np.round(h / dt).astype(int))
+    reach = np.concatenate([[0], np.cumsum(n)])
+    seg = np.repeat(np.arange(len(h)), n)  # the segment each physics step is in
+    s = ((np.arange(reach[-1]) - reach[seg] + 1) / n[seg])[:, None]
+    a, b = traj.q[seg], traj.q[seg + 1]
+    if traj.qd is None:
+        return a + (b - a) * s + twin.servo_lead * (b - a) / (n[seg, None] * dt), reach
+    hs = np.maximum(h[seg], 1e-9)[:, None]
+    va, vb = traj.qd[seg] * hs, traj.qd[seg + 1] * hs
+    q = (2 * s**3 - 3 * s**2 + 1) * a + (s**3 - 2 * s**2 + s) * va + (-2 * s**3 + 3 * s**2) * b + (s**3 - s**2) * vb
+    qd = ((6 * s**2 - 6 * s) * a + (3 * s**2 - 4 * s + 1) * va + (-6 * s**2 + 6 * s) * b + (3 * s**2 - 2 * s) * vb) / hs
+    qd[h[seg] <= 0] = 0.0
+    return q + twin.servo_lead * qd, reach
+
+
+def _advance(twin: Twin, ctrl: np.ndarray | None, n: int | None = None, watch: _Watch | None = None
+             ) -> tuple[int, Reason | None]:
     m, d = twin.model, twin.data
+    n = len(ctrl) if n is None else n
     for k in range(n):
         if ctrl is not None:
             d.ctrl[twin.ctrl_ids] = ctrl[k]
@@ -99,8 +126,9 @@ def _advance(twin: Twin, ctrl: np.ndarray | None, n: int, watch: _Watch) -> tupl
     return n, None
 
 
-def _hold(twin: Twin, q_target: np.ndarray, max_s: float, watch: _Watch, min_s: float = 0.0
-          ) -> tuple[int, Reason | None]:
+def _hold(twin: Twin, q_target: np.ndarray, max_s: float, watch: _Watch, min_s: float = 0.0,
+          still: Collection[str] = ()) -> tuple[int, Reason | None]:
+    """Hold the set point until the robots have arrived and the objects `still` rest (at least `min_s`)."""
     m, d = twin.model, twin.data
     d.ctrl[twin.ctrl_ids] = q_target
     steps = 0
@@ -111,7 +139,8 @@ def _hold(twin: Twin, q_target: np.ndarray, max_s: float, watch: _Watch, min_s: 
         steps += n
         if fault is not None:
             return steps, fault
-        if steps >= min_steps and np.max(np.abs(d.qpos[twin.qadr] - q_target)) < HOLD_TOL:
+        if (steps >= min_steps and np.max(np.abs(d.qpos[twin.qadr] - q_target)) < HOLD_TOL
+                and not (still and twin.moving(still))):
             break
     return steps, None
 
@@ -121,7 +150,7 @@ def execute(twin: Twin, traj: Trajectory) -> ExecutionTrace:
     fault (the caller restores the twin to where the step began)."""
     m, d = twin.model, twin.data
     dt = m.opt.timestep
-    t_start = d.time
+    t_start, wall_start = d.time, time.perf_counter()
     trace = ExecutionTrace(0.0, 0, 0.0)
     watch = _Watch(twin, traj)
     events: dict[int, list] = {}
@@ -136,14 +165,15 @@ def execute(twin: Twin, traj: Trajectory) -> ExecutionTrace:
             trace.faults.append(steps_fault[1])
         return steps_fault[1] is None
 
-    for i in range(len(traj.t)):
-        if i > 0:
-            n = max(1, int(round((traj.t[i] - traj.t[i - 1]) / dt)))
-            a, b = traj.q[i - 1], traj.q[i]
-            # Velocity feed-forward: the set point leads by the servo's lag, so the joints follow the path itself.
-            ramp = a + (b - a) * (np.arange(1, n + 1) / n)[:, None] + twin.servo_lead * (b - a) / (n * dt)
-            if not run(_advance(twin, ramp, n, watch)):
-                break
+    released: set[str] = set()
+    ctrl, reach = _set_points(twin, traj, dt)
+    done = 0  # physics steps of the trajectory taken
+    for i in sorted(set(events) | {len(traj.t) - 1}):
+        if reach[i] > done and not run(_advance(twin, ctrl[done:reach[i]], watch=watch)):
+            break
+        done = reach[i]
+        trace.max_tracking_error = max(trace.max_tracking_error,
+                                       float(np.max(np.abs(d.qpos[twin.qadr] - traj.q[i]))))
         if i in events:
             if not run(_hold(twin, traj.q[i], MAX_HOLD_S, watch)):
                 break
@@ -162,16 +192,19 @@ def execute(twin: Twin, traj: Trajectory) -> ExecutionTrace:
                         d.ctrl[r.gripper] = GRIPPER_OPEN
             if trace.faults:
                 break
-            settle = max(RELEASE_SETTLE_S if not e.grasp else GRASP_SETTLE_S for e in events[i])
-            if not run(_hold(twin, traj.q[i], settle, watch, min_s=settle)):
+            dropped = [e.obj for e in events[i] if not e.grasp]
+            least = GRASP_SETTLE_S if len(dropped) < len(events[i]) else RELEASE_MIN_S
+            if not run(_hold(twin, traj.q[i], RELEASE_SETTLE_S if dropped else least, watch, least, dropped)):
                 break
-            still_held = set(twin.held.values())
-            for e in events[i]:
-                if not e.grasp and e.obj not in still_held:  # an object two robots held stays ghosted for the other
-                    twin.ghost(e.obj, False)
-        trace.max_tracking_error = max(trace.max_tracking_error,
-                                       float(np.max(np.abs(d.qpos[twin.qadr] - traj.q[i]))))
+            released |= set(dropped)
     if not trace.faults:
         run(_hold(twin, traj.q[-1], MAX_HOLD_S, watch))
+    # A released object stays ghosted until the step has taken the gripper away, as the planner let the gripper
+    # touch it: made solid between open fingers, it would be jammed and dragged along (an object another robot
+    # still holds stays ghosted for that one).
+    still_held = set(twin.held.values())
+    for obj in released - still_held:
+        twin.ghost(obj, False)
     trace.sim_time_s = d.time - t_start
+    trace.wall_s = time.perf_counter() - wall_start
     return trace

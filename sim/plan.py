@@ -70,13 +70,34 @@ class PhaseMark:
 
 @dataclass
 class Trajectory:
-    """One joint trajectory for all robots: `q[i]` is reached at `t[i]` [s]; columns follow `joint_names`."""
+    """One joint trajectory for all robots: `q[i]` is reached at `t[i]` [s] with velocity `qd[i]` and
+    acceleration `qdd[i]`; columns follow `joint_names`. A trajectory without velocities (the former constant
+    timing, or a plan stored before 0.2) is piecewise linear between its points."""
 
     joint_names: list[str]
     t: np.ndarray  # (N,)
     q: np.ndarray  # (N, n)
     events: list[GraspEvent] = field(default_factory=list)
     phases: list[PhaseMark] = field(default_factory=list)
+    qd: np.ndarray | None = None  # (N, n) [rad/s, m/s]
+    qdd: np.ndarray | None = None  # (N, n) [rad/s^2, m/s^2]
+
+    @classmethod
+    def joined(cls, joint_names: list[str], pieces: list[Any], events: list[GraspEvent],
+               phases: list[PhaseMark]) -> Trajectory:
+        """Timed pieces one after the other, each starting where (and when) the one before ended."""
+        t, q, qd, qdd, t0 = [], [], [], [], 0.0
+        for k, p in enumerate(pieces):
+            first = 0 if k == 0 else 1
+            t.append(t0 + p.t[first:])
+            q.append(p.q[first:])
+            if p.qd is not None:
+                qd.append(p.qd[first:])
+                qdd.append(p.qdd[first:])
+            t0 += float(p.t[-1])
+        return cls(joint_names, np.concatenate(t), np.concatenate(q), events, phases,
+                   np.concatenate(qd) if len(qd) == len(pieces) else None,
+                   np.concatenate(qdd) if len(qdd) == len(pieces) else None)
 
     def phase_slices(self) -> list[slice]:
         """The points of each phase, each starting at the point where the previous one ended."""
@@ -87,10 +108,16 @@ class Trajectory:
         return out
 
     def to_dict(self) -> dict[str, Any]:
+        points = []
+        for i, (t, q) in enumerate(zip(self.t, self.q, strict=True)):
+            point: dict[str, Any] = {"t": round(float(t), 4), "q": [round(float(v), 6) for v in q]}
+            if self.qd is not None:
+                point["qd"] = [round(float(v), 6) for v in self.qd[i]]
+                point["qdd"] = [round(float(v), 5) for v in self.qdd[i]]
+            points.append(point)
         return {
             "joint_names": list(self.joint_names),
-            "points": [{"t": round(float(t), 4), "q": [round(float(v), 6) for v in q]}
-                       for t, q in zip(self.t, self.q, strict=True)],
+            "points": points,
             "events": [{"index": e.index, "agent": e.agent, "obj": e.obj, "grasp": e.grasp} for e in self.events],
             "phases": [{"end": p.end, "goals": {a: [round(v, 6) for v in g] for a, g in p.goals.items()}}
                        for p in self.phases],
@@ -99,10 +126,17 @@ class Trajectory:
     @classmethod
     def from_dict(cls, raw: dict[str, Any]) -> Trajectory:
         points = raw["points"]
-        return cls(list(raw["joint_names"]), np.array([p["t"] for p in points], dtype=float),
-                   np.array([p["q"] for p in points], dtype=float).reshape(len(points), len(raw["joint_names"])),
+        shape = (len(points), len(raw["joint_names"]))
+
+        def column(key: str) -> np.ndarray | None:
+            if not points or any(p.get(key) is None for p in points):
+                return None
+            return np.array([p[key] for p in points], dtype=float).reshape(shape)
+
+        return cls(list(raw["joint_names"]), np.array([p["t"] for p in points], dtype=float), column("q"),
                    [GraspEvent(**e) for e in raw.get("events", [])],
-                   [PhaseMark(p["end"], {a: tuple(g) for a, g in p["goals"].items()}) for p in raw.get("phases", [])])
+                   [PhaseMark(p["end"], {a: tuple(g) for a, g in p["goals"].items()}) for p in raw.get("phases", [])],
+                   column("qd"), column("qdd"))
 
 
 @dataclass

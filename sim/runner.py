@@ -51,10 +51,12 @@ class TaskOutcome:
 
 
 class Cell:
-    """A twin with its collision checker: what a worker keeps loaded between jobs."""
+    """A twin with its collision checker: what a worker keeps loaded between jobs. `timing` is how its steps'
+    paths are timed (see plan_step): "optimal" for use, "constant" only to measure the difference."""
 
-    def __init__(self, family: Family) -> None:
+    def __init__(self, family: Family, timing: str = "optimal") -> None:
         self.family = family
+        self.timing = timing
         self.twin = Twin(family)
         self.checker = CollisionChecker(self.twin)
 
@@ -68,7 +70,8 @@ class Cell:
         generator, `seeds.rng(retry)`; `budget_s` is the safety net of one motion-planning solve [s]."""
         plan = StepPlan([Reason("motion", "not planned")])
         for retry in range(attempts):
-            plan = plan_step(self.twin, self.checker, step, seeds.rng(retry), budget_s, guide=guide)
+            plan = plan_step(self.twin, self.checker, step, seeds.rng(retry), budget_s, guide=guide,
+                             timing=self.timing)
             if plan.ok or any(r.kind != "motion" for r in plan.reasons):
                 break
         if not plan.ok:

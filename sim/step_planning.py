@@ -19,11 +19,9 @@ from sim.geometry import slerp
 from sim.ik import IKStatus, solve_ik
 from sim.motion import DENSE_STEP, first_collision, plan_motion
 from sim.plan import WAIT, Action, GraspEvent, PhaseMark, Point, Step, Trajectory
+from sim.timing import Timed, constant_timing, time_path
 from sim.twin import Twin
 from sim.validation import Reason, evenness_reasons, fmt, reach_reasons, rule_reasons
-
-VMAX_JOINT = 0.5  # [rad/s] below what damping 150-200 against force limits 87-150 lets the servos follow
-VMAX_RAIL = 0.5  # [m/s] top speed of a rail
 
 
 class Guide(Protocol):
@@ -63,18 +61,24 @@ def _ee_poses(checker: CollisionChecker, q: np.ndarray, held: dict[str, Held]) -
     return out
 
 
-def _timing(twin: Twin, path: np.ndarray) -> np.ndarray:
-    vmax = np.full(path.shape[1], VMAX_JOINT)
-    for agent, sl in twin.slices.items():
-        if twin.robots[agent].rail:
-            vmax[sl.start] = VMAX_RAIL
-    dt = np.max(np.abs(np.diff(path, axis=0)) / vmax, axis=1)
-    return np.concatenate([[0.0], np.cumsum(np.maximum(dt, 0.01))])
+def _timed(twin: Twin, checker: CollisionChecker, path: np.ndarray, allowed: np.ndarray, held: dict[str, Held],
+           timing: str) -> Timed:
+    """The phase's path in time. The optimal timing's spline may round a corner of the checked path by up to a
+    centimetre: where that touches anything, the path is timed along its exact segments instead."""
+    if timing == "constant":
+        return constant_timing(path)
+    timed = time_path(path, twin.vmax, twin.amax, twin.lo, twin.hi)
+    if first_collision(checker, timed.q, allowed, 0.0, held, DENSE_STEP) is not None:
+        timed = time_path(path, twin.vmax, twin.amax, twin.lo, twin.hi, exact=True)
+    return timed
 
 
 def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.Generator,
-              budget_s: float = 3.0, planner: str = "rrtconnect", guide: Guide | None = None) -> StepPlan:
-    """Validate and motion-plan `step` from the twin's current state; a `guide` lends a reference's motions."""
+              budget_s: float = 3.0, planner: str = "rrtconnect", guide: Guide | None = None,
+              timing: str = "optimal") -> StepPlan:
+    """Validate and motion-plan `step` from the twin's current state; a `guide` lends a reference's motions.
+    `timing`: "optimal" (time-optimal within each joint's limits, sim/timing.py) or "constant" (the former
+    0.5 rad/s per segment, kept for benchmarks)."""
     family = twin.family
     state = twin.state()
     reasons = rule_reasons(family, state, step)
@@ -91,7 +95,8 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
     checker.sync()
     held = dict(checker.held)
     q = twin.q()
-    pieces, events = [q[None, :]], []
+    pieces: list[Timed] = []
+    events: list[GraspEvent] = []
     waypoints: dict[str, list[Point]] = {a: [] for a in actions}
     ik_s = motion_s = 0.0
     marks: list[PhaseMark] = []
@@ -133,9 +138,9 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
                 return StepPlan([Reason("motion", msg, where=f"Phase {k + 1}")], ik_s=ik_s, motion_s=motion_s)
             path = motion.path
             planned += 1
+        pieces.append(_timed(twin, checker, path, allowed, held, timing))
         motion_s += time.perf_counter() - t0
-        pieces.append(path[1:])
-        index = sum(len(p) for p in pieces) - 1
+        index = sum(len(p.t) for p in pieces) - len(pieces)  # each phase's first point is the last one's end
         marks.append(PhaseMark(index, goals))
         checker.set_configuration(q_goal, held)
         for a, p in cur.items():
@@ -149,8 +154,7 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
                 released.setdefault(a, set()).add(held[a].obj)
                 events.append(GraspEvent(index, a, held.pop(a).obj, False))
         q = q_goal
-    path = np.concatenate(pieces)
-    traj = Trajectory(list(twin.joint_names), _timing(twin, path), path, events, marks)
+    traj = Trajectory.joined(list(twin.joint_names), pieces, events, marks)
     return StepPlan([], traj, waypoints, ik_s, motion_s, reused, planned)
 
 

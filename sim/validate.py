@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from sim.collision import Held
-from sim.execution import execute
+from sim.execution import ExecutionTrace, execute
 from sim.motion import DENSE_STEP, densify, first_collision
 from sim.plan import Plan, Step, Trajectory
 from sim.runner import Cell
@@ -24,6 +24,7 @@ from sim.validation import Reason, rule_reasons
 
 START_TOL = 0.02  # [rad or m] a step's first point may differ this much from where the robots stand
 LIMIT_TOL = 1e-6  # [rad or m] rounding allowance at a joint limit
+RATE_TOL = 1e-3  # share of a velocity or acceleration limit a stored value may pass it by (rounding)
 
 
 class StepReason(NamedTuple):
@@ -45,6 +46,7 @@ class PlanVerdict:
     reasons: list[StepReason] = field(default_factory=list)
     steps_checked: int = 0
     sim_time_s: float = 0.0  # simulated time of the executed steps [s]
+    physics_s: float = 0.0  # wall time of their physics [s]
     time_s: float = 0.0  # wall time of the whole check [s]
 
     @property
@@ -78,6 +80,17 @@ def _trajectory_reasons(cell: Cell, traj: Trajectory) -> list[Reason]:
         out.append(Reason("limits", f"Joint limits failed: {agent}'s {twin.joint_names[j]} reaches "
                                     f"{traj.q[i][j]:.3f} at point {i}, its range is {twin.lo[j]:.3f} .. "
                                     f"{twin.hi[j]:.3f}", agent, "Trajectory"))
+    for values, limits, what, unit in ((traj.qd, twin.vmax, "Velocity", "/s"), (traj.qdd, twin.amax, "Acceleration",
+                                                                              "/s^2")):
+        if values is None:
+            continue
+        over = np.abs(values) > limits * (1 + RATE_TOL) + LIMIT_TOL
+        if np.any(over):
+            i, j = (int(v[0]) for v in np.nonzero(over))
+            agent = next(a for a, sl in twin.slices.items() if sl.start <= j < sl.stop)
+            out.append(Reason("limits", f"{what} limit failed: {agent}'s {twin.joint_names[j]} reaches "
+                                        f"{values[i][j]:.3f}{unit} at point {i}, its limit is {limits[j]:.3f}{unit}",
+                              agent, "Trajectory"))
     return out
 
 
@@ -143,20 +156,20 @@ def _collision_reasons(cell: Cell, traj: Trajectory) -> list[Reason]:
     return []
 
 
-def check_step(cell: Cell, step: Step) -> tuple[list[Reason], float]:
+def check_step(cell: Cell, step: Step) -> tuple[list[Reason], ExecutionTrace | None]:
     """Every check of one stored step from the twin's current state, then the step in physics (left where
-    it ends). Returns the reasons (empty: valid) and the simulated time."""
+    it ends). Returns the reasons (empty: valid) and the physics trace (None: not executed)."""
     traj = step.trajectory
     if traj is None:
-        return [Reason("start", "The step has no trajectory", where="Trajectory")], 0.0
+        return [Reason("start", "The step has no trajectory", where="Trajectory")], None
     state = cell.twin.state()
     reasons = rule_reasons(cell.family, state, step) + _event_reasons(step, traj)
     reasons = reasons or _trajectory_reasons(cell, traj)
     reasons = reasons or _collision_reasons(cell, traj)
     if reasons:
-        return reasons, 0.0
+        return reasons, None
     trace = execute(cell.twin, traj)
-    return trace.faults, trace.sim_time_s
+    return trace.faults, trace
 
 
 def validate_plan(cell: Cell, spec: TaskSpec, plan: Plan) -> PlanVerdict:
@@ -168,8 +181,10 @@ def validate_plan(cell: Cell, spec: TaskSpec, plan: Plan) -> PlanVerdict:
         verdict.valid = False
         verdict.reasons.append(StepReason(0, Reason("scene", settling.refusal, where="Scene")))
     for i, step in enumerate(plan.steps if verdict.valid else ()):
-        reasons, sim_s = check_step(cell, step)
-        verdict.sim_time_s += sim_s
+        reasons, trace = check_step(cell, step)
+        if trace is not None:
+            verdict.sim_time_s += trace.sim_time_s
+            verdict.physics_s += trace.wall_s
         verdict.steps_checked = i + 1
         if reasons:
             verdict.valid = False

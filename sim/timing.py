@@ -1,0 +1,129 @@
+"""Time-parametrisation of a planned joint path: the fastest motion along it that keeps every joint within its
+velocity and acceleration limits (TOPP-RA, Pham & Pham 2018, through the toppra library), sampled every DT for
+a controller, starting and ending at rest. All robots of a step share one path, so they start and end together.
+
+The path is interpolated by a spline through its vertices densified along the planned segments; where that
+spline would leave the planned path by more than DEVIATION_TOL (a sharp corner), the path is timed segment by
+segment instead, stopping at every vertex, which follows it exactly."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import toppra as ta
+
+from sim.motion import densify
+
+DT = 0.04  # [s] sample period of a timed trajectory
+SPLINE_STEP = 0.05  # [rad or m] vertex spacing of the densified path the spline runs through
+DEVIATION_TOL = 0.01  # [rad or m] how far the spline may leave the planned path
+LIMIT_SCALE = 0.98  # plan inside the limits, so sampling never reports a value past them
+VMAX_CONSTANT = 0.5  # [rad/s, m/s] the former timing: every segment at this speed (kept for benchmarks)
+
+ta.setup_logging("WARNING")
+
+
+@dataclass(frozen=True)
+class Timed:
+    """Samples of a timed path: positions, velocities and accelerations at times `t` [s] from its start."""
+
+    t: np.ndarray  # (N,)
+    q: np.ndarray  # (N, n)
+    qd: np.ndarray | None  # (N, n); None: piecewise linear (the constant timing)
+    qdd: np.ndarray | None
+
+
+def _distinct(path: np.ndarray) -> np.ndarray:
+    keep = np.concatenate([[True], np.max(np.abs(np.diff(path, axis=0)), axis=1) > 1e-9])
+    return path[keep]
+
+
+def _at_rest(q: np.ndarray) -> Timed:
+    z = np.zeros((1, q.shape[-1]))
+    return Timed(np.zeros(1), q.reshape(1, -1), z, z.copy())
+
+
+def _samples(duration: float) -> np.ndarray:
+    return np.unique(np.concatenate([np.arange(0.0, duration, DT), [duration]]))
+
+
+def _toppra(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Timed | None:
+    dense = densify(path, SPLINE_STEP)
+    s = np.concatenate([[0.0], np.cumsum(np.max(np.abs(np.diff(dense, axis=0)), axis=1))])
+    spline = ta.SplineInterpolator(s / s[-1], dense)
+    constraints = [ta.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax]) * LIMIT_SCALE),
+                   ta.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]) * LIMIT_SCALE)]
+    traj = ta.algorithm.TOPPRA(constraints, spline, parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0)
+    if traj is None:
+        return None
+    # TOPP-RA meets the limits at its grid points; between them the spline's curvature may ask a few per cent
+    # more. Slowing the whole motion down by k divides velocities by k and accelerations by k^2: k grows until
+    # the samples themselves keep the limits.
+    k, duration = 1.0, float(traj.duration)
+    for _ in range(5):
+        t = _samples(duration * k)
+        q, qd, qdd = traj(t / k), traj(t / k, 1) / k, traj(t / k, 2) / k**2
+        over = max(float(np.max(np.abs(qd) / vmax)), float(np.sqrt(np.max(np.abs(qdd) / amax))))
+        if over <= 1.0:
+            break
+        k *= over * 1.001
+    else:
+        return None
+    on_path = densify(path, DEVIATION_TOL / 2)
+    deviation = max(float(np.min(np.max(np.abs(on_path - x), axis=1))) for x in q)
+    past = np.maximum(lo - q, q - hi)  # a path vertex on a joint limit: the spline may dip past it
+    if deviation > DEVIATION_TOL or np.max(past) > DEVIATION_TOL:
+        return None
+    q = np.clip(q, lo, hi)
+    qd[past > 0] = qdd[past > 0] = 0.0  # held at the limit
+    q[0], q[-1] = path[0], path[-1]
+    qd[0] = qd[-1] = qdd[0] = qdd[-1] = 0.0
+    return Timed(t, q, qd, qdd)
+
+
+def _segments(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> Timed:
+    """Each straight segment on its own: every joint moves in proportion, accelerating and braking at the limit
+    of the joint that binds, resting at every vertex (a trapezoid, or a triangle for a short segment)."""
+    ts, qs, qds, qdds, t0 = [np.zeros(1)], [path[:1]], [np.zeros((1, path.shape[1]))], [], 0.0
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        dq = b - a
+        moving = np.abs(dq) > 1e-12
+        v = float(np.min(vmax[moving] / np.abs(dq[moving]))) * LIMIT_SCALE  # along s in [0, 1]
+        acc = float(np.min(amax[moving] / np.abs(dq[moving]))) * LIMIT_SCALE
+        t_acc = min(v / acc, np.sqrt(1.0 / acc))
+        v_top = acc * t_acc
+        duration = 2 * t_acc + max(0.0, (1.0 - acc * t_acc**2) / v_top)
+        t = _samples(duration)[1:]
+        up, down = t < t_acc, t > duration - t_acc
+        s = np.where(up, 0.5 * acc * t**2, np.where(down, 1.0 - 0.5 * acc * (duration - t) ** 2,
+                                                      0.5 * acc * t_acc**2 + v_top * (t - t_acc)))
+        sd = np.where(up, acc * t, np.where(down, acc * (duration - t), v_top))
+        sdd = np.where(up, acc, np.where(down, -acc, 0.0))
+        ts.append(t0 + t)
+        qs.append(a + s[:, None] * dq)
+        qds.append(sd[:, None] * dq)
+        qdds.append(sdd[:, None] * dq)
+        qds[-1][-1] = 0.0
+        t0 += duration
+    qdd = np.concatenate([np.zeros((1, path.shape[1])), *qdds])
+    qdd[-1] = 0.0
+    return Timed(np.concatenate(ts), np.concatenate(qs), np.concatenate(qds), qdd)
+
+
+def time_path(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+              exact: bool = False) -> Timed:
+    """The time-optimal trajectory along `path` (N, n), from rest to rest, within `vmax` and `amax` (n,) and the
+    joint ranges `lo` .. `hi` (a spline may swing past a joint limit the path touches); `exact`: along the
+    segments themselves, resting at every vertex."""
+    path = _distinct(np.asarray(path, dtype=float))
+    if len(path) < 2:
+        return _at_rest(path[0])
+    return (None if exact else _toppra(path, vmax, amax, lo, hi)) or _segments(path, vmax, amax)
+
+
+def constant_timing(path: np.ndarray) -> Timed:
+    """The former timing, for comparison: each segment at VMAX_CONSTANT on its slowest joint (rad/s, or m/s
+    on a rail), at least 10 ms, velocities jumping at every vertex."""
+    dt = np.max(np.abs(np.diff(path, axis=0)), axis=1) / VMAX_CONSTANT
+    return Timed(np.concatenate([[0.0], np.cumsum(np.maximum(dt, 0.01))]), np.asarray(path, dtype=float), None, None)
