@@ -17,7 +17,8 @@ from sim.handles import BodyKind, ObjectHandle
 from sim.twin import Twin
 
 PLAN_MARGIN = 0.01  # [m] clearance the planner keeps from everything it may not touch
-REST_DEPTH = 0.001  # [m] a carried object may sit this deep in a support (resting on it as it is lifted or set)
+REST_DEPTH = 0.001  # [m] a carried object may sit this deep in a support (resting on it as it is lifted or set),
+# or in an object it rested against when it was grasped (as it leaves it)
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,7 @@ class Held:
     obj: str
     p_tcp_obj: np.ndarray
     q_tcp_obj: np.ndarray
+    against: frozenset[str] = frozenset()  # objects it rested against when grasped: it may leave them touching
 
     @property
     def p_obj_tcp(self) -> np.ndarray:
@@ -105,6 +107,7 @@ class CollisionChecker:
         self.base_allowed = base
         self._supports = np.array(supports, dtype=int)
         self._carried_entities = np.zeros(0, dtype=int)
+        self._against_keys = np.zeros(0, dtype=int)
         self.held: dict[str, Held] = {}
 
     def sync(self) -> None:
@@ -124,7 +127,16 @@ class CollisionChecker:
         d = self.data
         tcp, body = self.twin.robots[agent].tcp_body, self.twin.objects[obj].body
         p, q = relative_pose(d.xpos[tcp], d.xquat[tcp], d.xpos[body], d.xquat[body])
-        return Held(obj, p, q)
+        return Held(obj, p, q, self._touching(obj))
+
+    def _touching(self, obj: str) -> frozenset[str]:
+        """The objects `obj` touches in the current configuration."""
+        d = self.data
+        mujoco.mj_collision(self.model, d)
+        e = self.geom_entity[d.contact.geom[:d.ncon]][d.contact.dist[:d.ncon] < 0]
+        me = self.object_entity[obj]
+        others = set(e[e[:, 0] == me, 1]) | set(e[e[:, 1] == me, 0])
+        return frozenset(o for o, i in self.object_entity.items() if i in others)
 
     def allowed(self, held: dict[str, Held] | None = None,
                 grasping: dict[str, set[str]] | None = None) -> np.ndarray:
@@ -164,6 +176,11 @@ class CollisionChecker:
         mujoco.mj_kinematics(m, d)
         held = self.held if held is None else held
         self._carry(frozenset(h.obj for h in held.values()))
+        n = len(self.names)
+        self._against_keys = np.array(sorted(
+            k for h in held.values() for o in h.against
+            for k in (self.object_entity[h.obj] * n + self.object_entity[o], self.object_entity[o] * n
+                      + self.object_entity[h.obj])), dtype=int)
         if held:
             carried: set[str] = set()  # an object two robots hold goes with the first
             for agent, h in held.items():
@@ -193,6 +210,8 @@ class CollisionChecker:
         if len(self._carried_entities):
             carried, support = np.isin(e, self._carried_entities), np.isin(e, self._supports)
             resting = (carried[:, 0] & support[:, 1]) | (carried[:, 1] & support[:, 0])
+            if len(self._against_keys):
+                resting |= np.isin(e[:, 0] * len(self.names) + e[:, 1], self._against_keys)
             bad &= ~resting | (dist < -REST_DEPTH)
         return e[bad]
 

@@ -1,0 +1,33 @@
+"""A carried object may leave an object it rested against when it was grasped: Pack's similar task of seed 5
+has the bread touching the milk when Bob grasps it, and every later motion used to be refused at its start."""
+
+from __future__ import annotations
+
+from sim.execution import execute
+from sim.families import load
+from sim.plan import Plan
+from sim.runner import Cell
+from sim.validate import validate_plan
+from worker.engine.scenarios import scenario
+from worker.engine.splanner import run_splanner
+from worker.engine.store import InMemoryStore
+from worker.engine.task_model import CachedTask, signature
+
+
+def test_the_splanner_lifts_an_item_off_the_one_it_leans_on() -> None:
+    cell, seed = Cell(load("pack_grocery")), 5
+    spec = cell.family.sample(seed)
+    expert = cell.run_expert(spec, seed)
+    store = InMemoryStore()
+    ref = CachedTask("pack_grocery", spec, expert.plan, len(expert.plan.steps), signature(cell.family, spec))
+    store.add(ref)
+    store.refresh("pack_grocery", cell.family.memo.k)
+    similar = scenario(cell, store, "similar", seed)
+    cell.reset(similar)
+    run = run_splanner(cell, ref, seed)
+    assert run.failed_at is None, run.reasons
+    assert validate_plan(cell, similar, Plan(run.steps)).ok
+    cell.reset(similar)  # the bread leans on the milk when it is grasped
+    assert not execute(cell.twin, run.steps[0].trajectory).faults
+    cell.checker.sync()
+    assert cell.checker.held["Bob"].obj == "bread" and "milk" in cell.checker.held["Bob"].against
