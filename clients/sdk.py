@@ -16,6 +16,7 @@ from service.public import (
     JobAccepted,
     ScenarioPublic,
     TaskPublic,
+    TrajectoriesPublic,
     ValidationPublic,
 )
 
@@ -108,6 +109,12 @@ class MeCoClient:
 
     def get(self, task_id: str) -> TaskPublic:
         return TaskPublic.model_validate(self._call("GET", f"/v1/tasks/{task_id}").json())
+
+    def trajectories(self, task_id: str, format: str = "joint_trajectory") -> TrajectoriesPublic:
+        """A finished task's plan per robot and step as trajectory_msgs/JointTrajectory, with the joint names of
+        each robot's own controller and grasp times."""
+        r = self._call("GET", f"/v1/tasks/{task_id}/trajectories", params={"format": format})
+        return TrajectoriesPublic.model_validate(r.json())
 
     def wait(self, task_id: str, timeout_s: float = 900.0, poll_s: float = 0.5) -> TaskPublic:
         """Poll until the task has succeeded or failed."""

@@ -23,6 +23,7 @@ class FamilyFacts:
     obstacle_names: list[str]
     constraint_options: list[str]
     k: int  # the paper's bound of the family's cache table
+    controller_joints: dict[str, dict[str, str]]  # per robot: a plan's joint name -> its controller's name
 
 
 @lru_cache(maxsize=1)

@@ -39,6 +39,9 @@ class GraspEventPublic(BaseModel):
 class PointPublic(BaseModel):
     t: float = Field(description="time from the start of the step [s]")
     q: list[float] = Field(description="joint positions in the order of joint_names [rad or m]")
+    qd: list[float] | None = Field(None, description="joint velocities [rad/s or m/s]; absent in a plan timed "
+                                   "before 0.2, which is piecewise linear between its points")
+    qdd: list[float] | None = Field(None, description="joint accelerations [rad/s^2 or m/s^2]")
 
 
 class TrajectoryPublic(BaseModel):
@@ -55,6 +58,56 @@ class StepPublic(BaseModel):
 
 class PlanPublic(BaseModel):
     steps: list[StepPublic]
+
+
+class DurationPublic(BaseModel):
+    """builtin_interfaces/Duration."""
+
+    sec: int
+    nanosec: int
+
+
+class JointTrajectoryPointPublic(BaseModel):
+    """trajectory_msgs/JointTrajectoryPoint (no effort)."""
+
+    positions: list[float]
+    velocities: list[float] = Field(description="empty for a plan timed before 0.2")
+    accelerations: list[float] = Field(description="empty for a plan timed before 0.2")
+    time_from_start: DurationPublic
+
+
+class JointTrajectoryPublic(BaseModel):
+    """trajectory_msgs/JointTrajectory, for one robot's controller: its own joint names."""
+
+    joint_names: list[str]
+    points: list[JointTrajectoryPointPublic]
+
+
+class GraspTimePublic(BaseModel):
+    time_from_start: DurationPublic
+    obj: str
+    grasp: bool = Field(description="true: the gripper closes on obj; false: it lets go")
+
+
+class RobotTrajectoryPublic(BaseModel):
+    robot: str
+    action: str = Field(description="the robot's action in this step, e.g. PICK apple")
+    joint_trajectory: JointTrajectoryPublic
+    grasp_events: list[GraspTimePublic]
+
+
+class StepTrajectoriesPublic(BaseModel):
+    step: int = Field(description="0-based; every robot's trajectory of a step starts and ends together")
+    duration_s: float
+    robots: list[RobotTrajectoryPublic]
+
+
+class TrajectoriesPublic(BaseModel):
+    """A task's plan per robot and step, in the shape ROS 2 joint trajectory controllers take."""
+
+    task_id: str
+    format: Literal["joint_trajectory"]
+    steps: list[StepTrajectoriesPublic]
 
 
 class MetricsPublic(BaseModel):

@@ -92,6 +92,7 @@ class TaskCreate(SceneCreate):
 
 
 Coordinate = Annotated[float, Field(allow_inf_nan=False, ge=-1e3, le=1e3)]
+Rate = Annotated[float, Field(allow_inf_nan=False, ge=-1e5, le=1e5)]
 Text = Annotated[str, Field(max_length=2000)]
 Point3 = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
 
@@ -100,6 +101,8 @@ class PointIn(BaseModel):
     model_config = ConfigDict(extra="forbid")
     t: Annotated[float, Field(allow_inf_nan=False, ge=0, le=1e4)]
     q: Annotated[list[Coordinate], Field(max_length=64)]
+    qd: Annotated[list[Coordinate], Field(max_length=64)] | None = None
+    qdd: Annotated[list[Rate], Field(max_length=64)] | None = None
 
 
 class GraspEventIn(BaseModel):

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Depends, HTTPException
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Depends, HTTPException, Query
 
 from service import crud
 from service.deps import RuntimeDep, SessionDep, require_submit
+from service.families import families
 from service.jobs import JobId, Wait, submit
-from service.public import JobAccepted, Message, TaskPublic
+from service.public import JobAccepted, Message, TaskPublic, TrajectoriesPublic
 from service.schemas import TaskCreate
+from service.trajectories import joint_trajectories
 
 router = APIRouter(prefix="/v1/tasks", tags=["tasks"], dependencies=[Depends(require_submit)])
 
@@ -31,3 +35,20 @@ def read_task(job_id: JobId, session: SessionDep) -> TaskPublic:
     if out is None:
         raise HTTPException(404, f"no task {job_id}")
     return out
+
+
+@router.get("/{job_id}/trajectories", response_model=TrajectoriesPublic,
+            responses={404: {"model": Message}, 409: {"model": Message}})
+def read_trajectories(job_id: JobId, session: SessionDep,
+                      format: Annotated[Literal["joint_trajectory"], Query(
+                          description="joint_trajectory: trajectory_msgs/JointTrajectory per robot and step")]
+                      = "joint_trajectory") -> TrajectoriesPublic:
+    """The task's plan per robot and step, with its controller's joint names, velocities, accelerations and
+    grasp times: what a ROS 2 joint trajectory controller takes. Only a succeeded task's plan: 409 before that."""
+    task = crud.get_task(session=session, job_id=job_id)
+    if task is None:
+        raise HTTPException(404, f"no task {job_id}")
+    if task.status != "succeeded" or task.plan is None:
+        raise HTTPException(409, f"task {job_id} has not succeeded ({task.status}"
+                                 f"{': ' + task.error[:300] if task.error else ''}): no plan to follow")
+    return joint_trajectories(task.id, task.plan, families()[task.family].controller_joints)

@@ -25,7 +25,8 @@ def test_the_service_loads_no_physics_and_no_engine() -> None:
 
 
 # Each operation of the API (operationId) and the SDK method that makes it.
-SDK = {"tasks-submit_task": "submit", "tasks-read_task": "get", "plans-validate_plan": "validate",
+SDK = {"tasks-submit_task": "submit", "tasks-read_task": "get", "tasks-read_trajectories": "trajectories",
+       "plans-validate_plan": "validate",
        "plans-read_validation": "validation", "scenarios-make_scenario": "scenario",
        "scenarios-read_scenario": "scenario_job", "cache-read_stats": "stats", "cache-read_entries": "entries",
        "cache-read_entry": "entry", "cache-delete_entry": "delete_entry", "ops-info": "info"}

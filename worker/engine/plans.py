@@ -5,10 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from sim.families.family import Family
-from sim.plan import GraspEvent, Plan, Step, Trajectory
+from sim.plan import Plan, Step, Trajectory
 from sim.validate import PlanVerdict, StepReason
 from sim.validation import Reason
 from worker.llm.parser import ParseFailure, parse_reply
@@ -24,12 +22,12 @@ def plan_from_public(family: Family, steps: list[dict[str, Any]]) -> Plan | Step
             return StepReason(i + 1, Reason("parse", parsed.reason, where="Actions"))
         traj = raw.get("trajectory")
         if traj is not None:
-            points = traj["points"]
-            parsed.trajectory = Trajectory(
-                list(traj["joint_names"]), np.array([p["t"] for p in points], dtype=float),
-                np.array([p["q"] for p in points], dtype=float).reshape(len(points), -1),
-                [GraspEvent(e["index"], e["agent"], e["obj"], e["grasp"]) for e in traj.get("events", [])])
-            if any(e.index >= len(points) for e in parsed.trajectory.events):
+            try:
+                parsed.trajectory = Trajectory.from_dict({**traj, "phases": []})
+            except ValueError:
+                return StepReason(i + 1, Reason("parse", "every trajectory point needs one q (and qd, qdd if given) "
+                                                "per joint name", where="Trajectory"))
+            if any(e.index >= len(traj["points"]) for e in parsed.trajectory.events):
                 return StepReason(i + 1, Reason("parse", "a grasp event points past the trajectory's end",
                                                 where="Trajectory"))
         parsed.waypoints = {a: [tuple(p) for p in pts] for a, pts in raw.get("waypoints", {}).items()}
