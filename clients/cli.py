@@ -60,6 +60,11 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", default=None, help="write sweep.json, sweep.md and sweep.png here")
     sweep.add_argument("--json", action="store_true")
     sweep.set_defaults(run="clients.commands.bench:bench")
+    phys = bsub.add_parser("physics", help="physics time of similar tasks: constant beside time-optimal timing")
+    phys.add_argument("--families", "--family", default=None, help="commas (default: every registered family)")
+    phys.add_argument("--tasks", type=int, default=6, help="similar tasks per family and timing")
+    phys.add_argument("--json", action="store_true")
+    phys.set_defaults(run="clients.commands.bench:bench")
 
     val = sim.add_parser("validate", help="check a plan exactly as it is on a scene (exit 1 if it may not run)")
     val.add_argument("plan", help="a task as GET /v1/tasks/{id} returns it, or a plan {\"steps\": [...]}")

@@ -12,16 +12,21 @@ from pathlib import Path
 
 from clients.bench import format_table, run_bench
 from clients.embedded import serve_embedded
+from clients.physics_bench import format_table as format_physics
+from clients.physics_bench import run_physics_bench
 from clients.report import header, write
 from clients.sdk import MeCoClient
 from clients.sweep import markdown, run_sweep
 from clients.sweep import write as write_sweep
+from sim.families import ALL
 from worker.storage.settings import get_settings
 
 
 def bench(args: argparse.Namespace) -> int:
     if getattr(args, "bench_command", None) == "sweep":
         return sweep(args)
+    if getattr(args, "bench_command", None) == "physics":
+        return physics(args)
     with _service(args, None) as client:
         info = client.info()
         meta = header(info, client.url)
@@ -49,6 +54,13 @@ def sweep(args: argparse.Namespace) -> int:
         for path in write_sweep(Path(args.out), out):
             print(path, file=sys.stderr)
     print(json.dumps(out) if args.json else markdown(out))
+    return 0
+
+
+def physics(args: argparse.Namespace) -> int:
+    families = args.families.split(",") if args.families else sorted(ALL)
+    out = run_physics_bench(families, args.tasks)
+    print(json.dumps(out) if args.json else format_physics(out))
     return 0
 
 
