@@ -15,10 +15,8 @@ from sim.families import load
 from sim.plan import Plan
 from sim.runner import Cell
 from sim.validate import validate_plan
-from worker.engine.scenarios import scenario
+from worker.engine.scenarios import similar_to_expert
 from worker.engine.splanner import run_splanner
-from worker.engine.store import InMemoryStore
-from worker.engine.task_model import CachedTask, signature
 
 TIMINGS = ("constant", "optimal")
 
@@ -35,20 +33,15 @@ class Sample:
 
 
 def _sample(cell: Cell, seed: int) -> Sample:
-    family = cell.family
-    spec = family.sample(seed)
-    expert = cell.run_expert(spec, seed)
-    store = InMemoryStore()
-    ref = CachedTask(family.name, spec, expert.plan, len(expert.plan.steps), signature(family, spec))
-    store.add(ref)
-    store.refresh(family.name, family.memo.k)
-    similar = scenario(cell, store, "similar", seed)
+    made = similar_to_expert(cell, seed)
+    if made is None:
+        return Sample(cell.family.name, cell.timing, seed, False, False, 0.0, 0.0)
+    ref, similar = made
     cell.reset(similar)
     run = run_splanner(cell, ref, seed)
     verdict = validate_plan(cell, similar, Plan(run.steps))
     wall = run.sim_s + verdict.physics_s
-    return Sample(family.name, cell.timing, seed, expert.success, verdict.ok, round(verdict.sim_time_s, 3),
-                  round(wall, 4))
+    return Sample(cell.family.name, cell.timing, seed, True, verdict.ok, round(verdict.sim_time_s, 3), round(wall, 4))
 
 
 def run_physics_bench(families: list[str], tasks: int, progress: bool | None = None) -> dict:
@@ -62,10 +55,11 @@ def run_physics_bench(families: list[str], tasks: int, progress: bool | None = N
         row: dict = {"family": f}
         for timing in TIMINGS:
             mine = [s for s in samples if s.family == f and s.timing == timing]
+            timed = [s for s in mine if s.expert_success] or mine  # times of a task the expert solved
             row[timing] = {"expert_success": sum(s.expert_success for s in mine) / len(mine),
                            "similar_success": sum(s.similar_success for s in mine) / len(mine),
-                           "plan_sim_s_median": statistics.median(s.plan_sim_s for s in mine),
-                           "physics_wall_s_median": statistics.median(s.physics_wall_s for s in mine)}
+                           "plan_sim_s_median": statistics.median(s.plan_sim_s for s in timed),
+                           "physics_wall_s_median": statistics.median(s.physics_wall_s for s in timed)}
         for key in ("plan_sim_s_median", "physics_wall_s_median"):
             row[f"{key}_ratio"] = round(row["optimal"][key] / row["constant"][key], 3)
         rows.append(row)

@@ -17,6 +17,7 @@ from sim.validation import Reason
 
 HOLD_TOL = 0.003  # [rad] tracking error under which a robot counts as arrived
 MAX_HOLD_S = 1.0  # [s] longest wait for arrival before a grasp or at the end
+STEADY_SPEED = 0.005  # [rad/s, m/s] robots slower than this have stopped: waiting longer brings them no closer
 GRASP_SETTLE_S = 0.15  # [s] after a weld goes on
 RELEASE_SETTLE_S = 0.4  # [s] after a weld goes off, at most, for the object to drop and rest
 RELEASE_MIN_S = 0.1  # [s] after a weld goes off, at least (then until the object rests)
@@ -128,7 +129,8 @@ def _advance(twin: Twin, ctrl: np.ndarray | None, n: int | None = None, watch: _
 
 def _hold(twin: Twin, q_target: np.ndarray, max_s: float, watch: _Watch, min_s: float = 0.0,
           still: Collection[str] = ()) -> tuple[int, Reason | None]:
-    """Hold the set point until the robots have arrived and the objects `still` rest (at least `min_s`)."""
+    """Hold the set point until the robots have arrived (or stopped short, as a servo carrying a load does) and
+    the objects `still` rest, at least `min_s`."""
     m, d = twin.model, twin.data
     d.ctrl[twin.ctrl_ids] = q_target
     steps = 0
@@ -139,8 +141,9 @@ def _hold(twin: Twin, q_target: np.ndarray, max_s: float, watch: _Watch, min_s: 
         steps += n
         if fault is not None:
             return steps, fault
-        if (steps >= min_steps and np.max(np.abs(d.qpos[twin.qadr] - q_target)) < HOLD_TOL
-                and not (still and twin.moving(still))):
+        arrived = (np.max(np.abs(d.qpos[twin.qadr] - q_target)) < HOLD_TOL
+                   or np.max(np.abs(d.qvel[twin.dofadr])) < STEADY_SPEED)
+        if steps >= min_steps and arrived and not (still and twin.moving(still)):
             break
     return steps, None
 

@@ -82,23 +82,6 @@ class Trajectory:
     qd: np.ndarray | None = None  # (N, n) [rad/s, m/s]
     qdd: np.ndarray | None = None  # (N, n) [rad/s^2, m/s^2]
 
-    @classmethod
-    def joined(cls, joint_names: list[str], pieces: list[Any], events: list[GraspEvent],
-               phases: list[PhaseMark]) -> Trajectory:
-        """Timed pieces one after the other, each starting where (and when) the one before ended."""
-        t, q, qd, qdd, t0 = [], [], [], [], 0.0
-        for k, p in enumerate(pieces):
-            first = 0 if k == 0 else 1
-            t.append(t0 + p.t[first:])
-            q.append(p.q[first:])
-            if p.qd is not None:
-                qd.append(p.qd[first:])
-                qdd.append(p.qdd[first:])
-            t0 += float(p.t[-1])
-        return cls(joint_names, np.concatenate(t), np.concatenate(q), events, phases,
-                   np.concatenate(qd) if len(qd) == len(pieces) else None,
-                   np.concatenate(qdd) if len(qdd) == len(pieces) else None)
-
     def phase_slices(self) -> list[slice]:
         """The points of each phase, each starting at the point where the previous one ended."""
         out, start = [], 0

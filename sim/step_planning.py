@@ -19,7 +19,7 @@ from sim.geometry import slerp
 from sim.ik import IKStatus, solve_ik
 from sim.motion import DENSE_STEP, first_collision, plan_motion
 from sim.plan import WAIT, Action, GraspEvent, PhaseMark, Point, Step, Trajectory
-from sim.timing import Timed, constant_timing, time_path
+from sim.timing import Timed, chain, constant_timing, time_path
 from sim.twin import Twin
 from sim.validation import Reason, evenness_reasons, fmt, reach_reasons, rule_reasons
 
@@ -154,7 +154,8 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
                 released.setdefault(a, set()).add(held[a].obj)
                 events.append(GraspEvent(index, a, held.pop(a).obj, False))
         q = q_goal
-    traj = Trajectory.joined(list(twin.joint_names), pieces, events, marks)
+    timed = chain(pieces)
+    traj = Trajectory(list(twin.joint_names), timed.t, timed.q, events, marks, timed.qd, timed.qdd)
     return StepPlan([], traj, waypoints, ik_s, motion_s, reused, planned)
 
 

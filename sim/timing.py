@@ -2,9 +2,11 @@
 velocity and acceleration limits (TOPP-RA, Pham & Pham 2018, through the toppra library), sampled every DT for
 a controller, starting and ending at rest. All robots of a step share one path, so they start and end together.
 
-The path is interpolated by a spline through its vertices densified along the planned segments; where that
-spline would leave the planned path by more than DEVIATION_TOL (a sharp corner), the path is timed segment by
-segment instead, stopping at every vertex, which follows it exactly."""
+A path that turns back (its direction changes by more than 90 degrees at a vertex) must stop there anyway: it is
+timed piece by piece between such turns. Each piece is interpolated by a spline through its vertices densified
+along the planned segments, on grid points toppra proposes where the spline bends; where that spline would leave
+the planned path by more than DEVIATION_TOL (a sharp corner), the piece is timed segment by segment instead,
+stopping at every vertex, which follows it exactly."""
 
 from __future__ import annotations
 
@@ -18,10 +20,12 @@ from sim.motion import densify
 DT = 0.04  # [s] sample period of a timed trajectory
 SPLINE_STEP = 0.05  # [rad or m] vertex spacing of the densified path the spline runs through
 DEVIATION_TOL = 0.01  # [rad or m] how far the spline may leave the planned path
+GRID_ERR, GRID_SEG = 1e-3, 0.01  # toppra's grid: interpolation error and spacing along s in [0, 1]
+TURN_COS = 0.0  # a vertex where the direction turns by more than 90 degrees (cosine below this) is a stop
 LIMIT_SCALE = 0.98  # plan inside the limits, so sampling never reports a value past them
 VMAX_CONSTANT = 0.5  # [rad/s, m/s] the former timing: every segment at this speed (kept for benchmarks)
 
-ta.setup_logging("WARNING")
+ta.setup_logging("ERROR")  # a path toppra cannot parametrise is timed along its segments: no news
 
 
 @dataclass(frozen=True)
@@ -52,9 +56,11 @@ def _toppra(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, lo: np.ndarray
     dense = densify(path, SPLINE_STEP)
     s = np.concatenate([[0.0], np.cumsum(np.max(np.abs(np.diff(dense, axis=0)), axis=1))])
     spline = ta.SplineInterpolator(s / s[-1], dense)
+    grid = ta.interpolator.propose_gridpoints(spline, max_err_threshold=GRID_ERR, max_seg_length=GRID_SEG)
     constraints = [ta.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax]) * LIMIT_SCALE),
                    ta.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]) * LIMIT_SCALE)]
-    traj = ta.algorithm.TOPPRA(constraints, spline, parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0)
+    traj = ta.algorithm.TOPPRA(constraints, spline, gridpoints=grid,
+                               parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0)
     if traj is None:
         return None
     # TOPP-RA meets the limits at its grid points; between them the spline's curvature may ask a few per cent
@@ -111,6 +117,31 @@ def _segments(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> Timed:
     return Timed(np.concatenate(ts), np.concatenate(qs), np.concatenate(qds), qdd)
 
 
+def _turns(path: np.ndarray) -> list[np.ndarray]:
+    """The path cut at every vertex where it turns back, each piece sharing its end vertex with the next."""
+    d = np.diff(path, axis=0)
+    n = np.linalg.norm(d, axis=1)
+    cos = np.sum(d[1:] * d[:-1], axis=1) / (n[1:] * n[:-1])
+    cuts = [0, *(np.flatnonzero(cos < TURN_COS) + 1), len(path) - 1]
+    return [path[a:b + 1] for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+
+
+def chain(pieces: list[Timed]) -> Timed:
+    """Timed pieces one after the other, each starting where (and when) the one before ended."""
+    t, q, qd, qdd, t0 = [], [], [], [], 0.0
+    for k, p in enumerate(pieces):
+        first = 0 if k == 0 else 1
+        t.append(t0 + p.t[first:])
+        q.append(p.q[first:])
+        if p.qd is not None:
+            qd.append(p.qd[first:])
+            qdd.append(p.qdd[first:])
+        t0 += float(p.t[-1])
+    rates = len(qd) == len(pieces)
+    return Timed(np.concatenate(t), np.concatenate(q), np.concatenate(qd) if rates else None,
+                 np.concatenate(qdd) if rates else None)
+
+
 def time_path(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, lo: np.ndarray, hi: np.ndarray,
               exact: bool = False) -> Timed:
     """The time-optimal trajectory along `path` (N, n), from rest to rest, within `vmax` and `amax` (n,) and the
@@ -119,7 +150,9 @@ def time_path(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, lo: np.ndarr
     path = _distinct(np.asarray(path, dtype=float))
     if len(path) < 2:
         return _at_rest(path[0])
-    return (None if exact else _toppra(path, vmax, amax, lo, hi)) or _segments(path, vmax, amax)
+    if exact:
+        return _segments(path, vmax, amax)
+    return chain([_toppra(p, vmax, amax, lo, hi) or _segments(p, vmax, amax) for p in _turns(path)])
 
 
 def constant_timing(path: np.ndarray) -> Timed:

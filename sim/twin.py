@@ -103,7 +103,7 @@ class Twin:
         self.joint_names = [n for a in family.agents for n in self.robots[a.name].joint_names]
         # A position servo lags a set point moving at v by (joint damping + actuator kv) / kp [s] times v; the
         # set point leads by as much (velocity feed-forward), so the joint follows the trajectory itself.
-        dofs = np.concatenate([self.robots[a.name].dofadr for a in family.agents])
+        self.dofadr = dofs = np.concatenate([self.robots[a.name].dofadr for a in family.agents])
         kp, kv = self.model.actuator_gainprm[self.ctrl_ids, 0], -self.model.actuator_biasprm[self.ctrl_ids, 2]
         self.servo_lead = (self.model.dof_damping[dofs] + kv) / kp
         self.body_names = [self.model.body(b).name for b in range(self.model.nbody)]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sim.execution import execute
 from sim.families import load
 from sim.motion import densify
 from sim.runner import Cell
@@ -74,6 +75,12 @@ def test_every_point_of_an_expert_plan_keeps_each_joints_limits(family: str) -> 
             faults = kinematic_faults(tr.t, tr.q, tr.qd, tr.qdd, twin.vmax, twin.amax)
             assert faults == [], f"{family} seed {seed} step {n + 1}: {faults}"
             assert np.all(tr.q >= twin.lo - 1e-9) and np.all(tr.q <= twin.hi + 1e-9)
+        # Replayed in physics: a step ends with what it released at rest (a release waits until it rests).
+        cell.reset(cell.family.sample(seed))
+        for step in outcome.plan.steps:
+            assert not execute(cell.twin, step.trajectory).faults
+            released = [e.obj for e in step.trajectory.events if not e.grasp]
+            assert cell.twin.moving(released) == []
 
 
 def test_the_check_catches_velocities_that_are_not_the_positions_derivative() -> None:

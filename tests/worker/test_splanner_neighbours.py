@@ -8,21 +8,13 @@ from sim.families import load
 from sim.plan import Plan
 from sim.runner import Cell
 from sim.validate import validate_plan
-from worker.engine.scenarios import scenario
+from worker.engine.scenarios import similar_to_expert
 from worker.engine.splanner import run_splanner
-from worker.engine.store import InMemoryStore
-from worker.engine.task_model import CachedTask, signature
 
 
 def test_the_splanner_lifts_an_item_off_the_one_it_leans_on() -> None:
     cell, seed = Cell(load("pack_grocery")), 5
-    spec = cell.family.sample(seed)
-    expert = cell.run_expert(spec, seed)
-    store = InMemoryStore()
-    ref = CachedTask("pack_grocery", spec, expert.plan, len(expert.plan.steps), signature(cell.family, spec))
-    store.add(ref)
-    store.refresh("pack_grocery", cell.family.memo.k)
-    similar = scenario(cell, store, "similar", seed)
+    ref, similar = similar_to_expert(cell, seed)
     cell.reset(similar)
     run = run_splanner(cell, ref, seed)
     assert run.failed_at is None, run.reasons

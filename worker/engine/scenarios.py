@@ -12,8 +12,8 @@ import numpy as np
 from sim.runner import Cell
 from sim.task import ObjectPose, TaskSpec
 from worker.engine.similarity import point_mapping, reuse_ratio, search
-from worker.engine.store import CacheStore
-from worker.engine.task_model import CachedTask
+from worker.engine.store import CacheStore, InMemoryStore
+from worker.engine.task_model import CachedTask, signature
 
 MODES = ("random", "similar", "dissimilar")
 ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}
@@ -73,3 +73,18 @@ def scenario(cell: Cell, store: CacheStore, mode: str, seed: int, attempts: int 
                 return spec
         return spec
     raise ValueError(f"unknown scenario {mode!r}; valid: {', '.join(MODES)} (or S1, S2, S3)")
+
+
+def similar_to_expert(cell: Cell, seed: int) -> tuple[CachedTask, TaskSpec] | None:
+    """The expert's solution of the family's scene `seed` as the one cached task, and a similar task made
+    against it (for benchmarks and tests of reuse); None if the expert fails."""
+    family = cell.family
+    spec = family.sample(seed)
+    expert = cell.run_expert(spec, seed)
+    if not expert.success:
+        return None
+    ref = CachedTask(family.name, spec, expert.plan, len(expert.plan.steps), signature(family, spec))
+    store = InMemoryStore()
+    store.add(ref)
+    store.refresh(family.name, family.memo.k)
+    return ref, scenario(cell, store, "similar", seed)
