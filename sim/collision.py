@@ -92,6 +92,7 @@ class CollisionChecker:
         m.geom_margin[robot_geoms] = margin
         self._object_geoms = {o: np.flatnonzero(geom_entity == e) for o, e in self.object_entity.items()}
         self._carried: frozenset[str] = frozenset()
+        self._carry_key: frozenset[tuple[str, frozenset[str]]] = frozenset()
         n = len(names)
         base = np.zeros((n, n), dtype=bool)
         fixed = [i for (kind, _), i in index.items() if kind == "fixed"]
@@ -106,8 +107,12 @@ class CollisionChecker:
             base[np.ix_(objs, objs)] = True
         self.base_allowed = base
         self._supports = np.array(supports, dtype=int)
-        self._carried_entities = np.zeros(0, dtype=int)
-        self._against_keys = np.zeros(0, dtype=int)
+        self._is_support = np.zeros(n, dtype=bool)
+        self._is_support[self._supports] = True
+        # What the held objects are (per entity) and what each may touch: masks, as np.isin costs more per
+        # check than MuJoCo's collision pass itself.
+        self._is_carried = np.zeros(n, dtype=bool)
+        self._may_touch = np.zeros((n, n), dtype=bool)
         self.held: dict[str, Held] = {}
 
     def sync(self) -> None:
@@ -159,28 +164,33 @@ class CollisionChecker:
                     allowed[e, self.object_entity[o]] = allowed[self.object_entity[o], e] = True
         return allowed
 
-    def _carry(self, objs: frozenset[str]) -> None:
-        """Carried objects keep the robots' clearance: physics lets a held object lag and swing a little."""
-        if objs == self._carried:
+    def _carry(self, held: dict[str, Held]) -> None:
+        """Carried objects keep the robots' clearance (physics lets a held object lag and swing a little), and
+        may touch what each rested against when it was grasped (see _bad)."""
+        key = frozenset((h.obj, h.against) for h in held.values())
+        if key == self._carry_key:
             return
+        self._carry_key = key
+        objs = frozenset(h.obj for h in held.values())
         for o in self._carried - objs:
             self.model.geom_margin[self._object_geoms[o]] = 0.0
         for o in objs - self._carried:
             self.model.geom_margin[self._object_geoms[o]] = self.margin
         self._carried = objs
-        self._carried_entities = np.array([self.object_entity[o] for o in objs], dtype=int)
+        self._is_carried[:] = False
+        self._is_carried[[self.object_entity[o] for o in objs]] = True
+        self._may_touch[:] = self._is_carried[:, None] & self._is_support[None, :]
+        for h in held.values():
+            for o in h.against:
+                self._may_touch[self.object_entity[h.obj], self.object_entity[o]] = True
+        self._may_touch |= self._may_touch.T
 
     def set_configuration(self, q: np.ndarray, held: dict[str, Held] | None = None) -> None:
         m, d = self.model, self.data
         d.qpos[self.twin.qadr] = q
         mujoco.mj_kinematics(m, d)
         held = self.held if held is None else held
-        self._carry(frozenset(h.obj for h in held.values()))
-        n = len(self.names)
-        self._against_keys = np.array(sorted(
-            k for h in held.values() for o in h.against
-            for k in (self.object_entity[h.obj] * n + self.object_entity[o], self.object_entity[o] * n
-                      + self.object_entity[h.obj])), dtype=int)
+        self._carry(held)
         if held:
             carried: set[str] = set()  # an object two robots hold goes with the first
             for agent, h in held.items():
@@ -207,12 +217,8 @@ class CollisionChecker:
         dist = d.contact.dist[:n]
         e = self.geom_entity[geom]
         bad = ~allowed[e[:, 0], e[:, 1]] & (dist < threshold)
-        if len(self._carried_entities):
-            carried, support = np.isin(e, self._carried_entities), np.isin(e, self._supports)
-            resting = (carried[:, 0] & support[:, 1]) | (carried[:, 1] & support[:, 0])
-            if len(self._against_keys):
-                resting |= np.isin(e[:, 0] * len(self.names) + e[:, 1], self._against_keys)
-            bad &= ~resting | (dist < -REST_DEPTH)
+        if self._carried:
+            bad &= ~self._may_touch[e[:, 0], e[:, 1]] | (dist < -REST_DEPTH)
         return e[bad]
 
     def is_free(self, q: np.ndarray, allowed: np.ndarray, threshold: float | None = None,
