@@ -154,7 +154,7 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
                 released.setdefault(a, set()).add(held[a].obj)
                 events.append(GraspEvent(index, a, held.pop(a).obj, False))
         q = q_goal
-    timed = chain(pieces)
+    timed = chain(pieces or [time_path(q[None, :], twin.vmax, twin.amax, twin.lo, twin.hi)])  # no phase: at rest
     traj = Trajectory(list(twin.joint_names), timed.t, timed.q, events, marks, timed.qd, timed.qdd)
     return StepPlan([], traj, waypoints, ik_s, motion_s, reused, planned)
 
