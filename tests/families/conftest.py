@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from sim.families import refresh
+from sim.families import load, refresh
+from sim.runner import Cell
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -48,3 +49,13 @@ def toy_registered(toy_dist: Path) -> Iterator[None]:
     finally:
         sys.path.remove(str(toy_dist))
         refresh()
+
+
+@pytest.fixture
+def toy(cells, toy_registered) -> Cell:  # noqa: ANN001
+    """The toy family's cell (one per session), reset to the scene of seed 0."""
+    if "toy" not in cells:
+        cells["toy"] = Cell(load("toy"))
+    cell = cells["toy"]
+    cell.reset(cell.family.sample(0))
+    return cell

@@ -9,7 +9,6 @@ from collections.abc import Iterator
 import httpx
 import pytest
 
-from sim.families import load
 from sim.plan import WAIT, Action, Step
 from sim.runner import Cell
 from sim.task import ObjectPose, TaskSpec
@@ -28,15 +27,6 @@ from worker.standin.server import start_in_thread
 
 pytestmark = pytest.mark.usefixtures("toy_registered")
 STACK = Step({"Alice": Action("STACK", "block_a", "block_b"), "Bob": Action(WAIT)})
-
-
-@pytest.fixture
-def toy(cells, toy_registered) -> Cell:
-    if "toy" not in cells:
-        cells["toy"] = Cell(load("toy"))
-    cell = cells["toy"]
-    cell.reset(cell.family.sample(0))
-    return cell
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from sim.collision import Held, hinge_angle
-from sim.families import load
 from sim.families.bodies import CableEnd
 from sim.families.common import hand_rules
 from sim.geometry import relative_pose
@@ -26,15 +25,6 @@ from worker.engine.engine import _same_task
 from worker.engine.similarity import point_mapping
 
 pytestmark = pytest.mark.usefixtures("toy_registered")
-
-
-@pytest.fixture
-def toy(cells, toy_registered) -> Cell:
-    if "toy" not in cells:
-        cells["toy"] = Cell(load("toy"))
-    cell = cells["toy"]
-    cell.reset(cell.family.sample(0))
-    return cell
 
 
 def _with_post(spec: TaskSpec, x: float, y: float, z: float = 0.15 + POST_HALF[2]) -> TaskSpec:
