@@ -29,20 +29,22 @@ pytestmark = pytest.mark.usefixtures("toy_registered")
 STACK = Step({"Alice": Action("STACK", "block_a", "block_b"), "Bob": Action(WAIT)})
 
 
-@pytest.fixture(scope="module")
-def exact_llm() -> Iterator[ChatClient]:
-    url, stop = start_in_thread(seed=0, error_rate=0.0, fix_rate=1.0, quiet=True)
+def _standin(error_rate: float) -> Iterator[ChatClient]:
+    """A stand-in that errs at `error_rate` on a fresh round and fixes every mistake it is told of."""
+    url, stop = start_in_thread(seed=0, error_rate=error_rate, fix_rate=1.0, quiet=True)
     with ChatClient(url, "meco-standin") as client:
         yield client
     stop()
+
+
+@pytest.fixture(scope="module")
+def exact_llm() -> Iterator[ChatClient]:
+    yield from _standin(0.0)
 
 
 @pytest.fixture(scope="module")
 def wrong_then_fixed_llm() -> Iterator[ChatClient]:
-    url, stop = start_in_thread(seed=0, error_rate=1.0, fix_rate=1.0, quiet=True)
-    with ChatClient(url, "meco-standin") as client:
-        yield client
-    stop()
+    yield from _standin(1.0)
 
 
 def _moved(spec: TaskSpec, dx: float) -> TaskSpec:

@@ -76,6 +76,11 @@ def standin(error_rate: float | None = None, fix_rate: float | None = None) -> t
     return proc, f"http://127.0.0.1:{port}/v1"
 
 
+def admin_key(log: str) -> str:
+    """The admin key a first start prints once."""
+    return log.split("created an admin API key (shown once): ")[1].split()[0]
+
+
 def service(env: dict[str, str]) -> tuple[Proc, str]:
     port = free_port()
     proc = Proc("serve", [MECO, "serve", "--port", str(port), "--log-level", "warning"], env).start()

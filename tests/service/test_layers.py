@@ -10,7 +10,7 @@ from pathlib import Path
 import httpx
 
 from clients.sdk import MeCoClient
-from tests.service.procs import service, wait_status
+from tests.service.procs import admin_key, service, wait_status
 
 # The modules the service process must not load: physics, motion planning, the engine and the LLM planners.
 HEAVY = ("mujoco", "ompl", "worker.engine.engine", "worker.engine.similarity", "worker.llm.loop", "sim.twin",
@@ -47,7 +47,7 @@ def test_meco_serve_runs_tasks_without_loading_mujoco(tmp_path, standin_url) -> 
            "MECO_LOCAL_WORKERS": "1"}
     proc, url = service(env)
     try:
-        key = proc.log.read_text().split("created an admin API key (shown once): ")[1].split()[0]
+        key = admin_key(proc.log.read_text())
         with httpx.Client(base_url=url, timeout=60, headers={"Authorization": f"Bearer {key}"}) as c:
             job = c.post("/v1/tasks", json={"family": "sort_cubes", "scene_seed": 9}).json()["id"]
             assert wait_status(c, job, timeout=120)["status"] == "succeeded"

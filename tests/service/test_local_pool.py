@@ -13,7 +13,7 @@ import httpx
 from service import crud
 from service.schemas import TaskCreate
 from tests.embedded import running_service
-from tests.service.procs import service, wait_status
+from tests.service.procs import admin_key, service, wait_status
 
 TASK = {"family": "sort_cubes", "scene_seed": 9}
 
@@ -53,7 +53,7 @@ def test_pool_processes_end_with_a_killed_service(tmp_path, standin_url) -> None
            "MECO_LOCAL_WORKERS": "2"}
     proc, url = service(env)
     try:
-        key = proc.log.read_text().split("created an admin API key (shown once): ")[1].split()[0]
+        key = admin_key(proc.log.read_text())
         with httpx.Client(base_url=url, timeout=60, headers={"Authorization": f"Bearer {key}"}) as c:
             jobs = [c.post("/v1/tasks", json={"family": "sort_cubes", "scene_seed": s}).json()["id"] for s in (9, 1)]
             for job in jobs:

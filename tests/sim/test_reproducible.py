@@ -33,13 +33,18 @@ def _blocked_pair(cell: Cell) -> tuple[np.ndarray, np.ndarray]:
             return a, b
 
 
-def test_plan_motion_with_the_same_seed_gives_the_same_path_after_other_planning(cell_of) -> None:
+@pytest.fixture
+def blocked(cell_of):  # noqa: ANN001, ANN201
+    """Sort's checker on the scene of seed 0, its allowed contacts, and a pair OMPL has to plan between."""
     cell = cell_of("sort_cubes")
     cell.reset(cell.family.sample(0))
     ch = cell.checker
     ch.sync()
-    allowed = ch.allowed({}, {})
-    a, b = _blocked_pair(cell)
+    return (ch, ch.allowed({}, {}), *_blocked_pair(cell))
+
+
+def test_plan_motion_with_the_same_seed_gives_the_same_path_after_other_planning(blocked) -> None:
+    ch, allowed, a, b = blocked
     first = plan_motion(ch, a, [b], allowed, rng=np.random.default_rng(7))
     for seed in (8, 9):  # other solves in between draw from OMPL's generators
         plan_motion(ch, b, [a], allowed, rng=np.random.default_rng(seed))
@@ -51,13 +56,8 @@ def test_plan_motion_with_the_same_seed_gives_the_same_path_after_other_planning
     assert other and not np.array_equal(other.path, first.path)  # the seed decides, not a hidden state
 
 
-def test_the_iteration_count_decides_where_a_solve_stops(cell_of, monkeypatch: pytest.MonkeyPatch) -> None:
-    cell = cell_of("sort_cubes")
-    cell.reset(cell.family.sample(0))
-    ch = cell.checker
-    ch.sync()
-    allowed = ch.allowed({}, {})
-    a, b = _blocked_pair(cell)
+def test_the_iteration_count_decides_where_a_solve_stops(blocked, monkeypatch: pytest.MonkeyPatch) -> None:
+    ch, allowed, a, b = blocked
     solved = plan_motion(ch, a, [b], allowed, rng=np.random.default_rng(7), attempts=1)
     assert solved and solved.iterations >= 1
     monkeypatch.setattr(motion, "ITERATIONS", solved.iterations)
