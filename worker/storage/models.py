@@ -57,6 +57,7 @@ class JobRow(Base):
     result: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     settled: Mapped[dict[str, float] | None] = mapped_column(JSON, nullable=True)
     seed: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    search: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     created_at: Mapped[float] = mapped_column(Float)
     started_at: Mapped[float | None] = mapped_column(Float, nullable=True)
     finished_at: Mapped[float | None] = mapped_column(Float, nullable=True)
@@ -78,8 +79,20 @@ class CacheEntryRow(Base):
     created_at: Mapped[float] = mapped_column(Float)
     last_used_at: Mapped[float | None] = mapped_column(Float, nullable=True)
     job_id: Mapped[str | None] = mapped_column(String(32), unique=True, nullable=True)
+    exact_key: Mapped[str | None] = mapped_column(String(40), nullable=True)  # the scene exactly: identity
+    context_key: Mapped[str | None] = mapped_column(String(40), nullable=True)  # what similarity needs to match
 
-    __table_args__ = (Index("ix_cache_entries_family_frequency", "family", "frequency"),)
+    __table_args__ = (Index("ix_cache_entries_family_frequency", "family", "frequency"),
+                      Index("ix_cache_entries_family_exact_key", "family", "exact_key"),
+                      Index("ix_cache_entries_family_context_key", "family", "context_key"))
+
+
+class LfuClockRow(Base):
+    """Per family, the hits counted so far: with LFU aging on, every `lfu_aging_hits`-th hit halves every f."""
+
+    __tablename__ = "lfu_clocks"
+    family: Mapped[str] = mapped_column(String(64), primary_key=True)
+    hits: Mapped[int] = mapped_column(Integer, default=0)
 
 
 class ApiKeyRow(Base):
