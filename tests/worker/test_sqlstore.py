@@ -15,7 +15,7 @@ from tests.servers import PostgresServer, RedisServer
 from worker.engine.task_model import CachedTask
 from worker.storage.hotcache import READY
 from worker.storage.session import make_engine, migrate, redis_client, sessions
-from worker.storage.sqlstore import SqlStore
+from worker.storage.sqlstore import SqlStore, count_hits
 
 K = 3
 
@@ -26,7 +26,8 @@ def _task(i: int, family: str = "fam_a", frequency: int = 0) -> CachedTask:
     traj = Trajectory(["a/rail", "a/j1"], np.array([0.0, 0.5, 1.25]), np.array([[0.0, 0.1], [0.2, 0.3], [0.4, 0.5]]),
                       [GraspEvent(1, "A", "cube", True)])
     plan = Plan([Step({"A": Action("PICK", "cube", "panel2")}, {"A": [(0.1, 0.2, 0.3)]}, traj)])
-    return CachedTask(family, spec, plan, 1, f"sig{i}", frequency=frequency, id=f"t{i:02d}")
+    return CachedTask(family, spec, plan, 1, f"sig{i}", frequency=frequency, id=f"t{i:02d}", exact_key=f"x{i}",
+                      context_key=f"c{i % 2}")
 
 
 @pytest.fixture(scope="module")
@@ -49,8 +50,23 @@ def test_a_task_comes_back_exactly_as_it_went_in(store: SqlStore) -> None:
     back = store.get(task.id)
     assert back.spec == task.spec and back.plan.to_dict() == task.plan.to_dict()
     assert (back.family, back.steps, back.signature, back.frequency) == ("fam_a", 1, "sig1", 2)
-    assert [t.id for t in store.by_signature("fam_a", "sig1")] == [task.id]
-    assert store.by_signature("fam_a", "sig2") == [] and store.get("nope") is None
+    assert (back.exact_key, back.context_key) == ("x1", "c1")
+    assert [t.id for t in store.by_exact_key("fam_a", "x1")] == [task.id]
+    assert store.by_exact_key("fam_a", "x2") == [] and store.get("nope") is None
+
+
+def test_candidates_are_looked_up_by_context_key_and_keyless_rows_get_their_keys(store: SqlStore) -> None:
+    for i in range(5):
+        store.add(_task(i))
+    assert store.context_ids("fam_a", "c1") == ["t01", "t03"]
+    assert store.context_ids("fam_a", "c0", among=["t00", "t01", "t04"]) == ["t00", "t04"]
+    assert store.context_ids("fam_b", "c0") == [] and set(store.specs(["t02", "t03"])) == {"t02", "t03"}
+    old = _task(7)
+    old.exact_key = old.context_key = ""  # as a row written before migration 0004
+    store.add(old)
+    assert [t.id for t in store.keyless("fam_a")] == ["t07"]
+    store.set_keys("t07", "x7", "c1")
+    assert store.keyless("fam_a") == [] and store.context_ids("fam_a", "c1") == ["t01", "t03", "t07"]
 
 
 def test_the_cache_table_is_the_top_k_by_frequency_then_recency(store: SqlStore) -> None:
@@ -109,3 +125,19 @@ def test_a_redis_outage_sends_reads_to_sql(hot) -> None:  # noqa: ANN001
     assert store.cache_ids("fam_a") == ["t01", "t02", "t00"]
     assert store.get("t01").frequency == 3
     assert store.increment("t00") == 2  # SQL takes the hit; the hot table catches up when it is rebuilt
+
+
+def test_lfu_aging_halves_a_familys_frequencies_every_period_of_hits(store: SqlStore) -> None:
+    store.add(_task(1, frequency=9))
+    store.add(_task(2, frequency=3))
+    store.add(_task(3, family="fam_b", frequency=8))
+    with store.sessions.begin() as s:
+        assert not count_hits(s, "fam_a", 3, period=0)  # the paper's plain LFU: never
+        assert not count_hits(s, "fam_a", 3, period=4)
+    assert store.get("t01").frequency == 9
+    with store.sessions.begin() as s:
+        assert count_hits(s, "fam_a", 2, period=4)  # the 4th hit of fam_a
+    assert [store.get(i).frequency for i in ("t01", "t02", "t03")] == [4, 1, 8]
+    with store.sessions.begin() as s:
+        assert not count_hits(s, "fam_a", 2, period=4) and count_hits(s, "fam_a", 1, period=4)
+    assert [store.get(i).frequency for i in ("t01", "t02")] == [2, 0]

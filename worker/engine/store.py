@@ -4,7 +4,10 @@ table) and the in-memory implementation; `worker/sqlstore.py` keeps them in SQL 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections import OrderedDict
+from collections.abc import Iterable
 
+from sim.task import TaskSpec
 from worker.engine.task_model import CachedTask
 
 
@@ -45,9 +48,28 @@ class CacheStore(ABC):
         self.set_cache_ids(family, ids)
         return ids
 
-    def by_signature(self, family: str, sig: str) -> list[CachedTask]:
-        """Tasks of the global table with this canonical signature (where an identical task would be)."""
-        return [t for t in self.global_table(family) if t.signature == sig]
+    def by_exact_key(self, family: str, key: str) -> list[CachedTask]:
+        """Tasks of the global table with this exact key (where an identical task would be)."""
+        return [t for t in self.global_table(family) if t.exact_key == key]
+
+    def context_ids(self, family: str, key: str, among: Iterable[str] | None = None) -> list[str]:
+        """Ids of global-table tasks with this context key (of those in `among`, if given), in id order."""
+        ids = None if among is None else set(among)
+        return sorted(t.id for t in self.global_table(family)
+                      if t.context_key == key and (ids is None or t.id in ids))
+
+    def specs(self, ids: Iterable[str]) -> dict[str, TaskSpec]:
+        """The scenes of these tasks without their plans: enough to rank candidates before loading any."""
+        return {i: t.spec for i in ids if (t := self.get(i)) is not None}
+
+    def keyless(self, family: str) -> list[CachedTask]:
+        """Tasks stored before the keys existed (the keys need the family, which only a worker loads)."""
+        return [t for t in self.global_table(family) if not t.context_key]
+
+    def set_keys(self, task_id: str, exact: str, context: str) -> None:
+        task = self.get(task_id)
+        if task is not None:
+            task.exact_key, task.context_key = exact, context
 
     def cache_table(self, family: str) -> list[CachedTask]:
         return [t for t in (self.get(i) for i in self.cache_ids(family)) if t is not None]
@@ -83,3 +105,24 @@ class InMemoryStore(CacheStore):
         task.frequency += 1
         task.touch()
         return task.frequency
+
+
+class DecodedTasks:
+    """Cached tasks as a worker decoded them, by id, least recently used dropped first: decoding a plan's
+    trajectories costs more than testing it for similarity, and an entry's scene and plan never change (its
+    frequency does: read that from the store)."""
+
+    def __init__(self, size: int = 512) -> None:
+        self.size = size
+        self._tasks: OrderedDict[str, CachedTask] = OrderedDict()
+
+    def get(self, store: CacheStore, task_id: str) -> CachedTask | None:
+        if task_id in self._tasks:
+            self._tasks.move_to_end(task_id)
+            return self._tasks[task_id]
+        task = store.get(task_id)
+        if task is not None:
+            self._tasks[task_id] = task
+            if len(self._tasks) > self.size:
+                self._tasks.popitem(last=False)
+        return task

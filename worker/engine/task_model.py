@@ -37,9 +37,33 @@ def canonical(family: Family, spec: TaskSpec) -> dict[str, Any]:
     return out
 
 
+def _digest(form: dict[str, Any], n: int) -> str:
+    return hashlib.sha1(json.dumps(form, sort_keys=True, separators=(",", ":")).encode()).hexdigest()[:n]
+
+
 def signature(family: Family, spec: TaskSpec) -> str:
-    text = json.dumps(canonical(family, spec), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha1(text.encode()).hexdigest()[:16]
+    return _digest(canonical(family, spec), 16)
+
+
+def exact_key(spec: TaskSpec) -> str:
+    """The scene exactly (floats as their shortest repr, which round-trips): equal keys, identical tasks."""
+    def poses(d: dict) -> dict:  # noqa: ANN001
+        return {n: [*p.position, p.yaw] for n, p in d.items()}
+    return _digest({"family": spec.family, "objects": poses(spec.objects), "obstacles": poses(spec.obstacles),
+                    "constraints": list(spec.constraints)}, 40)
+
+
+def context_key(family: Family, spec: TaskSpec) -> str:
+    """What a cached task must share with the current one to be a candidate at all: the constraints C, the
+    objects and obstacles (an obstacle's region, where the family has regions for it) and, for low overlap,
+    every object's region, which is exactly when the point mapping Pi can hold. Candidates are looked up by
+    this key, never scanned."""
+    form: dict[str, Any] = {"family": family.name, "constraints": list(spec.constraints),
+                            "objects": sorted(spec.objects),
+                            "obstacles": {o: family.obstacle_region(o, p) for o, p in sorted(spec.obstacles.items())}}
+    if family.overlap == "low":
+        form["regions"] = {o: family.region_of(o, p.position) for o, p in sorted(spec.objects.items())}
+    return _digest(form, 40)
 
 
 @dataclass
@@ -56,6 +80,14 @@ class CachedTask:
     created: int = field(default_factory=lambda: next(_clock))
     last_used: int = -1
     created_at: float = field(default_factory=time.time)
+    exact_key: str = ""  # see exact_key(); empty for an entry written before the keys existed
+    context_key: str = ""  # see context_key()
+
+    @classmethod
+    def solved(cls, family: Family, spec: TaskSpec, plan: Plan) -> CachedTask:
+        """A solved task as the engine offers it to the cache, with its keys."""
+        return cls(family.name, spec, plan, len(plan.steps), signature(family, spec),
+                   exact_key=exact_key(spec), context_key=context_key(family, spec))
 
     def touch(self) -> None:
         self.last_used = next(_clock)
@@ -67,9 +99,11 @@ class CachedTask:
     def to_dict(self) -> dict[str, Any]:
         return {"id": self.id, "family": self.family, "spec": self.spec.to_dict(), "plan": self.plan.to_dict(),
                 "steps": self.steps, "signature": self.signature, "frequency": self.frequency,
-                "created": self.created, "last_used": self.last_used, "created_at": self.created_at}
+                "created": self.created, "last_used": self.last_used, "created_at": self.created_at,
+                "exact_key": self.exact_key, "context_key": self.context_key}
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any]) -> CachedTask:
         return cls(raw["family"], TaskSpec.from_dict(raw["spec"]), Plan.from_dict(raw["plan"]), raw["steps"],
-                   raw["signature"], raw["frequency"], raw["id"], raw["created"], raw["last_used"], raw["created_at"])
+                   raw["signature"], raw["frequency"], raw["id"], raw["created"], raw["last_used"], raw["created_at"],
+                   raw.get("exact_key", ""), raw.get("context_key", ""))

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -31,7 +32,7 @@ from worker.llm.client import ChatClient
 from worker.storage.models import JobRow
 from worker.storage.session import make_engine, redis_client, sessions
 from worker.storage.settings import Settings, get_settings
-from worker.storage.sqlstore import SqlStore, increment_entry, insert_entry, insert_plan
+from worker.storage.sqlstore import SqlStore, count_hits, increment_entry, insert_entry, insert_plan
 
 log = logging.getLogger(__name__)
 
@@ -59,8 +60,20 @@ class JobEffects(CacheStore):
     def cache_ids(self, family: str) -> list[str]:
         return self.base.cache_ids(family)
 
-    def by_signature(self, family: str, sig: str) -> list[CachedTask]:
-        return self.base.by_signature(family, sig)
+    def by_exact_key(self, family: str, key: str) -> list[CachedTask]:
+        return self.base.by_exact_key(family, key)
+
+    def context_ids(self, family: str, key: str, among: Iterable[str] | None = None) -> list[str]:
+        return self.base.context_ids(family, key, among)
+
+    def specs(self, ids: Iterable[str]) -> dict[str, TaskSpec]:
+        return self.base.specs(ids)
+
+    def keyless(self, family: str) -> list[CachedTask]:
+        return self.base.keyless(family)
+
+    def set_keys(self, task_id: str, exact: str, context: str) -> None:
+        self.base.set_keys(task_id, exact, context)
 
     def set_cache_ids(self, family: str, ids: list[str]) -> None:
         """The cache table is derived from the frequencies; nothing to set."""
@@ -97,7 +110,8 @@ def build_context(settings: Settings) -> WorkerContext:
         return settings.k(family, load(family).memo.k)
 
     store = SqlStore(sm, k_of, redis_client(settings.redis_url))
-    engine = Engine(llm_client(settings), settings.planner, k_of, settings.llm_task_budget_s)
+    engine = Engine(llm_client(settings), settings.planner, k_of, settings.llm_task_budget_s,
+                    settings.more_references, settings.global_search_s)
     return WorkerContext(settings, sm, store, engine)
 
 
@@ -128,7 +142,7 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
             metrics=sol.to_dict()["metrics"], planning_time_s=m.planning_time_s, llm_calls=m.llm_calls,
             prompt_tokens=m.prompt_tokens, completion_tokens=m.completion_tokens,
             admitted=bool(sol.admission and sol.admission.admitted), error=sol.error, settled=sol.settled,
-            finished_at=time.time(), lease_until=None))
+            search=sol.search, finished_at=time.time(), lease_until=None))
         if done.rowcount != 1:
             s.rollback()
             return False
@@ -136,10 +150,13 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
             out = increment_entry(s, task_id)
             if out is not None:
                 bumps.append((task_id, *out))
+        aged = count_hits(s, job.family, len(bumps), ctx.settings.lfu_aging_hits)
         for task in effects.added:
             insert_entry(s, task, plan.id, job_id=job.id)
     for b in bumps:
         ctx.store.bumped(*b)
+    if aged:
+        ctx.store.aged(job.family)
     for task in effects.added:
         ctx.store.publish(task)
     return True
@@ -153,8 +170,11 @@ def credit_global(ctx: WorkerContext, job: JobRow, spec: TaskSpec, own: set[str]
     with ctx.sessions.begin() as s:
         out = increment_entry(s, credited)
         s.execute(update(JobRow).where(JobRow.id == job.id).values(credited_task=credited))
+        aged = out is not None and count_hits(s, job.family, 1, ctx.settings.lfu_aging_hits)
     if out is not None:
         ctx.store.bumped(credited, *out)
+    if aged:
+        ctx.store.aged(job.family)
 
 
 def _task(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
@@ -164,7 +184,7 @@ def _task(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
                            search_cache=job.search_cache, admit_result=job.admit)
     if not commit(ctx, job, attempt, spec, sol, effects):
         return "skipped"
-    if sol.missed:
+    if sol.missed and job.admit:  # a read-only run changes no frequency
         try:
             credit_global(ctx, job, spec, {t.id for t in effects.added})
         except Exception:  # noqa: BLE001 (the answer is committed; a lost credit costs one hit of f)

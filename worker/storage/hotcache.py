@@ -89,6 +89,15 @@ class HotTable:
         if self.r.exists(READY):
             self.r.zadd(self._zkey(family), {task_id: score(frequency, recency_s)}, gt=True)
 
+    def invalidate(self) -> None:
+        """SQL changed many ranks at once: rebuild the ranking from it."""
+        self.r.delete(READY)
+        self.ensure()
+
+    def forget(self, task_id: str) -> None:
+        """Drop the entry's payload (it changed in SQL); it is read again on next use."""
+        self.r.delete(self._ekey(task_id))
+
     def remove(self, family: str, task_id: str) -> None:
         self.r.zrem(self._zkey(family), task_id)
         self.r.delete(self._ekey(task_id))

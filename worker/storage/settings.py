@@ -30,6 +30,11 @@ class Settings(BaseSettings):
     sweep_interval_s: float = Field(5.0, gt=0)
     broker_visibility_s: int = Field(3600, ge=10, description="Redis redelivers an unacknowledged job after this")
     cache_k: dict[str, int] = Field(default_factory=dict, description='k per family by its name, e.g. {"<family>": 10}')
+    more_references: int = Field(2, ge=0, le=20, description="further similar references tried after an "
+                                 "S-Planner failure, before the LLM is asked")
+    global_search_s: float = Field(2.0, ge=0, description="time bound of the global-table search after a miss")
+    lfu_aging_hits: int = Field(0, ge=0, description="LFU aging: every this many hits of a family halve its "
+                                "frequencies; 0 is the paper's plain LFU")
     bootstrap_admin_key: bool = Field(True, description="create and print an admin key when no key exists")
     max_body_bytes: int = Field(4 << 20, ge=1024, description="a request body larger than this is refused (413)")
     host: str = "127.0.0.1"

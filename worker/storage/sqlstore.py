@@ -7,10 +7,11 @@ from __future__ import annotations
 import logging
 import time
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 import redis
 from sqlalchemy import delete, func, select, update
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, sessionmaker
 
 from sim.plan import Plan
@@ -18,9 +19,10 @@ from sim.task import TaskSpec
 from worker.engine.store import CacheStore
 from worker.engine.task_model import CachedTask
 from worker.storage.hotcache import HotTable
-from worker.storage.models import CacheEntryRow, PlanRow
+from worker.storage.models import CacheEntryRow, LfuClockRow, PlanRow
 
 log = logging.getLogger(__name__)
+SPEC_BATCH = 500  # ids per IN (...) list: well under SQLite's bound on query parameters
 
 
 def recency_of(row: CacheEntryRow) -> float:
@@ -30,7 +32,8 @@ def recency_of(row: CacheEntryRow) -> float:
 def task_of(row: CacheEntryRow, plan: PlanRow) -> CachedTask:
     last = -1 if row.last_used_at is None else int(row.last_used_at * 1e6)
     return CachedTask(row.family, TaskSpec.from_dict(row.spec), Plan.from_dict({"steps": plan.steps}), row.steps,
-                      row.signature, row.frequency, row.id, int(row.created_at * 1e6), last, row.created_at)
+                      row.signature, row.frequency, row.id, int(row.created_at * 1e6), last, row.created_at,
+                      row.exact_key or "", row.context_key or "")
 
 
 def insert_plan(session: Session, family: str, plan: Plan) -> PlanRow:
@@ -43,7 +46,8 @@ def insert_plan(session: Session, family: str, plan: Plan) -> PlanRow:
 def insert_entry(session: Session, task: CachedTask, plan_id: str, job_id: str | None = None) -> CacheEntryRow:
     row = CacheEntryRow(id=task.id, family=task.family, signature=task.signature, spec=task.spec.to_dict(),
                         plan_id=plan_id, steps=task.steps, frequency=task.frequency, created_at=time.time(),
-                        last_used_at=None, job_id=job_id)
+                        last_used_at=None, job_id=job_id, exact_key=task.exact_key or None,
+                        context_key=task.context_key or None)
     session.add(row)
     return row
 
@@ -55,6 +59,29 @@ def increment_entry(session: Session, task_id: str) -> tuple[str, int, float] | 
                           .values(frequency=CacheEntryRow.frequency + 1, last_used_at=now)
                           .returning(CacheEntryRow.family, CacheEntryRow.frequency)).first()
     return None if row is None else (row[0], row[1], now)
+
+
+def count_hits(session: Session, family: str, n: int, period: int) -> bool:
+    """Advance the family's LFU clock by `n` hits; each time it passes a multiple of `period`, every f of the
+    family is halved (LFU aging: what was popular once fades unless it keeps being used). period 0: no aging
+    (the paper's plain LFU). True if the frequencies were halved."""
+    if period <= 0 or n <= 0:
+        return False
+    hits = session.execute(update(LfuClockRow).where(LfuClockRow.family == family)
+                           .values(hits=LfuClockRow.hits + n).returning(LfuClockRow.hits)).scalar()
+    if hits is None:
+        try:
+            with session.begin_nested():
+                session.add(LfuClockRow(family=family, hits=n))
+            hits = n
+        except IntegrityError:  # another worker made the clock first
+            hits = session.execute(update(LfuClockRow).where(LfuClockRow.family == family)
+                                   .values(hits=LfuClockRow.hits + n).returning(LfuClockRow.hits)).scalar_one()
+    if hits // period == (hits - n) // period:
+        return False
+    session.execute(update(CacheEntryRow).where(CacheEntryRow.family == family)
+                    .values(frequency=CacheEntryRow.frequency // 2))
+    return True
 
 
 def top_k_query(family: str, k: int):  # noqa: ANN201 (a SQLAlchemy Select)
@@ -124,11 +151,40 @@ class SqlStore(CacheStore):
                              .where(CacheEntryRow.family == family)).all()
             return [task_of(e, p) for e, p in rows]
 
-    def by_signature(self, family: str, sig: str) -> list[CachedTask]:
+    def by_exact_key(self, family: str, key: str) -> list[CachedTask]:
         with self.sessions() as s:
             rows = s.execute(select(CacheEntryRow, PlanRow).join(PlanRow, PlanRow.id == CacheEntryRow.plan_id)
-                             .where(CacheEntryRow.family == family, CacheEntryRow.signature == sig)).all()
+                             .where(CacheEntryRow.family == family, CacheEntryRow.exact_key == key)).all()
             return [task_of(e, p) for e, p in rows]
+
+    def context_ids(self, family: str, key: str, among: Iterable[str] | None = None) -> list[str]:
+        q = select(CacheEntryRow.id).where(CacheEntryRow.family == family, CacheEntryRow.context_key == key)
+        if among is not None:
+            q = q.where(CacheEntryRow.id.in_(list(among)))
+        with self.sessions() as s:
+            return list(s.execute(q.order_by(CacheEntryRow.id)).scalars())
+
+    def specs(self, ids: Iterable[str]) -> dict[str, TaskSpec]:
+        ids = list(ids)
+        out: dict[str, TaskSpec] = {}
+        with self.sessions() as s:
+            for i in range(0, len(ids), SPEC_BATCH):
+                out.update((i_, TaskSpec.from_dict(spec)) for i_, spec in s.execute(
+                    select(CacheEntryRow.id, CacheEntryRow.spec).where(CacheEntryRow.id.in_(ids[i:i + SPEC_BATCH]))))
+        return out
+
+    def keyless(self, family: str) -> list[CachedTask]:
+        with self.sessions() as s:
+            rows = s.execute(select(CacheEntryRow, PlanRow).join(PlanRow, PlanRow.id == CacheEntryRow.plan_id)
+                             .where(CacheEntryRow.family == family,  # the keys are set together
+                                    CacheEntryRow.context_key.is_(None))).all()
+            return [task_of(e, p) for e, p in rows]
+
+    def set_keys(self, task_id: str, exact: str, context: str) -> None:
+        with self.sessions.begin() as s:
+            s.execute(update(CacheEntryRow).where(CacheEntryRow.id == task_id)
+                      .values(exact_key=exact, context_key=context))
+        self._hot("forget", lambda h: h.forget(task_id))
 
     def cache_ids(self, family: str) -> list[str]:
         ids = self._hot("top", lambda h: h.top(family, self.k_of(family)))
@@ -150,6 +206,10 @@ class SqlStore(CacheStore):
             return 0
         self.bumped(task_id, *out)
         return out[1]
+
+    def aged(self, family: str) -> None:
+        """The family's frequencies were halved in SQL: the hot ranking is rebuilt from SQL on next read."""
+        self._hot("aged", lambda h: h.invalidate())
 
     def bumped(self, task_id: str, family: str, frequency: int, recency: float) -> None:
         """Write a committed frequency through to the hot table."""
