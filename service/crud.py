@@ -104,7 +104,8 @@ def task_public(*, session: Session, job: JobRow) -> TaskPublic:
                       search_cache=job.search_cache, admit=job.admit, spec=job.spec, source=job.source,
                       legacy_source=legacy, settled=job.settled or {}, reference_task=job.reference_task,
                       similarity=job.similarity, admitted=job.admitted, seed=job.seed,
-                      plan=plan_public(plan.steps) if plan else None, metrics=job.metrics, error=job.error,
+                      plan=plan_public(plan.steps) if plan else None, metrics=job.metrics, search=job.search,
+                      error=job.error,
                       attempt=job.attempt, created_at=job.created_at, finished_at=job.finished_at)
 
 

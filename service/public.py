@@ -125,6 +125,34 @@ class MetricsPublic(BaseModel):
     completion_tokens: int
 
 
+class CandidatePublic(BaseModel):
+    id: str = Field(description="the cached task tested")
+    score: float | None = Field(None, description="alpha (high overlap), the Pi score (low overlap), or alpha's "
+                                "upper bound where the bound ruled the candidate out")
+    similar: bool
+    reason: str = Field(description='why: e.g. "region of blue_square differs", "alpha 0.620 below tau (0.85)"')
+
+
+class AttemptPublic(BaseModel):
+    id: str = Field(description="a similar reference the S-Planner tried")
+    outcome: str
+
+
+class SearchPublic(BaseModel):
+    """What the task's search tested and why it chose as it did."""
+
+    summary: str
+    near_miss: bool = Field(description="a miss that nearly hit: one object in another region, or an alpha "
+                            "within 0.1 of tau")
+    tested: int = Field(description="candidates tested (a low-overlap miss tests none: its key found none)")
+    skipped: int = Field(0, description="candidates the alpha bound ruled out without replaying them")
+    candidates: list[CandidatePublic] = Field(description="the best ten, with scores and reasons; for a "
+                                              "low-overlap miss, the nearest cache-table tasks and why they differ")
+    used: str | None = Field(None, description="the reference the plan came from")
+    attempts: list[AttemptPublic] = Field(default_factory=list, description="references the S-Planner tried, "
+                                          "in order, and why the next was tried")
+
+
 class TaskPublic(BaseModel):
     id: str
     status: Status
@@ -146,6 +174,7 @@ class TaskPublic(BaseModel):
     seed: int = Field(0, description="the seed the task's random choices were made from")
     plan: PlanPublic | None = None
     metrics: MetricsPublic | None = None
+    search: SearchPublic | None = Field(None, description="the cache search of a memoized task")
     error: str | None = None
     attempt: int = 0
     created_at: float

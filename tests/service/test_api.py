@@ -102,7 +102,11 @@ def test_cache_entries_stats_and_admin_delete(embedded) -> None:
         assert done["status"] == "succeeded"
         again = c.post("/v1/tasks", params={"wait": 60}, json={"family": "sort_cubes", "scene_seed": 5}).json()
         assert (again["source"], again["metrics"]["llm_calls"], again["metrics"]["sim_time_s"]) == ("identical", 0, 0)
-        assert again["legacy_source"] == "cache"
+        assert again["legacy_source"] == "cache" and again["search"]["used"] == again["reference_task"]
+        other = c.post("/v1/tasks", params={"wait": 60}, json={"family": "sort_cubes", "scene_seed": 6}).json()
+        miss = c.get(f"/v1/tasks/{other['id']}").json()["search"]  # a miss says which tasks it tested and why
+        assert miss["used"] is None and miss["summary"].startswith("miss: nearest ")
+        assert miss["candidates"] and all(" differ" in t["reason"] and not t["similar"] for t in miss["candidates"])
         entries = c.get("/v1/cache/entries", params={"family": "sort_cubes"}).json()
         ids = {e["id"] for e in entries["data"]}
         assert again["reference_task"] in ids and entries["count"] == len(entries["data"])

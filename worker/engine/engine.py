@@ -10,16 +10,19 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from sim.families import load
+from sim.families.family import Family
 from sim.plan import Plan
 from sim.runner import Cell
 from sim.task import TaskSpec
+from sim.twin import Snapshot
 from sim.validate import validate_plan
 from worker.engine.caching import Admission, admit, record_hit
 from worker.engine.continuous import continue_plan
-from worker.engine.similarity import Match, search
-from worker.engine.splanner import run_splanner
-from worker.engine.store import CacheStore
-from worker.engine.task_model import CachedTask, signature
+from worker.engine.search_record import Attempt, record, why_missed
+from worker.engine.similarity import Match, Ranking, TraceCache, displacement, rank
+from worker.engine.splanner import SPlannerRun, run_splanner
+from worker.engine.store import CacheStore, DecodedTasks
+from worker.engine.task_model import CachedTask, context_key, exact_key
 from worker.llm.client import BudgetedChat
 from worker.llm.loop import LoopResult, plan_with_llm
 from worker.llm.planner import Chat
@@ -79,68 +82,98 @@ class Solution:
     splanner_failure: str | None = None
     settled: dict[str, float] = field(default_factory=dict)  # objects settling moved from their submitted poses
     missed: bool = False  # the cache table held nothing similar: the global table may be searched after the commit
+    search: dict[str, Any] | None = None  # what the search tested and why (see search_record.record)
 
     def to_dict(self) -> dict[str, Any]:
         return {"success": self.success, "source": self.source, "plan": self.plan.to_dict(),
                 "metrics": asdict(self.metrics), "reference_task": self.reference_task,
                 "similarity": self.similarity, "error": self.error, "settled": self.settled,
-                "admitted": self.admission.admitted if self.admission else None}
+                "admitted": self.admission.admitted if self.admission else None, "search": self.search}
 
 
 @dataclass
 class Engine:
-    """What a worker keeps between jobs: one loaded cell per family and the LLM client. The cache it reads and
-    writes is given to each solve (a job's store defers its writes to the job's commit)."""
+    """What a worker keeps between jobs: one loaded cell per family, the LLM client and the traces of cached
+    reference paths. The cache it reads and writes is given to each solve (a job's store defers its writes to
+    the job's commit)."""
 
     client: Chat
     planner: str = "central"
     k_of: Callable[[str], int] = default_k  # family -> its cache table's bound k
     llm_budget_s: float = 600.0  # LLM time one task may spend over all its calls [s]
+    more_references: int = 2  # after an S-Planner failure, this many further similar references are tried
+    global_search_s: float = 2.0  # wall-clock bound of the global-table search after a miss [s]
     cells: dict[str, Cell] = field(default_factory=dict)
+    traces: TraceCache = field(default_factory=TraceCache)
+    decoded: DecodedTasks = field(default_factory=DecodedTasks)
 
     def cell(self, family: str) -> Cell:
         if family not in self.cells:
             self.cells[family] = Cell(load(family))
         return self.cells[family]
 
+    def _keyed(self, store: CacheStore, family: Family) -> None:
+        """Entries stored before the keys existed get them (computing a region needs the family)."""
+        for task in store.keyless(family.name):
+            store.set_keys(task.id, exact_key(task.spec), context_key(family, task.spec))
+
+    def identical(self, store: CacheStore, family: Family, spec: TaskSpec) -> CachedTask | None:
+        """The identical task anywhere in the global table, looked up by its exact key."""
+        self._keyed(store, family)
+        return next((t for t in store.by_exact_key(family.name, exact_key(spec)) if _same_task(t.spec, spec)), None)
+
+    def rank_cache(self, store: CacheStore, cell: Cell, spec: TaskSpec) -> Ranking:
+        """The cache table's candidates, looked up by the task's context key, ranked by similarity (the cell
+        holds `spec`); a miss explains itself."""
+        family = cell.family
+        ids = store.context_ids(family.name, context_key(family, spec), among=store.cache_ids(family.name))
+        tasks = [t for t in (self.decoded.get(store, i) for i in ids) if t is not None]
+        ranking = rank(cell, tasks, spec, 1, self.traces)
+        if not ranking.matches:
+            ranking.tested += why_missed(family, store, spec, ranking)
+        return ranking
+
     def solve(self, store: CacheStore, spec: TaskSpec, memoize: bool = True, planner: str | None = None,
               seed: int = 0, search_cache: bool = True, admit_result: bool = True) -> Solution:
         """Plan and execute one task. memoize=False is plain LLM planning; search_cache=False plans with the
         LLM but still offers the result to the cache (how a cache is warmed); admit_result=False uses the cache
-        without offering the result to it (how a benchmark keeps its warm cache as it was)."""
+        but changes nothing in it, neither an entry nor a frequency (how a benchmark keeps its warm cache as
+        it was)."""
         t0 = time.perf_counter()
         cell = self.cell(spec.family)
         family = cell.family
         k = self.k_of(family.name)
         m = Metrics()
-        if memoize and search_cache:
-            same = next((t for t in store.by_signature(family.name, signature(family, spec))
-                         if _same_task(t.spec, spec)), None)
+        searching = memoize and search_cache
+        if searching:
+            same = self.identical(store, family, spec)
+            m.search_time_s = time.perf_counter() - t0
             if same is not None:  # served before the twin is even reset
-                record_hit(store, same, k)
+                if admit_result:
+                    record_hit(store, same, k)
                 m.search_time_s = m.planning_time_s = time.perf_counter() - t0
                 return Solution(True, "identical", same.plan, m, same.id, 1.0,
-                                admission=Admission(False, "identical to a cached task"))
+                                admission=Admission(False, "identical to a cached task"),
+                                search={"summary": f"identical to cached task {same.id}", "near_miss": False,
+                                        "tested": 1, "skipped": 0, "candidates": [], "used": same.id,
+                                        "attempts": []})
         settling = cell.reset(spec)
         if settling.refusal is not None:
             m.planning_time_s = time.perf_counter() - t0
             return Solution(False, None, Plan(), m, error=settling.refusal)
         llm_planner = PLANNERS[planner or self.planner]()
         client = BudgetedChat(self.client, self.llm_budget_s)
-        match: Match | None = None
-        if memoize and search_cache:
+        ranking = Ranking()
+        if searching:
             ts = time.perf_counter()
-            match = search(cell, store.cache_table(family.name), spec)
-            m.search_time_s = time.perf_counter() - ts
-        failure = None
-        if match is not None:
-            record_hit(store, match.task, k)
-            run = run_splanner(cell, match.task, seed)
+            ranking = self.rank_cache(store, cell, spec)
+            m.search_time_s += time.perf_counter() - ts
+        match, attempts, failure = None, [], None
+        if ranking.matches:
+            match, run, attempts = self._adapt(cell, spec, ranking, seed, m)
+            if admit_result:
+                record_hit(store, match.task, k)
             steps = list(run.steps)
-            m.splanner_time_s = run.time_s - run.sim_s
-            m.motion_planning_time_s += run.motion_s
-            m.sim_time_s += run.sim_s
-            m.reused_phases, m.replanned_phases = run.reused_phases, run.planned_phases
             failure = run.failure
             source = "s_planner"
             if not family.success(cell.twin.state()):
@@ -166,24 +199,83 @@ class Engine:
         m.planning_time_s = time.perf_counter() - t0 - m.sim_time_s
         admission = None
         if memoize and admit_result:
-            task = CachedTask(family.name, spec, plan, len(steps), signature(family, spec))
-            admission = admit(store, task, family.s_base(spec), k, success)
+            admission = admit(store, CachedTask.solved(family, spec, plan), family.s_base(spec), k, success)
         return Solution(success, source, plan, m, match.task.id if match else None,
                         round(match.similarity.score, 4) if match else None, error, admission, failure,
-                        settled=settling.moved, missed=memoize and search_cache and match is None)
+                        settled=settling.moved, missed=searching and match is None,
+                        search=record(family, ranking, attempts, match) if searching else None)
+
+    def _adapt(self, cell: Cell, spec: TaskSpec, ranking: Ranking, seed: int,
+               m: Metrics) -> tuple[Match, SPlannerRun, list[Attempt]]:
+        """The S-Planner on the best similar reference; where it cannot carry the task, on the next best (up to
+        `more_references` more, each found only when needed); if none does, the twin is left where the attempt
+        that got furthest stopped, for continuous planning to go on from."""
+        start = cell.twin.snapshot()
+        best: tuple[int, Match, SPlannerRun, Snapshot] | None = None
+        attempts: list[Attempt] = []
+        match = ranking.best
+        while match is not None:
+            run = run_splanner(cell, match.task, seed)
+            m.splanner_time_s += run.time_s - run.sim_s
+            m.motion_planning_time_s += run.motion_s
+            m.sim_time_s += run.sim_s
+            if cell.family.success(cell.twin.state()):
+                m.reused_phases, m.replanned_phases = run.reused_phases, run.planned_phases
+                attempts.append(Attempt(match.task.id, "carried the task"))
+                return match, run, attempts
+            attempts.append(Attempt(match.task.id, _shortfall(run)))
+            if best is None or len(run.steps) > best[0]:
+                best = (len(run.steps), match, run, cell.twin.snapshot())
+            if len(attempts) > self.more_references:
+                break
+            cell.twin.restore(start)
+            ts = time.perf_counter()
+            tried = {a.task_id for a in attempts}
+            later = rank(cell, [t for t in ranking.pool if t.id not in tried], spec, 1, self.traces)
+            ranking.merge(later)
+            m.search_time_s += time.perf_counter() - ts
+            match = later.best
+        assert best is not None
+        _, match, run, end = best
+        cell.twin.restore(end)
+        m.reused_phases, m.replanned_phases = run.reused_phases, run.planned_phases
+        return match, run, attempts
 
     def credit_global(self, store: CacheStore, spec: TaskSpec, own: set[str]) -> str | None:
         """After a cache-table miss is answered: a similar task further down the global table gets the hit
         counted, so that tasks that keep being useful rise into the cache table (paper: the asynchronous global
-        search). `own` are the entries the task itself added, never credited. The twin is reset to `spec`."""
+        search). Candidates are looked up by context key and tried nearest first, for at most
+        `global_search_s`; `own` are the entries the task itself added, never credited. The twin is reset to
+        `spec`."""
         cell = self.cell(spec.family)
-        skip = set(store.cache_ids(spec.family)) | own
-        rest = [t for t in store.global_table(spec.family) if t.id not in skip]
-        if not rest:
+        family = cell.family
+        skip = set(store.cache_ids(family.name)) | own
+        ids = [i for i in store.context_ids(family.name, context_key(family, spec)) if i not in skip]
+        if not ids:
             return None
+        specs = store.specs(ids)
+        order = sorted(specs, key=lambda i: (displacement(specs[i], spec), i))
         cell.reset(spec)
-        match = search(cell, rest, spec)
-        if match is None:
+        deadline = time.perf_counter() + self.global_search_s
+        best: Match | None = None
+        for task_id in order:
+            if time.perf_counter() > deadline:
+                break
+            task = self.decoded.get(store, task_id)
+            if task is None:
+                continue
+            found = rank(cell, [task], spec, 1, self.traces, floor=best.similarity.score if best else 0.0).best
+            if found is not None:
+                best = found
+                if family.overlap == "low":
+                    break  # nearest first: no later candidate maps with a higher score
+        if best is None:
             return None
-        record_hit(store, match.task, self.k_of(spec.family))
-        return match.task.id
+        record_hit(store, best.task, self.k_of(family.name))
+        return best.task.id
+
+
+def _shortfall(run: SPlannerRun) -> str:
+    if run.failed_at is None:
+        return f"ran out of reference steps after {len(run.steps)} without completing the task"
+    return f"failed at reference step {run.failed_at + 1}: {run.failure}"

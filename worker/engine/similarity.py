@@ -5,6 +5,7 @@ high-overlap ones, and the search for the best cached reference."""
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,12 +17,13 @@ from sim.geometry import quat_from_yaw, relative_pose
 from sim.motion import densify
 from sim.plan import Step
 from sim.runner import Cell
+from sim.state import SceneState
 from sim.task import ObjectPose, TaskSpec
 from worker.engine.task_model import CachedTask
 
 FINE_STEP = 0.01  # [rad] joint resolution at which a reference path is traced
 REPLAY_SPACING = 0.02  # [m] end-effector spacing of the replayed points
-ALPHA_CANDIDATES = 5  # high overlap: alpha is computed for this many candidates nearest in object poses
+TRACE_CACHE = 4096  # reference steps whose traces a worker keeps
 
 
 @dataclass(frozen=True)
@@ -130,27 +132,73 @@ def grasping_of(targets: dict[str, Subtask]) -> dict[str, set[str]]:
     return {a: {t.obj} for a, t in targets.items() if t.grasps}
 
 
-def replay(checker: CollisionChecker, ref_step: Step, targets: dict[str, Subtask], held: dict[str, Held]) -> Segment:
-    """Replay the main phase of `ref_step` in the checker's current world, measuring each robot's subtask in
-    `targets`. The path is resampled to even end-effector spacing, so that index steps are even steps in space."""
+@dataclass(frozen=True)
+class Trace:
+    """A reference step's main phase at fine joint resolution with every robot's end-effector path. It
+    depends on the reference alone, so a worker computes it once per cached step (see TraceCache)."""
+
+    fine: np.ndarray  # (M, n)
+    ee: dict[str, np.ndarray]  # agent -> (M, 3)
+    _even: dict[tuple[str, ...], np.ndarray] = field(default_factory=dict, compare=False)
+
+    def even(self, agents: tuple[str, ...]) -> np.ndarray:
+        """Indices of the fine path at even spacing of the agents' summed end-effector travel."""
+        if agents not in self._even:
+            travel = np.zeros(len(self.fine))
+            for a in agents:
+                travel[1:] += np.linalg.norm(np.diff(self.ee[a], axis=0), axis=1)
+            arc = np.cumsum(travel)
+            samples = np.linspace(0.0, arc[-1], max(2, int(arc[-1] / REPLAY_SPACING) + 1))
+            self._even[agents] = np.unique(np.minimum(np.searchsorted(arc, samples), len(self.fine) - 1))
+        return self._even[agents]
+
+
+def trace_of(checker: CollisionChecker, ref_step: Step) -> Trace:
     traj = ref_step.trajectory
     fine = densify(traj.q[traj.phase_slices()[0]], FINE_STEP)
-    sites = {a: checker.twin.robots[a].ee_site for a in targets}
-    ee_fine = {a: np.empty((len(fine), 3)) for a in targets}
+    sites = {a: r.ee_site for a, r in checker.twin.robots.items()}
+    ee = {a: np.empty((len(fine), 3)) for a in sites}
     for i, config in enumerate(fine):
-        checker.set_configuration(config, held)
+        checker.set_configuration(config, {})
         for a, site in sites.items():
-            ee_fine[a][i] = checker.data.site_xpos[site]
-    travel = np.zeros(len(fine))
-    for a in targets:
-        travel[1:] += np.linalg.norm(np.diff(ee_fine[a], axis=0), axis=1)
-    arc = np.cumsum(travel)
-    samples = np.linspace(0.0, arc[-1], max(2, int(arc[-1] / REPLAY_SPACING) + 1))
-    idx = np.unique(np.minimum(np.searchsorted(arc, samples), len(fine) - 1))
-    q = fine[idx]
-    ee = {a: ee_fine[a][idx] for a in targets}
-    allowed = checker.allowed(held, grasping_of(targets))
-    first = next((i for i, config in enumerate(q) if not checker.is_free(config, allowed, 0.0, held)), None)
+            ee[a][i] = checker.data.site_xpos[site]
+    return Trace(fine, ee)
+
+
+class TraceCache:
+    """Traces of cached reference steps by (task id, step index), least recently used dropped first. An
+    entry's plan never changes, so a trace never goes stale."""
+
+    def __init__(self, size: int = TRACE_CACHE) -> None:
+        self.size = size
+        self._traces: OrderedDict[tuple, Trace] = OrderedDict()
+
+    def get(self, checker: CollisionChecker, ref: CachedTask, j: int) -> Trace:
+        q = ref.plan.steps[j].trajectory.q
+        key = (ref.id, j, q.shape, float(q.sum()))  # an id reused for another plan (tests do) is another key
+        if key in self._traces:
+            self._traces.move_to_end(key)
+            return self._traces[key]
+        trace = self._traces[key] = trace_of(checker, ref.plan.steps[j])
+        if len(self._traces) > self.size:
+            self._traces.popitem(last=False)
+        return trace
+
+
+def replay(checker: CollisionChecker, ref_step: Step, targets: dict[str, Subtask], held: dict[str, Held],
+           trace: Trace | None = None, collide: bool = True) -> Segment:
+    """Replay the main phase of `ref_step` in the checker's current world, measuring each robot's subtask in
+    `targets`. The path is resampled to even end-effector spacing, so that index steps are even steps in space.
+    collide=False skips collision checking: the segment then bounds the real one from above (a collision only
+    cuts valid points off)."""
+    trace = trace or trace_of(checker, ref_step)
+    idx = trace.even(tuple(targets))
+    q = trace.fine[idx]
+    ee = {a: trace.ee[a][idx] for a in targets}
+    first = None
+    if collide:
+        allowed = checker.allowed(held, grasping_of(targets))
+        first = next((i for i, config in enumerate(q) if not checker.is_free(config, allowed, 0.0, held)), None)
     kept, goal = {}, {}
     for a, t in targets.items():
         kept[a] = np.flatnonzero(back_check(ee[a][:, 0], t.x_c, t.reaching))
@@ -176,18 +224,25 @@ def _pick_pose_in_tcp(checker: CollisionChecker, agent: str, ref: CachedTask, st
     return Held(obj, p, q)
 
 
-def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec) -> Similarity:
+def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec, traces: TraceCache | None = None,
+                bound: bool = False, floor: float = 0.0, bounds: tuple[float, ...] = (),
+                state: SceneState | None = None) -> Similarity:
     """alpha = mean over the reference's subtasks of reusable horizontal length / goal distance, with the
     reference's joint paths replayed in the current scene (the twin must hold `cur`). Objects the reference
     has already packed are taken out of the way; objects it carries are carried as it held them. What a step's
-    subtasks are and who holds what after it is the family's to say."""
+    subtasks are and who holds what after it is the family's to say. bound=True leaves collisions out: an
+    upper bound of alpha at the cost of back checking alone, once the reference's traces are cached. Given
+    the per-subtask `bounds`, the replay stops as soon as alpha can no longer reach `floor`. `state` is the
+    twin's (a search of many candidates reads it once)."""
     family = cell.family
     why = _same_context(family, ref.spec, cur)
     if why:
         return Similarity(False, 0.0, why)
+    traces = traces or TraceCache()
     checker = cell.checker
-    checker.sync()
-    state = cell.twin.state()
+    if not bound:
+        checker.sync()
+    state = state or cell.twin.state()
     held: dict[str, Held] = dict(checker.held)  # tools a robot holds from the start
     alphas: list[float] = []
     try:
@@ -195,8 +250,14 @@ def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec) -> Similarity:
             targets = family.subtasks(step, state)
             if not targets:
                 continue
-            seg = replay(checker, step, targets, held)
+            seg = replay(checker, step, targets, held, traces.get(checker, ref, j), collide=not bound)
             alphas += [seg.alpha(a) for a in targets]
+            if bound:
+                continue
+            if len(bounds) > len(alphas):
+                most = (sum(alphas) + sum(bounds[len(alphas):])) / len(bounds)
+                if most < floor:
+                    return Similarity(False, most, f"alpha at most {most:.3f} after step {j + 1}, below {floor:.3f}")
             after = family.held_after(step, {a: h.obj for a, h in held.items()})
             for a, t in targets.items():
                 obj = after.get(a)
@@ -215,22 +276,86 @@ def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec) -> Similarity:
     return Similarity(alpha >= tau, alpha, f"alpha {alpha:.3f} {verdict} ({tau})", tuple(alphas))
 
 
-def search(cell: Cell, candidates: list[CachedTask], cur: TaskSpec) -> Match | None:
-    """The best similar reference among `candidates` for the task the cell holds, or None."""
+@dataclass(frozen=True)
+class Tested:
+    """One candidate of a search and what similarity testing said of it."""
+
+    task_id: str
+    score: float | None  # alpha, the Pi score, or (skipped by the bound) alpha's upper bound
+    similar: bool
+    reason: str
+
+
+@dataclass
+class Ranking:
+    """A search's outcome: the similar references, best first, and every candidate it looked at."""
+
+    matches: list[Match] = field(default_factory=list)
+    tested: list[Tested] = field(default_factory=list)
+    skipped: int = 0  # candidates the bound ruled out without replaying them
+    pool: list[CachedTask] = field(default_factory=list)  # the candidates, for a search of the next reference
+
+    def merge(self, later: Ranking) -> None:
+        """Take in a later search of the same pool: its verdicts replace the earlier ones of a candidate."""
+        again = {t.task_id for t in later.tested}
+        self.tested = [t for t in self.tested if t.task_id not in again] + later.tested
+        self.skipped += later.skipped
+
+    @property
+    def best(self) -> Match | None:
+        return self.matches[0] if self.matches else None
+
+
+def _insert(matches: list[Match], match: Match, want: int) -> None:
+    matches.append(match)
+    matches.sort(key=lambda m: -m.similarity.score)
+    del matches[want:]
+
+
+def rank(cell: Cell, candidates: list[CachedTask], cur: TaskSpec, want: int = 1,
+         traces: TraceCache | None = None, floor: float = 0.0) -> Ranking:  # noqa: C901
+    """The `want` best similar references among `candidates` for the task the cell holds, each with a score
+    above `floor`. Low overlap: Pi for every candidate (cheap). High overlap: alpha's upper bound for every
+    candidate, then alpha in the order of the bounds, until no bound left can reach tau or beat the want-th
+    best alpha found: the true best is never skipped, because alpha never exceeds its bound."""
     family = cell.family
+    out = Ranking(pool=list(candidates))
     if family.overlap == "low":
-        best = None
         for task in candidates:
             sim = point_mapping(family, task.spec, cur)
-            if sim.similar and (best is None or sim.score > best.similarity.score):
-                best = Match(task, sim)
-        return best
-    ranked = sorted((t for t in candidates if _same_context(family, t.spec, cur) is None),
-                    key=lambda t: displacement(t.spec, cur))
-    best = None
-    for task in ranked[:ALPHA_CANDIDATES]:
-        sim = reuse_ratio(cell, task, cur)
-        if sim.similar and (best is None or sim.score > best.similarity.score):
-            best = Match(task, sim)
-    return best
+            out.tested.append(Tested(task.id, round(sim.score, 4), sim.similar, sim.reason))
+            if sim.similar and sim.score > floor:
+                _insert(out.matches, Match(task, sim), want)
+        return out
+    traces = traces or TraceCache()
+    tau = family.memo.tau or 1.0
+    state = cell.twin.state()
+    cell.checker.sync()
+    bounded = []
+    for task in candidates:
+        why = _same_context(family, task.spec, cur)
+        if why:
+            out.tested.append(Tested(task.id, None, False, why))
+        else:
+            ub = reuse_ratio(cell, task, cur, traces, bound=True, state=state)
+            bounded.append((ub.score, task, ub.alphas))
+    bounded.sort(key=lambda b: (-b[0], b[1].id))
+    for ub, task, ubs in bounded:
+        full = len(out.matches) == want
+        beat = max(floor, out.matches[-1].similarity.score) if full else floor
+        if ub < tau or (ub <= beat and (full or floor > 0.0)):
+            out.skipped += 1
+            out.tested.append(Tested(task.id, round(ub, 4), False,
+                                     f"alpha at most {ub:.3f}, below tau {tau}" if ub < tau
+                                     else f"alpha at most {ub:.3f}, cannot beat {beat:.3f}"))
+            continue
+        sim = reuse_ratio(cell, task, cur, traces, floor=max(tau, beat), bounds=ubs, state=state)
+        out.tested.append(Tested(task.id, round(sim.score, 4), sim.similar, sim.reason))
+        if sim.similar and sim.score > floor:
+            _insert(out.matches, Match(task, sim), want)
+    return out
 
+
+def search(cell: Cell, candidates: list[CachedTask], cur: TaskSpec, traces: TraceCache | None = None) -> Match | None:
+    """The best similar reference among `candidates` for the task the cell holds, or None."""
+    return rank(cell, candidates, cur, 1, traces).best

@@ -1,0 +1,80 @@
+"""What a task's search tested and why it chose as it did, kept with the task (`GET /v1/tasks/{id}`,
+`search`) so that a miss can be explained: the candidates with their scores and reasons, the reference used,
+and the S-Planner attempts that sent the engine on to the next reference."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from sim.families.family import Family
+from sim.task import TaskSpec
+from worker.engine.similarity import Match, Ranking, Tested, displacement
+from worker.engine.store import CacheStore
+
+RECORDED = 10  # candidates kept in a record, best first
+EXPLAINED = 3  # on a miss of a low-overlap family, this many nearest cache-table tasks are explained
+NEAR_ALPHA = 0.1  # a miss is near when the best alpha came within this of tau
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One reference the S-Planner tried and how it went."""
+
+    task_id: str
+    outcome: str
+
+
+def regions_apart(family: Family, ref: TaskSpec, cur: TaskSpec) -> list[str]:
+    """The objects of `cur` that lie in another region than in `ref` (what keeps Pi from holding)."""
+    return [o for o, p in sorted(cur.objects.items()) if o in ref.objects
+            and family.region_of(o, ref.objects[o].position) != family.region_of(o, p.position)]
+
+
+def why_missed(family: Family, store: CacheStore, spec: TaskSpec, ranking: Ranking) -> list[Tested]:
+    """A low-overlap miss finds no candidate by its key, so nothing was tested: explain the cache-table tasks
+    nearest to it instead (read by scene only, at most k of them), fewest objects in another region first."""
+    if family.overlap != "low" or ranking.tested:
+        return []
+    specs = store.specs(store.cache_ids(family.name))
+    out = []
+    for task_id, ref in specs.items():
+        if tuple(ref.constraints) != tuple(spec.constraints):
+            out.append((1_000, 0.0, task_id, "different task constraints"))
+        elif set(ref.objects) != set(spec.objects) or set(ref.obstacles) != set(spec.obstacles):
+            out.append((1_000, 0.0, task_id, "different objects or obstacles"))
+        else:
+            apart = regions_apart(family, ref, spec)
+            what = (f"region of {apart[0]} differs" if len(apart) == 1
+                    else f"regions of {', '.join(apart)} differ") if apart else "an obstacle differs"
+            out.append((len(apart), displacement(ref, spec), task_id, what))
+    out.sort()
+    return [Tested(i, None, False, why) for _, _, i, why in out[:EXPLAINED]]
+
+
+def _near(family: Family, ranking: Ranking) -> bool:
+    if family.overlap == "low":
+        return any(t.reason.startswith("region of ") for t in ranking.tested)
+    tau = family.memo.tau or 1.0
+    return any(t.score is not None and not t.reason.startswith("alpha at most") and tau - NEAR_ALPHA <= t.score < tau
+               for t in ranking.tested)
+
+
+def record(family: Family, ranking: Ranking, attempts: list[Attempt], used: Match | None) -> dict[str, Any]:
+    """The task's search as stored with it; `summary` is one line for a dashboard."""
+    tested = sorted(ranking.tested, key=lambda t: (not t.similar, -(t.score or 0.0)))
+    if used is not None:
+        summary = f"reference {used.task.id} ({used.similarity.reason})"
+        failed = [a for a in attempts if a.task_id != used.task.id]
+        if failed:
+            summary += f" after {len(failed)} other reference(s) failed in the S-Planner"
+    elif tested:
+        summary = f"miss: nearest {tested[0].task_id}: {tested[0].reason}"
+    else:
+        summary = "miss: no cached task of this family"
+    return {"summary": summary, "near_miss": used is None and _near(family, ranking),
+            "tested": len(ranking.tested), "skipped": ranking.skipped,
+            "candidates": [{"id": t.task_id, "score": t.score, "similar": t.similar, "reason": t.reason}
+                           for t in tested[:RECORDED]],
+            "used": used.task.id if used else None,
+            "attempts": [{"id": a.task_id, "outcome": a.outcome} for a in attempts]}
