@@ -65,6 +65,14 @@ def build_parser() -> argparse.ArgumentParser:
     phys.add_argument("--tasks", type=int, default=6, help="similar tasks per family and timing")
     phys.add_argument("--json", action="store_true")
     phys.set_defaults(run="clients.commands.bench:bench")
+    srch = bsub.add_parser("search", help="search time of hits and misses as the global table grows")
+    srch.add_argument("--families", "--family", default="sort_cubes,pack_grocery", help="commas")
+    srch.add_argument("--entries", default="10,100,1000", help="global-table sizes, commas")
+    srch.add_argument("--queries", type=int, default=10, help="hit and miss tasks per size")
+    srch.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
+                      help="processes solving the scenes that fill the table (once; kept under the data dir)")
+    srch.add_argument("--json", action="store_true")
+    srch.set_defaults(run="clients.commands.bench:bench")
 
     val = sim.add_parser("validate", help="check a plan exactly as it is on a scene (exit 1 if it may not run)")
     val.add_argument("plan", help="a task as GET /v1/tasks/{id} returns it, or a plan {\"steps\": [...]}")

@@ -16,6 +16,8 @@ from clients.physics_bench import format_table as format_physics
 from clients.physics_bench import run_physics_bench
 from clients.report import header, write
 from clients.sdk import MeCoClient
+from clients.search_bench import format_table as format_search
+from clients.search_bench import run_search_bench
 from clients.sweep import markdown, run_sweep
 from clients.sweep import write as write_sweep
 from sim.families import ALL
@@ -27,6 +29,8 @@ def bench(args: argparse.Namespace) -> int:
         return sweep(args)
     if getattr(args, "bench_command", None) == "physics":
         return physics(args)
+    if getattr(args, "bench_command", None) == "search":
+        return search(args)
     with _service(args, None) as client:
         info = client.info()
         meta = header(info, client.url)
@@ -61,6 +65,13 @@ def physics(args: argparse.Namespace) -> int:
     families = args.families.split(",") if args.families else sorted(ALL)
     out = run_physics_bench(families, args.tasks)
     print(json.dumps(out) if args.json else format_physics(out))
+    return 0
+
+
+def search(args: argparse.Namespace) -> int:
+    out = run_search_bench(args.families.split(","), [int(n) for n in args.entries.split(",")], args.queries,
+                           get_settings().data_dir, args.workers)
+    print(json.dumps(out) if args.json else format_search(out))
     return 0
 
 
