@@ -169,6 +169,15 @@ def test_the_benchmark_runs_against_the_deployment(cluster, tmp_path) -> None:
 def test_eight_concurrent_clients(cluster) -> None:
     specs = [{"family": f, "scene_seed": s} for f in ("sort_cubes", "pack_grocery") for s in (21, 22, 23)]
 
+    def counted(http) -> dict[str, int]:  # noqa: ANN001
+        """Per family: the sum of f less the hits that credit one (a read-only run's hits credit none)."""
+        stats = http.get("/v1/cache/stats").json()["families"]
+        return {f: sum(e["frequency"] for e in http.get("/v1/cache/entries", params={"family": f, "limit": 500})
+                       .json()["data"]) - stats[f]["hits"] - stats[f]["global_hits"] for f in K}
+
+    with cluster.http() as http:
+        before = counted(http)  # earlier tests ran read-only benchmark tasks on this cluster
+
     def client(i: int) -> list[dict]:
         rng = random.Random(i)
         with cluster.http() as http:
@@ -187,5 +196,5 @@ def test_eight_concurrent_clients(cluster) -> None:
             st = all_stats[family]
             entries = http.get("/v1/cache/entries", params={"family": family, "limit": 500}).json()["data"]
             assert st["entries"] <= k and sum(e["in_cache_table"] for e in entries) == min(k, len(entries))
-            assert sum(e["frequency"] for e in entries) == st["hits"] + st["global_hits"], family
             assert st["jobs"].get("queued", 0) == 0 and st["jobs"].get("running", 0) == 0
+        assert counted(http) == before  # every hit of these (admitting) tasks credited exactly one f

@@ -129,8 +129,9 @@ class Engine:
         ids = store.context_ids(family.name, context_key(family, spec), among=store.cache_ids(family.name))
         tasks = [t for t in (self.decoded.get(store, i) for i in ids) if t is not None]
         ranking = rank(cell, tasks, spec, 1, self.traces)
-        if not ranking.matches:
-            ranking.tested += why_missed(family, store, spec, ranking)
+        if not ranking.matches and not ranking.tested:
+            table = (self.decoded.get(store, i) for i in store.cache_ids(family.name))
+            ranking.tested += why_missed(family, {t.id: t.spec for t in table if t is not None}, spec, ranking)
         return ranking
 
     def solve(self, store: CacheStore, spec: TaskSpec, memoize: bool = True, planner: str | None = None,

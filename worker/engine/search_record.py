@@ -10,7 +10,6 @@ from typing import Any
 from sim.families.family import Family
 from sim.task import TaskSpec
 from worker.engine.similarity import Match, Ranking, Tested, displacement
-from worker.engine.store import CacheStore
 
 RECORDED = 10  # candidates kept in a record, best first
 EXPLAINED = 3  # on a miss of a low-overlap family, this many nearest cache-table tasks are explained
@@ -31,12 +30,11 @@ def regions_apart(family: Family, ref: TaskSpec, cur: TaskSpec) -> list[str]:
             and family.region_of(o, ref.objects[o].position) != family.region_of(o, p.position)]
 
 
-def why_missed(family: Family, store: CacheStore, spec: TaskSpec, ranking: Ranking) -> list[Tested]:
+def why_missed(family: Family, specs: dict[str, TaskSpec], spec: TaskSpec, ranking: Ranking) -> list[Tested]:
     """A low-overlap miss finds no candidate by its key, so nothing was tested: explain the cache-table tasks
-    nearest to it instead (read by scene only, at most k of them), fewest objects in another region first."""
+    (`specs`, their scenes by id) nearest to it instead, fewest objects in another region first."""
     if family.overlap != "low" or ranking.tested:
         return []
-    specs = store.specs(store.cache_ids(family.name))
     out = []
     for task_id, ref in specs.items():
         if tuple(ref.constraints) != tuple(spec.constraints):
