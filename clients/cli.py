@@ -65,6 +65,13 @@ def build_parser() -> argparse.ArgumentParser:
     phys.add_argument("--tasks", type=int, default=6, help="similar tasks per family and timing")
     phys.add_argument("--json", action="store_true")
     phys.set_defaults(run="clients.commands.bench:bench")
+    wait = bsub.add_parser("wait", help="?wait round trip of an identical task: end notice beside 0.2 s polling")
+    wait.add_argument("--family", default="sort_cubes")
+    wait.add_argument("--scene-seed", type=int, default=5)
+    wait.add_argument("--repeat", type=int, default=40, help="identical tasks per mode")
+    wait.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
+    wait.add_argument("--json", action="store_true")
+    wait.set_defaults(run="clients.commands.bench:bench")
 
     val = sim.add_parser("validate", help="check a plan exactly as it is on a scene (exit 1 if it may not run)")
     val.add_argument("plan", help="a task as GET /v1/tasks/{id} returns it, or a plan {\"steps\": [...]}")

@@ -4,6 +4,7 @@ it ends within ?wait seconds, else 202 with its id to poll. Tasks, validations a
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import time
 from collections.abc import Callable
 from typing import Annotated, Any
@@ -19,20 +20,18 @@ from service.runtime import Runtime
 from worker.storage.models import JobRow
 
 MAX_WAIT_S = 60.0
-POLL_S = 0.2
 JobId = Annotated[str, Path(min_length=1, max_length=64)]
 Wait = Annotated[float, Query(ge=0, le=MAX_WAIT_S, description="seconds to wait")]
 
 
 async def submit(rt: Runtime, make: Callable[[Session], JobRow], read: Callable[[Session, str], BaseModel | None],
                  wait: float) -> JSONResponse:
-    """`make` adds the job row in a session; `read` gives the job's public form by id."""
+    """`make` adds the job row in a session; `read` gives the job's public form by id. A waiting request is
+    woken by the job's end notice and re-reads the row every `wait_poll_s` in case a notice was lost."""
 
     def create() -> str:
         with rt.sessions.begin() as s:
-            job_id = make(s).id
-        rt.dispatcher.offer(job_id)
-        return job_id
+            return make(s).id
 
     def finished() -> Any:
         with rt.sessions() as s:
@@ -40,9 +39,26 @@ async def submit(rt: Runtime, make: Callable[[Session], JobRow], read: Callable[
         return out if out is not None and out.status in ("succeeded", "failed") else None
 
     job_id = await run_in_threadpool(create)
+    if wait <= 0:
+        await run_in_threadpool(rt.dispatcher.offer, job_id)
+        return _accepted(job_id)
     deadline = time.monotonic() + wait
-    while wait > 0 and time.monotonic() < deadline:
-        await asyncio.sleep(POLL_S)
-        if (out := await run_in_threadpool(finished)) is not None:
-            return JSONResponse(out.model_dump(mode="json"), status_code=200)
+    with rt.dispatcher.notices.waiting(job_id) as ended:  # before the job can end, so its end is not missed
+        await run_in_threadpool(rt.dispatcher.offer, job_id)
+        while True:
+            ended.clear()  # before the read: a notice that comes after it wakes the wait below
+            if (out := await run_in_threadpool(finished)) is not None:
+                return JSONResponse(out.model_dump(mode="json"), status_code=200)
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return _accepted(job_id)
+            pause = min(left, rt.settings.wait_poll_s)
+            if rt.settings.wait_notify:
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(ended.wait(), pause)
+            else:
+                await asyncio.sleep(pause)
+
+
+def _accepted(job_id: str) -> JSONResponse:
     return JSONResponse(JobAccepted(id=job_id, status="queued").model_dump(), status_code=202)

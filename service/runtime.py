@@ -18,6 +18,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from service.families import families
 from service.security import create_key, key_count
 from worker.jobs.dispatch import Dispatcher, make_dispatcher
+from worker.jobs.notify import RedisListener
 from worker.jobs.sweeper import Sweeper
 from worker.process import free_port
 from worker.standin.config import MODEL as STANDIN_MODEL
@@ -113,6 +114,10 @@ def start(settings: Settings) -> Runtime:
 
     store = SqlStore(sm, k_of, redis_client(settings.redis_url))
     dispatcher = make_dispatcher(settings)
+    if settings.redis_url and settings.wait_notify:
+        listener = RedisListener(settings.redis_url, dispatcher.notices)
+        listener.start()
+        stops.append(listener.stop)
     sweeper = Sweeper(sm, dispatcher, settings.sweep_interval_s)
     sweeper.start()
     say(f"database {settings.database_label}; jobs: {settings.queue_label}; LLM: {backend}")

@@ -18,6 +18,8 @@ from clients.report import header, write
 from clients.sdk import MeCoClient
 from clients.sweep import markdown, run_sweep
 from clients.sweep import write as write_sweep
+from clients.wait_bench import format_table as format_wait
+from clients.wait_bench import run_wait_bench
 from sim.families import ALL
 from worker.storage.settings import get_settings
 
@@ -27,6 +29,8 @@ def bench(args: argparse.Namespace) -> int:
         return sweep(args)
     if getattr(args, "bench_command", None) == "physics":
         return physics(args)
+    if getattr(args, "bench_command", None) == "wait":
+        return wait(args)
     with _service(args, None) as client:
         info = client.info()
         meta = header(info, client.url)
@@ -61,6 +65,13 @@ def physics(args: argparse.Namespace) -> int:
     families = args.families.split(",") if args.families else sorted(ALL)
     out = run_physics_bench(families, args.tasks)
     print(json.dumps(out) if args.json else format_physics(out))
+    return 0
+
+
+def wait(args: argparse.Namespace) -> int:
+    base = get_settings().model_copy(update={"standin_seed": args.seed})
+    out = run_wait_bench(base, args.family, args.scene_seed, args.repeat)
+    print(json.dumps(out) if args.json else format_wait(out))
     return 0
 
 

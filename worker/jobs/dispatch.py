@@ -21,6 +21,7 @@ from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
 from worker.jobs.celery_app import JOB_TASK, make_app
+from worker.jobs.notify import Notices
 from worker.process import exit_with_parent
 from worker.storage.models import JobRow
 from worker.storage.session import redis_client
@@ -36,10 +37,12 @@ JOB_MODULE = "worker.jobs.run"  # what a pool process loads to run jobs: its bui
 class Dispatcher(ABC):
     unsent: set[str]  # jobs whose message could not be sent (broker down); the sweeper retries them
     wake: threading.Event  # set to make the sweeper run its next pass now
+    notices: Notices  # the requests waiting on a job (?wait), fired when it ends
 
     def __init__(self) -> None:
         self.unsent = set()
         self.wake = threading.Event()
+        self.notices = Notices()
 
     @abstractmethod
     def submit(self, job_id: str) -> None: ...
@@ -134,7 +137,9 @@ class LocalPool(Dispatcher):
         self.wake.set()
 
     def _done(self, job_id: str, fut: Future) -> None:
-        """Runs on the pool's own thread, so the database work is left to the sweeper."""
+        """Runs on the pool's own thread, so the database work is left to the sweeper. The job's process has
+        committed its outcome by now: its waiters are told at once."""
+        self.notices.fire(job_id)
         with self._jobs_lock:
             if self._flight.get(job_id) is not fut:
                 return  # sent again since, to a newer pool

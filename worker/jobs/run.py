@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass
 from functools import lru_cache
 
+import redis
 from sqlalchemy import update
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -27,6 +28,7 @@ from worker.engine.scenarios import scenario
 from worker.engine.store import CacheStore
 from worker.engine.task_model import CachedTask
 from worker.jobs.lease import Lease, claim, fenced
+from worker.jobs.notify import publish
 from worker.llm.client import ChatClient
 from worker.storage.models import JobRow
 from worker.storage.session import make_engine, redis_client, sessions
@@ -82,6 +84,7 @@ class WorkerContext:
     sessions: sessionmaker[Session]
     store: SqlStore
     engine: Engine
+    redis: redis.Redis | None = None  # where the end of each job is announced (deployment); None: embedded
 
 
 def llm_client(settings: Settings) -> ChatClient:
@@ -96,9 +99,10 @@ def build_context(settings: Settings) -> WorkerContext:
     def k_of(family: str) -> int:
         return settings.k(family, load(family).memo.k)
 
-    store = SqlStore(sm, k_of, redis_client(settings.redis_url))
+    client = redis_client(settings.redis_url)
+    store = SqlStore(sm, k_of, client)
     engine = Engine(llm_client(settings), settings.planner, k_of, settings.llm_task_budget_s)
-    return WorkerContext(settings, sm, store, engine)
+    return WorkerContext(settings, sm, store, engine, client)
 
 
 @lru_cache(maxsize=1)
@@ -216,10 +220,13 @@ def run_job(job_id: str, ctx: WorkerContext | None = None) -> str:
     try:
         with ctx.sessions() as s:
             job = s.get(JobRow, job_id)
-        return KINDS[job.kind](ctx, job, attempt)
+        outcome = KINDS[job.kind](ctx, job, attempt)
     except Exception as e:
         log.exception("job %s failed", job_id)
         fail(ctx, job_id, attempt, f"{type(e).__name__}: {e}")
-        return "failed"
+        outcome = "failed"
     finally:
         lease.stopped.set()
+    if outcome != "skipped":
+        publish(ctx.redis, job_id)
+    return outcome

@@ -28,6 +28,8 @@ class Settings(BaseSettings):
     job_time_limit_s: int = Field(900, ge=10, description="hard limit of one job in a worker")
     job_lease_s: float = Field(30.0, gt=0, description="a running job whose worker stops renewing this is re-queued")
     sweep_interval_s: float = Field(5.0, gt=0)
+    wait_notify: bool = Field(True, description="?wait answers when the worker announces the job's end")
+    wait_poll_s: float = Field(1.0, gt=0, le=60, description="?wait re-reads the job row this often regardless")
     broker_visibility_s: int = Field(3600, ge=10, description="Redis redelivers an unacknowledged job after this")
     cache_k: dict[str, int] = Field(default_factory=dict, description='k per family by its name, e.g. {"<family>": 10}')
     bootstrap_admin_key: bool = Field(True, description="create and print an admin key when no key exists")

@@ -1,0 +1,62 @@
+"""`meco bench wait`: the round trip of an identical task's `?wait` through the SDK on the embedded default, with
+the worker's end notice (the default) beside the former polling of the job row every 0.2 s (the notice switched
+off), measured in the same run on the same task."""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from clients.embedded import serve_embedded
+from clients.sdk import MeCoClient
+from worker.storage.settings import Settings
+
+MODES = {"notice": {"wait_notify": True}, "polling": {"wait_notify": False, "wait_poll_s": 0.2}}
+TARGET_P50_S = 0.05
+
+
+def _round_trips(settings: Settings, spec: dict, n: int) -> list[float]:
+    """Solve `spec` once (so it is cached), then time `n` identical submissions, each answered through ?wait."""
+    with serve_embedded(settings) as svc, MeCoClient(svc.url, svc.submit_key) as client:
+        first = client.run(spec)
+        if first.status != "succeeded":
+            raise RuntimeError(f"the first solve of {spec} failed: {first.error}")
+        times = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            task = client.run(spec)
+            times.append(time.perf_counter() - t0)
+            if task.source != "identical":
+                raise RuntimeError(f"an identical task was served as {task.source}, not from the cache")
+    return times
+
+
+def run_wait_bench(base: Settings, family: str, scene_seed: int, n: int) -> dict:
+    spec = {"family": family, "scene_seed": scene_seed}
+    rows = {}
+    for mode, update in MODES.items():
+        settings = base.model_copy(update={"data_dir": Path(tempfile.mkdtemp(prefix=f"meco-wait-{mode}-")),
+                                           "database_url": "", "redis_url": "", "port": 0,
+                                           "bootstrap_admin_key": False, **update})
+        times = _round_trips(settings, spec, n)
+        rows[mode] = {"p50_s": round(statistics.median(times), 4), "p95_s": round(_p95(times), 4), "n": n}
+    ratio = rows["notice"]["p50_s"] / rows["polling"]["p50_s"]
+    return {"family": family, "scene_seed": scene_seed, "rows": rows, "p50_ratio_notice_over_polling": round(ratio, 3),
+            "target_p50_s": TARGET_P50_S, "meets_target": rows["notice"]["p50_s"] <= TARGET_P50_S}
+
+
+def _p95(values: list[float]) -> float:
+    return sorted(values)[min(len(values) - 1, round(0.95 * (len(values) - 1)))]
+
+
+def format_table(out: dict) -> str:
+    lines = [f"identical {out['family']} task (scene seed {out['scene_seed']}), SDK run() = POST ?wait, "
+             f"{out['rows']['notice']['n']} round trips per mode",
+             f"{'mode':<10}{'p50 s':>10}{'p95 s':>10}"]
+    for mode, row in out["rows"].items():
+        lines.append(f"{mode:<10}{row['p50_s']:>10.4f}{row['p95_s']:>10.4f}")
+    lines.append(f"{'ratio':<10}{out['p50_ratio_notice_over_polling']:>10.3f}   (notice / polling, p50)")
+    lines.append(f"target p50 <= {out['target_p50_s']} s: {'met' if out['meets_target'] else 'NOT met'}")
+    return "\n".join(lines)
