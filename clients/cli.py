@@ -72,6 +72,11 @@ def build_parser() -> argparse.ArgumentParser:
     wait.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
     wait.add_argument("--json", action="store_true")
     wait.set_defaults(run="clients.commands.bench:bench")
+    stats = bsub.add_parser("stats", help="GET /v1/cache/stats with few and with many finished jobs")
+    stats.add_argument("--jobs", default="100,100000", help="finished jobs in the database, commas")
+    stats.add_argument("--repeat", type=int, default=50, help="calls per size")
+    stats.add_argument("--json", action="store_true")
+    stats.set_defaults(run="clients.commands.bench:bench")
 
     val = sim.add_parser("validate", help="check a plan exactly as it is on a scene (exit 1 if it may not run)")
     val.add_argument("plan", help="a task as GET /v1/tasks/{id} returns it, or a plan {\"steps\": [...]}")

@@ -21,6 +21,7 @@ from service.public import (
 from service.schemas import ScenarioCreate, TaskCreate, ValidationCreate
 from sim.plan import Action
 from worker.storage.models import CacheEntryRow, JobRow, PlanRow
+from worker.storage.tallies import record_created
 
 
 def create_job(*, session: Session, task: TaskCreate) -> JobRow:
@@ -28,6 +29,7 @@ def create_job(*, session: Session, task: TaskCreate) -> JobRow:
                  memoize=task.memoize, search_cache=task.search_cache, admit=task.admit, seed=task.seed,
                  status="queued", attempt=0, created_at=time.time())
     session.add(job)
+    record_created(session.connection(), task.family)
     return job
 
 

@@ -215,6 +215,8 @@ class FamilyStats(BaseModel):
     hits: int = Field(description="tasks served from a cache-table reference")
     global_hits: int = Field(description="cache-table misses credited to a similar task further down the global table")
     misses: int
+    near_misses: int = Field(0, description="misses whose search found a candidate that came close (the search "
+                                            "record's near_miss)")
     hit_rate: float | None
     jobs: dict[str, int]
     llm_calls: int

@@ -1,39 +1,42 @@
-"""Cache statistics per family, computed from SQL (the truth for every process): what the cache holds,
-how often it hits, what the LLM cost, and planning time by source."""
+"""Cache statistics per family, read from SQL (the truth for every process): what the cache holds, how often it
+hits, what the LLM cost, and planning time by source. Task numbers come from the tallies the workers keep as
+jobs commit (worker/storage/tallies.py), so a call costs O(families), not O(jobs)."""
 
 from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
-import numpy as np
-from sqlalchemy import case, func, select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from service.families import families
 from service.public import CacheStats, FamilyStats, Percentiles, TopEntry
-from worker.storage.models import CacheEntryRow, JobRow
+from worker.storage import tallies
+from worker.storage.models import ACTIVE_JOBS, CacheEntryRow, JobRow
 
-FINISHED = ("succeeded", "failed")
 TOP = 5
+QUANTILES = (0.5, 0.95)
 
 
-def _percentiles(values: list[float]) -> Percentiles:
-    if not values:
+def _percentiles(t: tallies.Tallies, source: str) -> Percentiles:
+    """p50 and p95 read from the source's histogram (exact to within a bucket)."""
+    count = int(t.cumulative(source)[-1][1])
+    if not count:
         return Percentiles(count=0, p50=None, p95=None)
-    p50, p95 = np.percentile(values, [50, 95])
-    return Percentiles(count=len(values), p50=round(float(p50), 4), p95=round(float(p95), 4))
+    p50, p95 = (round(float(t.quantile(source, q)), 4) for q in QUANTILES)
+    return Percentiles(count=count, p50=p50, p95=p95)
 
 
 @dataclass(frozen=True)
 class Totals:
-    """One family's finished tasks, summed in SQL."""
+    """One family's finished tasks, from its tallies."""
 
     hits: int = 0
     misses: int = 0
     global_hits: int = 0
+    near_misses: int = 0
     llm_calls: int = 0
     prompt_tokens: int = 0
     completion_tokens: int = 0
@@ -43,26 +46,15 @@ class Totals:
     hit_time_mean_s: float = 0.0
 
 
-def family_totals(s: Session) -> dict[str, Totals]:
-    """Counts and sums per family in one GROUP BY: what /metrics needs, at the cost of one query."""
-    done = (JobRow.kind == "task") & JobRow.status.in_(FINISHED) & JobRow.source.is_not(None)
-    hit = JobRow.memoize & JobRow.reference_task.is_not(None)
-    llm = JobRow.source == "llm"
-    tokens = func.coalesce(JobRow.prompt_tokens, 0) + func.coalesce(JobRow.completion_tokens, 0)
-    time_s = func.coalesce(JobRow.planning_time_s, 0.0)
-
-    def count(cond) -> Any:  # noqa: ANN001
-        return func.coalesce(func.sum(case((cond, 1), else_=0)), 0)
-
-    def mean(cond, value) -> Any:  # noqa: ANN001
-        return func.avg(case((cond, value), else_=None))
-
-    rows = s.execute(select(
-        JobRow.family, count(hit), count(JobRow.memoize & JobRow.reference_task.is_(None)),
-        count(JobRow.credited_task.is_not(None)), func.coalesce(func.sum(JobRow.llm_calls), 0),
-        func.coalesce(func.sum(JobRow.prompt_tokens), 0), func.coalesce(func.sum(JobRow.completion_tokens), 0),
-        count(llm), mean(llm, tokens), mean(llm, time_s), mean(hit, time_s)).where(done).group_by(JobRow.family))
-    return {r[0]: Totals(*(int(v) for v in r[1:8]), *(float(v or 0.0) for v in r[8:])) for r in rows}
+def totals_of(t: tallies.Tallies) -> Totals:
+    """The Totals of one family's tallies (means from sums and counts)."""
+    llm, hits = t.n("llm_tasks"), t.n("hits")
+    return Totals(hits=hits, misses=t.n("misses"), global_hits=t.n("global_hits"), near_misses=t.n("near_misses"),
+                  llm_calls=t.n("llm_calls"), prompt_tokens=t.n("prompt_tokens"),
+                  completion_tokens=t.n("completion_tokens"), llm_tasks=llm,
+                  llm_tokens_mean=t.counters.get("llm_tokens", 0.0) / llm if llm else 0.0,
+                  llm_time_mean_s=t.counters.get("llm_time_s", 0.0) / llm if llm else 0.0,
+                  hit_time_mean_s=t.counters.get("hit_time_s", 0.0) / hits if hits else 0.0)
 
 
 def entry_counts(s: Session) -> dict[str, tuple[int, int]]:
@@ -71,35 +63,42 @@ def entry_counts(s: Session) -> dict[str, tuple[int, int]]:
         select(CacheEntryRow.family, func.count(), func.sum(CacheEntryRow.frequency)).group_by(CacheEntryRow.family))}
 
 
-def job_counts(s: Session) -> dict[str, dict[str, int]]:
-    """Per family: tasks by status."""
+def job_counts(s: Session, read: dict[str, tallies.Tallies] | None = None) -> dict[str, dict[str, int]]:
+    """Per family: tasks by status. Queued and running ones are counted in the jobs table (an index on status
+    keeps that to the live jobs); succeeded from the tallies, and failed is what remains of the tasks created."""
+    read = tallies.read(s.connection()) if read is None else read
     out: dict[str, dict[str, int]] = defaultdict(dict)
-    for f, status, n in s.execute(select(JobRow.family, JobRow.status, func.count()).where(JobRow.kind == "task")
-                                  .group_by(JobRow.family, JobRow.status)):
-        out[f][status] = n
-    return out
+    for f, status, kind, n in s.execute(select(JobRow.family, JobRow.status, JobRow.kind, func.count())
+                                        .where(ACTIVE_JOBS)  # as the partial index says it; kind is not
+                                        .group_by(JobRow.family, JobRow.status, JobRow.kind)):  # filtered in SQL,
+        if kind == "task":  # so that no planner prefers the index on kind, which holds every job
+            out[f][status] = n
+    for f, t in read.items():
+        succeeded = t.n("succeeded")
+        failed = t.n("tasks") - succeeded - sum(out[f].values())
+        out[f].update({k: v for k, v in (("succeeded", succeeded), ("failed", failed)) if v > 0})
+    return {f: v for f, v in out.items() if v}
 
 
 def cache_stats(s: Session, k_of: Callable[[str], int]) -> CacheStats:
-    entries, statuses, totals = entry_counts(s), job_counts(s), family_totals(s)
-    times: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
-    for family, source, t in s.execute(select(JobRow.family, JobRow.source, JobRow.planning_time_s).where(
-            JobRow.kind == "task", JobRow.status.in_(FINISHED), JobRow.source.is_not(None))):
-        times[family][source].append(t or 0.0)
+    """Every family's numbers from the tallies and the global table: O(families), whatever the jobs."""
+    read = tallies.read(s.connection())
+    entries, statuses = entry_counts(s), job_counts(s, read)
     per_family, top = {}, {}
     for name in sorted(families()):
         n_entries, f_sum = entries.get(name, (0, 0))
-        t = totals.get(name, Totals())
+        tally = read.get(name, tallies.Tallies())
+        t = totals_of(tally)
         k = k_of(name)
         per_family[name] = FamilyStats(
             entries=min(k, n_entries), k=k, global_table=n_entries, frequency_sum=f_sum, hits=t.hits,
-            global_hits=t.global_hits, misses=t.misses,
+            global_hits=t.global_hits, misses=t.misses, near_misses=t.near_misses,
             hit_rate=round(t.hits / (t.hits + t.misses), 4) if t.hits + t.misses else None,
             jobs=dict(statuses.get(name, {})), llm_calls=t.llm_calls, prompt_tokens=t.prompt_tokens,
             completion_tokens=t.completion_tokens, tokens_saved_estimate=round(t.hits * t.llm_tokens_mean),
             time_saved_estimate_s=round(t.hits * max(0.0, t.llm_time_mean_s - t.hit_time_mean_s), 2)
             if t.llm_tasks else 0.0,
-            planning_time_s={src: _percentiles(v) for src, v in sorted(times[name].items())})
+            planning_time_s={src: _percentiles(tally, src) for src in sorted(tally.buckets)})
         top[name] = [TopEntry(id=i, frequency=f, steps=st) for i, f, st in s.execute(
             select(CacheEntryRow.id, CacheEntryRow.frequency, CacheEntryRow.steps)
             .where(CacheEntryRow.family == name).order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.id)

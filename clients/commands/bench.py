@@ -16,6 +16,8 @@ from clients.physics_bench import format_table as format_physics
 from clients.physics_bench import run_physics_bench
 from clients.report import header, write
 from clients.sdk import MeCoClient
+from clients.stats_bench import format_table as format_stats
+from clients.stats_bench import run_stats_bench
 from clients.sweep import markdown, run_sweep
 from clients.sweep import write as write_sweep
 from clients.wait_bench import format_table as format_wait
@@ -31,6 +33,8 @@ def bench(args: argparse.Namespace) -> int:
         return physics(args)
     if getattr(args, "bench_command", None) == "wait":
         return wait(args)
+    if getattr(args, "bench_command", None) == "stats":
+        return stats(args)
     with _service(args, None) as client:
         info = client.info()
         meta = header(info, client.url)
@@ -72,6 +76,12 @@ def wait(args: argparse.Namespace) -> int:
     base = get_settings().model_copy(update={"standin_seed": args.seed})
     out = run_wait_bench(base, args.family, args.scene_seed, args.repeat)
     print(json.dumps(out) if args.json else format_wait(out))
+    return 0
+
+
+def stats(args: argparse.Namespace) -> int:
+    out = run_stats_bench(get_settings(), [int(n) for n in args.jobs.split(",")], sorted(ALL), args.repeat)
+    print(json.dumps(out) if args.json else format_stats(out))
     return 0
 
 

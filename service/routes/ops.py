@@ -5,14 +5,15 @@ from __future__ import annotations
 from fastapi import APIRouter, Response
 from fastapi.responses import JSONResponse
 from prometheus_client import CollectorRegistry, generate_latest
-from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily
+from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily, HistogramMetricFamily
 from prometheus_client.exposition import CONTENT_TYPE_LATEST
 from sqlalchemy import text
 
 from service.deps import RuntimeDep
 from service.families import families
 from service.public import Health, Info
-from service.stats import Totals, entry_counts, family_totals, job_counts
+from service.stats import Totals, entry_counts, job_counts, totals_of
+from worker.storage import tallies
 
 router = APIRouter(tags=["ops"])
 
@@ -53,36 +54,53 @@ def readyz(rt: RuntimeDep) -> JSONResponse:
 
 
 class _CacheCollector:
-    """Reads the numbers from SQL at scrape time, so every worker's work is counted, not just this process's: three
-    GROUP BY queries, whatever the number of jobs."""
+    """Reads the numbers from SQL at scrape time, so every worker's work is counted, not just this process's: the
+    tallies the workers keep as jobs commit and the global table's size, O(families) rows whatever the jobs."""
 
     def __init__(self, rt: RuntimeDep) -> None:
         self.rt = rt
 
     def collect(self):  # noqa: ANN201 (a generator of metric families)
         with self.rt.sessions() as s:
-            entries, statuses, totals = entry_counts(s), job_counts(s), family_totals(s)
+            read = tallies.read(s.connection())
+            entries, statuses = entry_counts(s), job_counts(s, read)
+        totals = {f: totals_of(t) for f, t in read.items()}
         gauges = {n: GaugeMetricFamily(f"meco_cache_{n}", d, labels=["family"]) for n, d in (
             ("entries", "tasks in the cache table"), ("global_table", "tasks in the global table"),
             ("k", "size bound of the cache table"))}
         counters = {n: CounterMetricFamily(f"meco_{n}", d, labels=["family"]) for n, d in (
             ("cache_hits", "tasks served from a cached reference"), ("cache_misses", "tasks with no reference"),
+            ("cache_global_hits", "misses credited to a similar entry further down the global table"),
+            ("cache_near_misses", "misses whose search found a candidate that came close"),
             ("llm_calls", "LLM calls made by finished tasks"), ("prompt_tokens", "prompt tokens sent"),
             ("completion_tokens", "completion tokens received"))}
+        requests = CounterMetricFamily("meco_cache_requests", "finished tasks that searched the cache, by result",
+                                       labels=["family", "result"])
+        tokens = CounterMetricFamily("meco_llm_tokens", "LLM tokens of finished tasks", labels=["family", "kind"])
+        planning = HistogramMetricFamily("meco_planning_seconds", "planning time of finished tasks by source",
+                                         labels=["family", "source"])
         jobs = GaugeMetricFamily("meco_jobs", "jobs by status", labels=["family", "status"])
         for fam in sorted(families()):
             n_entries, k, t = entries.get(fam, (0, 0))[0], self.rt.k_of(fam), totals.get(fam, Totals())
             gauges["entries"].add_metric([fam], min(k, n_entries))
             gauges["global_table"].add_metric([fam], n_entries)
             gauges["k"].add_metric([fam], k)
-            for n, v in (("cache_hits", t.hits), ("cache_misses", t.misses), ("llm_calls", t.llm_calls),
+            for n, v in (("cache_hits", t.hits), ("cache_misses", t.misses), ("cache_global_hits", t.global_hits),
+                         ("cache_near_misses", t.near_misses), ("llm_calls", t.llm_calls),
                          ("prompt_tokens", t.prompt_tokens), ("completion_tokens", t.completion_tokens)):
                 counters[n].add_metric([fam], v)
+            requests.add_metric([fam, "hit"], t.hits)
+            requests.add_metric([fam, "miss"], t.misses)
+            tokens.add_metric([fam, "prompt"], t.prompt_tokens)
+            tokens.add_metric([fam, "completion"], t.completion_tokens)
+            tally = read.get(fam, tallies.Tallies())
+            for source in sorted(tally.buckets):
+                planning.add_metric([fam, source], tally.cumulative(source), tally.sums.get(source, 0.0))
             for status, n in statuses.get(fam, {}).items():
                 jobs.add_metric([fam, status], n)
         yield from gauges.values()
         yield from counters.values()
-        yield jobs
+        yield from (requests, tokens, planning, jobs)
 
 
 @router.get("/metrics", response_class=Response, responses={200: {"content": {"text/plain": {}}}})

@@ -116,6 +116,13 @@ def test_cache_entries_stats_and_admin_delete(embedded) -> None:
         assert f'meco_cache_hits_total{{family="sort_cubes"}} {float(stats["hits"])}' in metrics
         assert f'meco_llm_calls_total{{family="sort_cubes"}} {float(stats["llm_calls"])}' in metrics
         assert f'meco_cache_global_table{{family="sort_cubes"}} {float(stats["global_table"])}' in metrics
+        for result in ("hit", "miss"):
+            want = float(stats[f"{result}es" if result == "miss" else "hits"])
+            assert f'meco_cache_requests_total{{family="sort_cubes",result="{result}"}} {want}' in metrics
+        identical = stats["planning_time_s"]["identical"]
+        assert (f'meco_planning_seconds_count{{family="sort_cubes",source="identical"}} '
+                f'{float(identical["count"])}') in metrics
+        assert identical["p50"] <= identical["p95"] and stats["near_misses"] >= 0
     with embedded.client(embedded.admin_key) as c:
         assert c.delete(f"/v1/cache/entries/{again['reference_task']}").status_code == 204
         assert c.get(f"/v1/cache/entries/{again['reference_task']}").status_code == 404

@@ -34,6 +34,7 @@ from worker.storage.models import JobRow
 from worker.storage.session import make_engine, redis_client, sessions
 from worker.storage.settings import Settings, get_settings
 from worker.storage.sqlstore import SqlStore, increment_entry, insert_entry, insert_plan
+from worker.storage.tallies import record_credit, record_finished
 
 log = logging.getLogger(__name__)
 
@@ -136,6 +137,7 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
         if done.rowcount != 1:
             s.rollback()
             return False
+        record_finished(s.connection(), job, sol)
         for task_id in sorted(effects.hits):
             out = increment_entry(s, task_id)
             if out is not None:
@@ -157,6 +159,7 @@ def credit_global(ctx: WorkerContext, job: JobRow, spec: TaskSpec, own: set[str]
     with ctx.sessions.begin() as s:
         out = increment_entry(s, credited)
         s.execute(update(JobRow).where(JobRow.id == job.id).values(credited_task=credited))
+        record_credit(s.connection(), job.family)
     if out is not None:
         ctx.store.bumped(credited, *out)
 

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import JSON, Boolean, Float, ForeignKey, Index, Integer, String, Text, true
+from sqlalchemy import JSON, Boolean, Float, ForeignKey, Index, Integer, LargeBinary, String, Text, text, true
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+
+# The live jobs: a partial index on them keeps counting them O(live jobs), however many have finished.
+ACTIVE_JOBS = text("status IN ('queued', 'running')")
 
 
 class Base(DeclarativeBase):
@@ -62,7 +65,10 @@ class JobRow(Base):
     started_at: Mapped[float | None] = mapped_column(Float, nullable=True)
     finished_at: Mapped[float | None] = mapped_column(Float, nullable=True)
 
-    __table_args__ = (Index("ix_jobs_status", "status"), Index("ix_jobs_family_status", "family", "status"))
+    __table_args__ = (Index("ix_jobs_status", "status"), Index("ix_jobs_family_status", "family", "status"),
+                      Index("ix_jobs_kind_created_at", "kind", "created_at"),
+                      Index("ix_jobs_active", "family", "status", "kind", sqlite_where=ACTIVE_JOBS,
+                            postgresql_where=ACTIVE_JOBS))
 
 
 class CacheEntryRow(Base):
@@ -104,3 +110,38 @@ class ApiKeyRow(Base):
     digest: Mapped[str] = mapped_column(String(64), unique=True)
     role: Mapped[str] = mapped_column(String(16))
     created_at: Mapped[float] = mapped_column(Float)
+
+
+class StatCounterRow(Base):
+    """A family's running total of one quantity, kept as jobs commit (worker/storage/tallies.py): counters
+    (`source`, `le` empty) and planning-time histogram buckets (by source; `le` the bucket's upper bound)."""
+
+    __tablename__ = "stat_counters"
+    family: Mapped[str] = mapped_column(String(64), primary_key=True)
+    name: Mapped[str] = mapped_column(String(32), primary_key=True)
+    source: Mapped[str] = mapped_column(String(16), primary_key=True, default="")
+    le: Mapped[str] = mapped_column(String(16), primary_key=True, default="")
+    value: Mapped[float] = mapped_column(Float, default=0.0)
+
+
+class StatMinuteRow(Base):
+    """A family's finished tasks per minute (minute = unix time // 60): the dashboard's series over time."""
+
+    __tablename__ = "stat_minutes"
+    family: Mapped[str] = mapped_column(String(64), primary_key=True)
+    minute: Mapped[int] = mapped_column(Integer, primary_key=True)
+    hits: Mapped[int] = mapped_column(Integer, default=0)
+    misses: Mapped[int] = mapped_column(Integer, default=0)
+    near_misses: Mapped[int] = mapped_column(Integer, default=0)
+    tokens: Mapped[int] = mapped_column(Integer, default=0)
+
+
+class EntryThumbnailRow(Base):
+    """A picture of a cache entry's scene for the dashboard, rendered by a worker (job kind "thumbnail"): the row
+    is written when the render is asked for (`png` empty until the worker has drawn it)."""
+
+    __tablename__ = "entry_thumbnails"
+    entry_id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    png: Mapped[bytes | None] = mapped_column(LargeBinary, nullable=True)
+    requested_at: Mapped[float] = mapped_column(Float)
+    rendered_at: Mapped[float | None] = mapped_column(Float, nullable=True)
