@@ -1,10 +1,15 @@
-"""The operators' page: per family what the cache holds, how often it hits, and what that saved. Rendered
-on the server from the same numbers as /v1/cache/stats, and reloaded by the browser every few seconds."""
+"""The operators' page: per family what the cache holds, how often it hits and what that saved (totals, and per
+minute in a chart), planning time by source, the most used entries with a picture of their scene, and the last
+tasks with their source and, for a miss, why. Rendered on the server from the same numbers as /v1/cache/stats,
+and reloaded by the browser every few seconds."""
 
 from __future__ import annotations
 
+import time
 from html import escape
 
+from service.board import Board
+from service.chart import chart
 from service.public import CacheStats
 
 REFRESH_S = 5
@@ -12,9 +17,15 @@ ROWS = (("entries", "cache table entries"), ("k", "k (bound)"), ("global_table",
         ("hits", "hits"), ("misses", "misses"), ("hit_rate", "hit rate"), ("llm_calls", "LLM calls"),
         ("tokens", "tokens spent"), ("tokens_saved_estimate", "tokens saved (est.)"),
         ("time_saved_estimate_s", "planning time saved (est.) [s]"))
+THUMB_W = 120  # [px]
 STYLE = """body{font:15px system-ui,sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:1em 0}
 td,th{border:1px solid #ccc;padding:.3em .7em;text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}
-.bar{fill:#3a7bd5}.bg{fill:#e8e8e8}small{color:#666}"""
+.bar{fill:#3a7bd5}.bg{fill:#e8e8e8}small{color:#666}.row{display:flex;flex-wrap:wrap;gap:2em}
+.plot{fill:#fafafa;stroke:#ddd}.grid{stroke:#e4e4e4}.axis{font-size:11px;fill:#666}.tok{fill:#4a9a5a}
+.saved{fill:#9fd3a8}polyline.rate{fill:none;stroke:#3a7bd5;stroke-width:2}circle.rate{fill:#3a7bd5}
+.muted{fill:#999}.key{display:inline-block;width:1em;height:.7em;margin:0 .3em 0 1em}.key.rate{background:#3a7bd5}
+.key.saved{background:#9fd3a8}td.why{color:#a04000;max-width:28em}td.pending{color:#999}img.thumb{display:block}
+h3{margin:.5em 0 0}"""
 
 
 def _fmt(v: object) -> str:
@@ -31,7 +42,7 @@ def _bar(rate: float | None, width: int = 160) -> str:
             f'height="14"/><rect class="bar" width="{w}" height="14"/></svg>')
 
 
-def render(stats: CacheStats) -> str:
+def _families_table(stats: CacheStats) -> str:
     fams = list(stats.families)
     head = "".join(f'<th>{escape(f)}</th>' for f in fams)
     body = []
@@ -44,15 +55,66 @@ def render(stats: CacheStats) -> str:
         body.append(f'<tr><th class="l">{escape(label)}</th>{"".join(cells)}</tr>')
     bars = "".join(f'<td>{_bar(stats.families[f].hit_rate)}</td>' for f in fams)
     body.append(f'<tr><th class="l">hit rate</th>{bars}</tr>')
+    return f'<table id="families"><tr><th class="l">family</th>{head}</tr>{"".join(body)}</table>'
+
+
+def _planning_table(stats: CacheStats) -> str:
+    rows = []
+    for f, st in stats.families.items():
+        for src, p in st.planning_time_s.items():
+            cells = "".join(f'<td data-family="{escape(f)}" data-source="{escape(src)}" data-field="{k}">'
+                            f'{escape(_fmt(getattr(p, k)))}</td>' for k in ("count", "p50", "p95"))
+            rows.append(f'<tr><td class="l">{escape(f)}</td><td class="l">{escape(src)}</td>{cells}</tr>')
+    return ('<table id="planning"><tr><th class="l">family</th><th class="l">source</th><th>tasks</th>'
+            f'<th>p50 [s]</th><th>p95 [s]</th></tr>{"".join(rows) or "<tr><td colspan=5>none yet</td></tr>"}</table>')
+
+
+def _picture(entry_id: str, ready: bool) -> str:
+    if not ready:
+        return f'<td class="pending" data-entry="{escape(entry_id)}">rendering…</td>'
+    return (f'<td><img class="thumb" data-entry="{escape(entry_id)}" src="/dashboard/thumbnails/{escape(entry_id)}.png"'
+            f' width="{THUMB_W}" alt="scene of entry {escape(entry_id[:12])}"></td>')
+
+
+def _top_tables(board: Board) -> str:
     tops = []
-    for f in fams:
-        rows = "".join(f'<tr><td class="l" data-family="{escape(f)}" data-field="top_id">{escape(e.id[:12])}</td>'
+    for f in board.stats.families:
+        rows = "".join(f'<tr>{_picture(e.id, e.id in board.pictures)}'
+                       f'<td class="l" data-family="{escape(f)}" data-field="top_id">{escape(e.id[:12])}</td>'
                        f'<td data-family="{escape(f)}" data-field="top_frequency">{e.frequency}</td>'
-                       f'<td>{e.steps}</td></tr>' for e in stats.top_entries.get(f, []))
-        tops.append(f'<h3>{escape(f)}</h3><table><tr><th class="l">entry</th><th>frequency</th><th>steps</th></tr>'
-                    f'{rows or "<tr><td colspan=3>empty</td></tr>"}</table>')
+                       f'<td>{e.steps}</td></tr>' for e in board.stats.top_entries.get(f, []))
+        tops.append(f'<div class="fam"><h3>{escape(f)}</h3><table><tr><th class="l">scene</th><th class="l">entry'
+                    f'</th><th>frequency</th><th>steps</th></tr>{rows or "<tr><td colspan=4>empty</td></tr>"}'
+                    f'</table></div>')
+    return "".join(tops)
+
+
+def _recent_table(board: Board) -> str:
+    rows = []
+    for t in board.recent:
+        tid = escape(t.id)
+        why = (f'<td class="l why" data-task="{tid}" data-field="why">{escape(t.why)}</td>' if t.why is not None
+               else f'<td class="l" data-task="{tid}" data-field="reference">'
+                    f'{escape(t.reference_task[:12]) if t.reference_task else "-"}</td>')
+        rows.append(f'<tr><td class="l">{escape(time.strftime("%H:%M:%S", time.gmtime(t.created_at)))}</td>'
+                    f'<td class="l" data-task="{tid}" data-field="id">{escape(t.id[:12])}</td>'
+                    f'<td class="l">{escape(t.family)}</td><td class="l">{escape(t.status)}</td>'
+                    f'<td class="l" data-task="{tid}" data-field="source">{escape(t.source or "-")}</td>'
+                    f'<td>{escape(_fmt(t.planning_time_s))}</td>{why}</tr>')
+    return ('<table id="recent"><tr><th class="l">submitted (UTC)</th><th class="l">task</th><th class="l">family'
+            '</th><th class="l">status</th><th class="l">source</th><th>planning [s]</th><th class="l">reference, or '
+            f'why it missed</th></tr>{"".join(rows) or "<tr><td colspan=7>no tasks yet</td></tr>"}</table>')
+
+
+def render(board: Board) -> str:
+    charts = "".join(f'<div class="fam"><h3>{escape(f)}</h3>{chart(escape(f), pts)}</div>'
+                     for f, pts in board.series.items())
     return (f'<!doctype html><html><head><meta charset="utf-8"><meta http-equiv="refresh" content="{REFRESH_S}">'
             f'<title>MeCo cache</title><style>{STYLE}</style></head><body><h1>MeCo task cache</h1>'
             f'<small>refreshes every {REFRESH_S} s; the numbers are those of /v1/cache/stats</small>'
-            f'<table id="families"><tr><th class="l">family</th>{head}</tr>{"".join(body)}</table>'
-            f'<h2>Most used entries</h2>{"".join(tops)}</body></html>')
+            f'{_families_table(board.stats)}'
+            f'<h2>Hit rate and tokens saved per minute</h2><small><span class="key rate"></span> hit rate (left) '
+            f'<span class="key saved"></span> tokens saved, estimated (right)</small><div class="row">{charts}</div>'
+            f'<h2>Planning time by source</h2>{_planning_table(board.stats)}'
+            f'<h2>Most used entries</h2><div class="row">{_top_tables(board)}</div>'
+            f'<h2>Last tasks</h2>{_recent_table(board)}</body></html>')

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
+from typing import BinaryIO
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -22,10 +24,22 @@ def render(twin: Twin, camera: str = "teaser", width: int = 960, height: int = 7
         return renderer.render().copy()
 
 
+def write_png(image: np.ndarray, out: BinaryIO) -> None:
+    """An RGB image (height, width, 3) as PNG into a binary stream."""
+    h, w, _ = image.shape
+    png.Writer(w, h, greyscale=False).write(out, image.reshape(h, w * 3).tolist())
+
+
 def save_png(image: np.ndarray, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    h, w, _ = image.shape
     with path.open("wb") as f:
-        png.Writer(w, h, greyscale=False).write(f, image.reshape(h, w * 3).tolist())
+        write_png(image, f)
     return path
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """An RGB image as the bytes of a PNG file (for a database column)."""
+    out = io.BytesIO()
+    write_png(image, out)
+    return out.getvalue()

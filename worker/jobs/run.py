@@ -5,7 +5,8 @@ so it is neither lost nor cached twice.
 
 Kinds: `task` (solve it with the engine; its hits and admitted entry are committed with its result, and on a
 cache-table miss the global table is searched after that commit), `validate` (a plan checked on a scene),
-`scenario` (a MeCoBench task generated against the live cache)."""
+`scenario` (a MeCoBench task generated against the live cache), `thumbnail` (a picture of a cache entry's scene
+for the dashboard)."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from sim.errors import MecoError
 from sim.families import load
+from sim.render import png_bytes, render
 from sim.task import TaskSpec
 from sim.validate import PlanVerdict, StepReason, validate_plan
 from worker.engine.engine import Engine, Solution
@@ -30,7 +32,8 @@ from worker.engine.task_model import CachedTask
 from worker.jobs.lease import Lease, claim, fenced
 from worker.jobs.notify import publish
 from worker.llm.client import ChatClient
-from worker.storage.models import JobRow
+from worker.storage import thumbnails
+from worker.storage.models import CacheEntryRow, JobRow
 from worker.storage.session import make_engine, redis_client, sessions
 from worker.storage.settings import Settings, get_settings
 from worker.storage.sqlstore import SqlStore, increment_entry, insert_entry, insert_plan
@@ -203,7 +206,21 @@ def _scenario(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     return _finish(ctx, job, attempt, {"task": raw})
 
 
-KINDS = {"task": _task, "validate": _validate, "scenario": _scenario}
+def _thumbnail(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
+    """A picture of a cache entry's scene for the dashboard (the service loads no MuJoCo to draw it)."""
+    entry_id = job.payload["entry_id"]
+    with ctx.sessions() as s:
+        row = s.get(CacheEntryRow, entry_id)
+    if row is not None:
+        cell = ctx.engine.cell(row.family)
+        cell.reset(TaskSpec.from_dict(row.spec))
+        with ctx.sessions.begin() as s:
+            thumbnails.save(s.connection(), entry_id, png_bytes(render(cell.twin, thumbnails.CAMERA,
+                                                                       *thumbnails.SIZE)))
+    return _finish(ctx, job, attempt, {"rendered": row is not None})
+
+
+KINDS = {"task": _task, "validate": _validate, "scenario": _scenario, "thumbnail": _thumbnail}
 
 
 def fail(ctx: WorkerContext, job_id: str, attempt: int, error: str) -> None:

@@ -8,10 +8,13 @@ from pathlib import Path
 import redis
 from alembic import command
 from alembic.config import Config
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Connection, Engine, Insert, Table, create_engine, event
+from sqlalchemy.dialects.postgresql import insert as pg_insert
+from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.orm import Session, sessionmaker
 
 MIGRATIONS = Path(__file__).resolve().parents[2] / "migrations"
+INSERTS = {"sqlite": sqlite_insert, "postgresql": pg_insert}  # the two dialects' INSERT ... ON CONFLICT
 
 
 def make_engine(url: str) -> Engine:
@@ -51,3 +54,8 @@ def redis_client(url: str) -> redis.Redis | None:
     if not url:
         return None
     return redis.Redis.from_url(url, socket_timeout=5, socket_connect_timeout=5, health_check_interval=15)
+
+
+def upsert(conn: Connection, table: Table) -> Insert:
+    """An INSERT on `table` that takes ON CONFLICT clauses, in the dialect of `conn` (SQLite or PostgreSQL)."""
+    return INSERTS[conn.dialect.name](table)

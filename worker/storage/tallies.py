@@ -13,17 +13,15 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sqlalchemy import Connection, Row, Table, select
-from sqlalchemy.dialects.postgresql import insert as pg_insert
-from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 
 from worker.storage.models import JobRow, StatCounterRow, StatMinuteRow
+from worker.storage.session import upsert
 
 # Upper bounds of the planning-time buckets [s]: identical hits take milliseconds, LLM tasks up to minutes.
 BUCKETS_S = (0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 7.5,
              10.0, 15.0, 20.0, 30.0, 45.0, 60.0, 90.0, 120.0, 180.0, 300.0, 600.0, 900.0, math.inf)
 HISTOGRAM = "planning_seconds"
 SUM = "planning_seconds_sum"
-INSERTS = {"sqlite": sqlite_insert, "postgresql": pg_insert}  # the two dialects' INSERT ... ON CONFLICT
 FINISHED = ("succeeded", "failed")
 
 
@@ -82,7 +80,7 @@ def increments(t: Finished) -> tuple[dict[Key, float], dict[tuple[str, int], dic
 def _upsert(conn: Connection, table: Table, keys: list[str], rows: list[dict[str, Any]], add: list[str]) -> None:
     if not rows:
         return
-    stmt = INSERTS[conn.dialect.name](table).values(sorted(rows, key=lambda r: tuple(r[k] for k in keys)))
+    stmt = upsert(conn, table).values(sorted(rows, key=lambda r: tuple(r[k] for k in keys)))
     conn.execute(stmt.on_conflict_do_update(index_elements=keys,
                                             set_={c: table.c[c] + stmt.excluded[c] for c in add}))
 
