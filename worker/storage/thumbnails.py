@@ -23,8 +23,9 @@ def wanted(conn: Connection, entry_ids: list[str], now: float | None = None) -> 
     out = []
     for entry_id in entry_ids:
         added = conn.execute(upsert(conn, EntryThumbnailRow.__table__).values(entry_id=entry_id, requested_at=now)
-                             .on_conflict_do_nothing(index_elements=["entry_id"]))
-        if added.rowcount == 1:
+                             .on_conflict_do_nothing(index_elements=["entry_id"])
+                             .returning(EntryThumbnailRow.entry_id)).first()
+        if added is not None:
             out.append(entry_id)
             continue
         stale = conn.execute(update(EntryThumbnailRow).where(
