@@ -105,10 +105,11 @@ class MeCoClient:
         done within that many seconds (at most 60 per call), else {id, status}."""
         params = {"wait": wait} if wait else None
         r = self._call("POST", "/v1/tasks", params=params, json={**spec, **options})
-        return TaskPublic.model_validate(r.json()) if r.status_code == 200 else JobAccepted.model_validate(r.json())
+        return (TaskPublic.model_validate_json(r.content) if r.status_code == 200
+                else JobAccepted.model_validate_json(r.content))
 
     def get(self, task_id: str) -> TaskPublic:
-        return TaskPublic.model_validate(self._call("GET", f"/v1/tasks/{task_id}").json())
+        return TaskPublic.model_validate_json(self._call("GET", f"/v1/tasks/{task_id}").content)
 
     def trajectories(self, task_id: str, format: str = "joint_trajectory") -> TrajectoriesPublic:
         """A finished task's plan per robot and step as trajectory_msgs/JointTrajectory, with the joint names of

@@ -11,7 +11,7 @@ from typing import Annotated, Any
 
 from fastapi import Path, Query
 from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel
 from sqlalchemy.orm import Session
 
@@ -25,7 +25,7 @@ Wait = Annotated[float, Query(ge=0, le=MAX_WAIT_S, description="seconds to wait"
 
 
 async def submit(rt: Runtime, make: Callable[[Session], JobRow], read: Callable[[Session, str], BaseModel | None],
-                 wait: float) -> JSONResponse:
+                 wait: float) -> Response:
     """`make` adds the job row in a session; `read` gives the job's public form by id. A waiting request is
     woken by the job's end notice and re-reads the row every `wait_poll_s` in case a notice was lost."""
 
@@ -47,8 +47,8 @@ async def submit(rt: Runtime, make: Callable[[Session], JobRow], read: Callable[
         await run_in_threadpool(rt.dispatcher.offer, job_id)
         while True:
             ended.clear()  # before the read: a notice that comes after it wakes the wait below
-            if (out := await run_in_threadpool(finished)) is not None:
-                return JSONResponse(out.model_dump(mode="json"), status_code=200)
+            if (out := await run_in_threadpool(finished)) is not None:  # pydantic's own encoder: a plan is big
+                return Response(out.model_dump_json(), status_code=200, media_type="application/json")
             left = deadline - time.monotonic()
             if left <= 0:
                 return _accepted(job_id)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import redis
-from sqlalchemy import update
+from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
 from sim.errors import MecoError
@@ -75,9 +75,11 @@ class JobEffects(CacheStore):
         return self.base.cache_ids(family)
 
     def increment(self, task_id: str) -> int:
+        """The frequency the hit will give, read without loading the entry's plan."""
         self.hits.append(task_id)
-        task = self.base.get(task_id)
-        return (task.frequency if task else 0) + self.hits.count(task_id)
+        with self.base.sessions() as s:
+            f = s.execute(select(CacheEntryRow.frequency).where(CacheEntryRow.id == task_id)).scalar()
+        return (f or 0) + self.hits.count(task_id)
 
 
 @dataclass
