@@ -17,20 +17,22 @@ MODES = {"notice": {"wait_notify": True}, "polling": {"wait_notify": False, "wai
 TARGET_P50_S = 0.05
 
 
-def _round_trips(settings: Settings, spec: dict, n: int) -> list[float]:
-    """Solve `spec` once (so it is cached), then time `n` identical submissions, each answered through ?wait."""
+def _round_trips(settings: Settings, spec: dict, n: int) -> tuple[list[float], list[float]]:
+    """Solve `spec` once (so it is cached), then time `n` identical submissions, each answered through ?wait:
+    the round trips, and the jobs' own times (row written to result committed, from the task's timestamps)."""
     with serve_embedded(settings) as svc, MeCoClient(svc.url, svc.submit_key) as client:
         first = client.run(spec)
         if first.status != "succeeded":
             raise RuntimeError(f"the first solve of {spec} failed: {first.error}")
-        times = []
+        times, jobs = [], []
         for _ in range(n):
             t0 = time.perf_counter()
             task = client.run(spec)
             times.append(time.perf_counter() - t0)
             if task.source != "identical":
                 raise RuntimeError(f"an identical task was served as {task.source}, not from the cache")
-    return times
+            jobs.append(task.finished_at - task.created_at)
+    return times, jobs
 
 
 def run_wait_bench(base: Settings, family: str, scene_seed: int, n: int) -> dict:
@@ -40,8 +42,10 @@ def run_wait_bench(base: Settings, family: str, scene_seed: int, n: int) -> dict
         settings = base.model_copy(update={"data_dir": Path(tempfile.mkdtemp(prefix=f"meco-wait-{mode}-")),
                                            "database_url": "", "redis_url": "", "port": 0,
                                            "bootstrap_admin_key": False, **update})
-        times = _round_trips(settings, spec, n)
-        rows[mode] = {"p50_s": round(statistics.median(times), 4), "p95_s": round(_p95(times), 4), "n": n}
+        times, jobs = _round_trips(settings, spec, n)
+        rows[mode] = {"p50_s": round(statistics.median(times), 4), "p95_s": round(_p95(times), 4), "n": n,
+                      "job_p50_s": round(statistics.median(jobs), 4),
+                      "beyond_job_p50_s": round(statistics.median(t - j for t, j in zip(times, jobs, strict=True)), 4)}
     ratio = rows["notice"]["p50_s"] / rows["polling"]["p50_s"]
     return {"family": family, "scene_seed": scene_seed, "rows": rows, "p50_ratio_notice_over_polling": round(ratio, 3),
             "target_p50_s": TARGET_P50_S, "meets_target": rows["notice"]["p50_s"] <= TARGET_P50_S}
@@ -54,9 +58,12 @@ def _p95(values: list[float]) -> float:
 def format_table(out: dict) -> str:
     lines = [f"identical {out['family']} task (scene seed {out['scene_seed']}), SDK run() = POST ?wait, "
              f"{out['rows']['notice']['n']} round trips per mode",
-             f"{'mode':<10}{'p50 s':>10}{'p95 s':>10}"]
+             f"{'mode':<10}{'p50 s':>10}{'p95 s':>10}{'job p50 s':>12}{'rest p50 s':>12}"]
     for mode, row in out["rows"].items():
-        lines.append(f"{mode:<10}{row['p50_s']:>10.4f}{row['p95_s']:>10.4f}")
+        lines.append(f"{mode:<10}{row['p50_s']:>10.4f}{row['p95_s']:>10.4f}{row['job_p50_s']:>12.4f}"
+                     f"{row['beyond_job_p50_s']:>12.4f}")
     lines.append(f"{'ratio':<10}{out['p50_ratio_notice_over_polling']:>10.3f}   (notice / polling, p50)")
+    lines.append("job: the row written to its result committed (the worker's part); rest: the round trip beyond it "
+                 "(HTTP, the answer's wake-up, reading and sending the plan)")
     lines.append(f"target p50 <= {out['target_p50_s']} s: {'met' if out['meets_target'] else 'NOT met'}")
     return "\n".join(lines)
