@@ -31,7 +31,7 @@ def main() -> None:
         families = sorted(meco.info()["k"])
         for r in range(args.rounds):
             for family in families:
-                new = {"family": family, "scene_seed": 10 + r}
+                new = {"family": family, "scene_seed": 2 + r}
                 meco.run(new)
                 meco.run(meco.scenario(family, "similar", seed=r))
                 meco.run(new)

@@ -19,6 +19,7 @@ from tests.service.procs import MECO, Proc, service, wait_http, wait_status, wor
 
 K = {"sort_cubes": 2, "pack_grocery": 2}  # small, so that the bound is exercised
 LEASE_S = 4
+WAIT_POLL_S = 60  # ?wait's fallback poll: past every wait below, so only the workers' end notices answer in time
 
 
 class Cluster:
@@ -27,7 +28,7 @@ class Cluster:
         self.env = {"MECO_DATABASE_URL": pg.url, "MECO_REDIS_URL": rd.url, "MECO_LLM_BASE_URL": standin_url,
                     "MECO_LLM_MODEL": "meco-standin", "MECO_DATA_DIR": str(tmp), "MECO_JOB_LEASE_S": str(LEASE_S),
                     "MECO_SWEEP_INTERVAL_S": "1", "MECO_BROKER_VISIBILITY_S": "60", "MECO_CACHE_K": json.dumps(K),
-                    "MECO_JOB_TIME_LIMIT_S": "300"}
+                    "MECO_JOB_TIME_LIMIT_S": "300", "MECO_WAIT_POLL_S": str(WAIT_POLL_S)}
         self.service: Proc | None = None
         self.url = ""
         self.workers: dict[str, Proc] = {}
@@ -96,6 +97,17 @@ def test_llm_first_then_a_similar_task_without_the_llm(cluster) -> None:
         assert second["reference_task"] is not None
         after = stats(http, "sort_cubes")
         assert after["hits"] == before["hits"] + 1 and after["frequency_sum"] == before["frequency_sum"] + 1
+
+
+def test_wait_is_answered_by_the_workers_notice_on_redis(cluster) -> None:
+    with cluster.http() as http:
+        for _ in range(2):  # solved (or identical to the task above), then identical
+            t0 = time.monotonic()
+            r = http.post("/v1/tasks", params={"wait": 30}, json={"family": "sort_cubes", "scene_seed": 11})
+            took = time.monotonic() - t0
+            assert r.status_code == 200 and r.json()["status"] == "succeeded", r.text
+            assert took < 25, f"answered after {took:.1f} s: at the wait's end, so no notice woke it"
+        assert r.json()["source"] == "identical"
 
 
 def test_a_job_whose_worker_is_killed_finishes_on_another_once(cluster) -> None:
