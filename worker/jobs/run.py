@@ -5,7 +5,8 @@ so it is neither lost nor cached twice.
 
 Kinds: `task` (solve it with the engine; its hits and admitted entry are committed with its result, and on a
 cache-table miss the global table is searched after that commit), `validate` (a plan checked on a scene),
-`scenario` (a MeCoBench task generated against the live cache)."""
+`scenario` (a MeCoBench task generated against the live cache), `thumbnail` (a picture of a cache entry's scene
+for the dashboard)."""
 
 from __future__ import annotations
 
@@ -15,11 +16,13 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 
-from sqlalchemy import update
+import redis
+from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
 from sim.errors import MecoError
 from sim.families import load
+from sim.render import png_bytes, render
 from sim.task import TaskSpec
 from sim.validate import PlanVerdict, StepReason, validate_plan
 from worker.engine.engine import Engine, Solution
@@ -28,11 +31,14 @@ from worker.engine.scenarios import scenario
 from worker.engine.store import CacheStore
 from worker.engine.task_model import CachedTask
 from worker.jobs.lease import Lease, claim, fenced
+from worker.jobs.notify import publish
 from worker.llm.client import ChatClient
-from worker.storage.models import JobRow
+from worker.storage import thumbnails
+from worker.storage.models import CacheEntryRow, JobRow
 from worker.storage.session import make_engine, redis_client, sessions
 from worker.storage.settings import Settings, get_settings
 from worker.storage.sqlstore import SqlStore, count_hits, increment_entry, insert_entry, insert_plan
+from worker.storage.tallies import record_credit, record_finished
 
 log = logging.getLogger(__name__)
 
@@ -82,9 +88,11 @@ class JobEffects(CacheStore):
         return self.base.cache_ids(family)
 
     def increment(self, task_id: str) -> int:
+        """The frequency the hit will give, read without loading the entry's plan."""
         self.hits.append(task_id)
-        task = self.base.get(task_id)
-        return (task.frequency if task else 0) + self.hits.count(task_id)
+        with self.base.sessions() as s:
+            f = s.execute(select(CacheEntryRow.frequency).where(CacheEntryRow.id == task_id)).scalar()
+        return (f or 0) + self.hits.count(task_id)
 
 
 @dataclass
@@ -95,6 +103,7 @@ class WorkerContext:
     sessions: sessionmaker[Session]
     store: SqlStore
     engine: Engine
+    redis: redis.Redis | None = None  # where the end of each job is announced (deployment); None: embedded
 
 
 def llm_client(settings: Settings) -> ChatClient:
@@ -109,10 +118,11 @@ def build_context(settings: Settings) -> WorkerContext:
     def k_of(family: str) -> int:
         return settings.k(family, load(family).memo.k)
 
-    store = SqlStore(sm, k_of, redis_client(settings.redis_url))
+    client = redis_client(settings.redis_url)
+    store = SqlStore(sm, k_of, client)
     engine = Engine(llm_client(settings), settings.planner, k_of, settings.llm_task_budget_s,
                     settings.more_references, settings.global_search_s)
-    return WorkerContext(settings, sm, store, engine)
+    return WorkerContext(settings, sm, store, engine, client)
 
 
 @lru_cache(maxsize=1)
@@ -146,6 +156,7 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
         if done.rowcount != 1:
             s.rollback()
             return False
+        record_finished(s.connection(), job, sol)
         for task_id in sorted(effects.hits):
             out = increment_entry(s, task_id)
             if out is not None:
@@ -171,6 +182,7 @@ def credit_global(ctx: WorkerContext, job: JobRow, spec: TaskSpec, own: set[str]
         out = increment_entry(s, credited)
         s.execute(update(JobRow).where(JobRow.id == job.id).values(credited_task=credited))
         aged = out is not None and count_hits(s, job.family, 1, ctx.settings.lfu_aging_hits)
+        record_credit(s.connection(), job.family)
     if out is not None:
         ctx.store.bumped(credited, *out)
     if aged:
@@ -216,7 +228,21 @@ def _scenario(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     return _finish(ctx, job, attempt, {"task": raw})
 
 
-KINDS = {"task": _task, "validate": _validate, "scenario": _scenario}
+def _thumbnail(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
+    """A picture of a cache entry's scene for the dashboard (the service loads no MuJoCo to draw it)."""
+    entry_id = job.payload["entry_id"]
+    with ctx.sessions() as s:
+        row = s.get(CacheEntryRow, entry_id)
+    if row is not None:
+        cell = ctx.engine.cell(row.family)
+        cell.reset(TaskSpec.from_dict(row.spec))
+        with ctx.sessions.begin() as s:
+            thumbnails.save(s.connection(), entry_id, png_bytes(render(cell.twin, thumbnails.CAMERA,
+                                                                       *thumbnails.SIZE)))
+    return _finish(ctx, job, attempt, {"rendered": row is not None})
+
+
+KINDS = {"task": _task, "validate": _validate, "scenario": _scenario, "thumbnail": _thumbnail}
 
 
 def fail(ctx: WorkerContext, job_id: str, attempt: int, error: str) -> None:
@@ -236,10 +262,13 @@ def run_job(job_id: str, ctx: WorkerContext | None = None) -> str:
     try:
         with ctx.sessions() as s:
             job = s.get(JobRow, job_id)
-        return KINDS[job.kind](ctx, job, attempt)
+        outcome = KINDS[job.kind](ctx, job, attempt)
     except Exception as e:
         log.exception("job %s failed", job_id)
         fail(ctx, job_id, attempt, f"{type(e).__name__}: {e}")
-        return "failed"
+        outcome = "failed"
     finally:
         lease.stopped.set()
+    if outcome != "skipped":
+        publish(ctx.redis, job_id)
+    return outcome
