@@ -105,7 +105,23 @@ class CollisionChecker:
         base[np.ix_(supports, objs)] = True
         if twin.family.objects_may_touch:
             base[np.ix_(objs, objs)] = True
+        robots = list(self.arm_entity.values()) + list(self.ee_entity.values())
+        touchable = [self.object_entity[o] for o in twin.family.touchable]
+        base[np.ix_(robots, touchable)] = True
+        base[np.ix_(touchable, robots)] = True
         self.base_allowed = base
+        # Clearance [m] the hands keep from some bodies: each (hand geom, body geom) pair is measured with
+        # mj_geomDistance, as contacts within a margin are not reported reliably for meshes.
+        self._clearance_pairs: list[tuple[int, int, float, int, int]] = []
+        for name, clearance in twin.family.hand_clearance.items():
+            if ("fixed", name) not in index:
+                continue
+            e = index[("fixed", name)]
+            for a, r in twin.robots.items():
+                hand = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in r.ee_bodies
+                        and (m.geom_contype[g] or m.geom_conaffinity[g])]
+                self._clearance_pairs += [(g, int(w), clearance - margin, self.ee_entity[a], e)
+                                          for g in hand for w in np.flatnonzero(geom_entity == e)]
         self._supports = np.array(supports, dtype=int)
         self._is_support = np.zeros(n, dtype=bool)
         self._is_support[self._supports] = True
@@ -207,7 +223,23 @@ class CollisionChecker:
                 d.qpos[oh.qadr + 3:oh.qadr + 7] = quat
             mujoco.mj_kinematics(m, d)
 
+    def _too_near(self, allowed: np.ndarray, threshold: float) -> list[tuple[int, int]]:
+        """Hand-body pairs nearer than their clearance (less the planning margin) plus `threshold`."""
+        out = []
+        for g_hand, g_body, extra, e_hand, e_body in self._clearance_pairs:
+            if allowed[e_hand, e_body]:
+                continue
+            limit = threshold + extra
+            if mujoco.mj_geomDistance(self.model, self.data, g_hand, g_body, limit, None) < limit:
+                out.append((e_hand, e_body))
+        return out
+
     def _bad(self, allowed: np.ndarray, threshold: float) -> np.ndarray:
+        near = self._too_near(allowed, threshold) if self._clearance_pairs else []
+        pairs = self._contacts(allowed, threshold)
+        return np.concatenate([pairs, np.array(near, dtype=int).reshape(-1, 2)]) if near else pairs
+
+    def _contacts(self, allowed: np.ndarray, threshold: float) -> np.ndarray:
         d = self.data
         mujoco.mj_collision(self.model, d)
         n = d.ncon

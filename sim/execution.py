@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from sim.families.bodies import CableEnd
 from sim.plan import Trajectory
 from sim.twin import GRIPPER_CLOSED, GRIPPER_OPEN, Twin
 from sim.validation import Reason
@@ -42,6 +43,7 @@ class _Watch:
 
     def __init__(self, twin: Twin, traj: Trajectory) -> None:
         handled = {e.obj for e in traj.events} | {o for o in twin.held.values() if o}
+        handled |= {b.cable for b in twin.family.bodies if isinstance(b, CableEnd) and b.name in handled and b.cable}
         self.twin = twin
         m = twin.model
         self.names = [n for n in twin.objects if n not in handled]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,6 +20,7 @@ class SceneState:
     objects: dict[str, ObjectState]
     held: dict[str, str | None]  # agent -> the object its gripper holds
     ee: dict[str, tuple[np.ndarray, np.ndarray]]  # agent -> end-effector position and orientation
+    obstacles: dict[str, ObjectState] = field(default_factory=dict)  # where the task's obstacles stand
 
     def holder(self, obj: str) -> str | None:
         """The first agent (in agent order) holding `obj`; see `holders` for an object two robots hold."""

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from sim.errors import UnknownName
-from sim.families.bodies import Hinged, Welded
+from sim.families.bodies import CableEnd, Hinged, Welded
 from sim.families.family import Family
 from sim.geometry import compose, quat_from_yaw, relative_pose
 from sim.handles import BodyKind, ObjectHandle, ObstacleHandle, RobotHandle, movable_of_body, object_handles
@@ -116,6 +116,14 @@ class Twin:
                              if m.geom_contype[g] and m.geom_bodyid[g] not in robot_bodies]
         self._object_geoms = {name: [g for g in self._world_geoms if m.geom_bodyid[g] == h.body]
                               for name, h in self.objects.items()}
+        # A cable's end is ghosted with its whole cable (every link body of it), and welded at a point.
+        self._point_welds = set()
+        for b in family.bodies:
+            if isinstance(b, CableEnd) and b.cable is not None:
+                self._object_geoms[b.name] = [g for g in self._world_geoms
+                                              if self._movable_of_body.get(int(m.geom_bodyid[g])) == b.cable]
+            if isinstance(b, CableEnd):
+                self._point_welds.add(b.name)
         self.task: TaskSpec | None = None
 
     @property
@@ -154,7 +162,8 @@ class Twin:
         self._place_bodies()
         mujoco.mj_forward(m, d)
         penetrating = self._penetrations()
-        steps, max_steps = 0, int(MAX_SETTLE_S / m.opt.timestep)
+        steps = self.family.shape_at_reset(m, d, task)
+        max_steps = steps + int(MAX_SETTLE_S / m.opt.timestep)
         while steps < max_steps:
             mujoco.mj_step(m, d)
             steps += 1
@@ -281,7 +290,7 @@ class Twin:
         m.eq_data[eq, 0:3] = 0.0
         m.eq_data[eq, 3:6] = p
         m.eq_data[eq, 6:10] = q
-        m.eq_data[eq, 10] = 1.0
+        m.eq_data[eq, 10] = 0.0 if obj in self._point_welds else 1.0  # torque scale: 0 holds at a point
         d.eq_active[eq] = 1
 
     def release(self, agent: str, obj: str) -> None:
@@ -311,7 +320,12 @@ class Twin:
             quat = np.empty(4)
             mujoco.mju_mat2Quat(quat, d.site_xmat[r.ee_site])
             ee[agent] = (d.site_xpos[r.ee_site].copy(), quat)
-        return SceneState(objects, self.held, ee)
+        obstacles = {}
+        for name, h in self.obstacles.items():
+            p, quat = (d.mocap_pos[h.mocap], d.mocap_quat[h.mocap]) if h.mocap >= 0 else (
+                d.qpos[h.qadr:h.qadr + 3], d.qpos[h.qadr + 3:h.qadr + 7])
+            obstacles[name] = ObjectState(p.copy(), quat.copy(), frozenset())
+        return SceneState(objects, self.held, ee, obstacles)
 
     def entity_name(self, body: int) -> str:
         """The name a reason uses for a body: the agent for robot bodies, the movable body it is (part of),

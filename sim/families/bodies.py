@@ -31,9 +31,12 @@ class Welded:
 @dataclass(frozen=True)
 class CableEnd:
     """An end body of a cable (a link of a chain, a node of a flex): reported and welded like an object, but
-    placed by physics only; the twin never sets its pose and the collision checker does not carry it."""
+    placed by physics only; the twin never sets its pose and the collision checker does not carry it. `cable`
+    names the free object the end belongs to: grasping the end handles the cable (it is ghosted from the robots
+    and may move in the step), and the weld holds the end at a point, its orientation free (facts 3.3)."""
 
     name: str
+    cable: str | None = None
 
 
 Body = Hinged | Welded | CableEnd

@@ -112,6 +112,11 @@ class Family(ABC):
     obstacle_names: ClassVar[tuple[str, ...]] = ()
     obstacle_tolerance: ClassVar[float] = 0.02  # [m] (+0.1 m per rad of yaw) obstacles further apart: not similar
     constraint_options: ClassVar[tuple[str, ...]] = ()  # constraints a task may name (Make Sandwich's recipe)
+    # Movable bodies every robot may touch in planning, held or not (facts 3.5: the rope, dragged by both arms).
+    touchable: ClassVar[tuple[str, ...]] = ()
+    # Fixed bodies or obstacles the robots' hands keep further from than the planning margin [m] (facts 3.2: 0.1
+    # between Move Rope's wall and the grippers), in planning and in every check of a path.
+    hand_clearance: ClassVar[Mapping[str, float]] = {}
 
     @property
     def verbs(self) -> tuple[str, ...]:
@@ -170,6 +175,11 @@ class Family(ABC):
     def grasp_point(self, state: SceneState, agent: str, obj: str) -> Point:
         """Where the agent's end-effector site must be [m, world] to grasp `obj` as it lies in `state`: the PICK
         target, and what the twin measures a weld against (it refuses one further than GRASP_TOL)."""
+
+    def shape_at_reset(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskSpec) -> int:
+        """Physics the family runs at reset once the task's objects are placed, before the scene settles (facts
+        3.4: a push that curves a cable); returns the physics steps taken. Default: none."""
+        return 0
 
     def region_of(self, obj: str, position: Point) -> str | None:
         """Low-overlap families: the region an object position falls in (for the point mapping Pi)."""

@@ -26,3 +26,5 @@ class StandinProfile:
     wrong_targets: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     # wall_collision: agent -> the box (lowest, highest corner) [m, world] a PATH point is moved into
     walls: Mapping[str, tuple[Point, Point]] = field(default_factory=dict)
+    # early_release: object -> (verb, target) of the release an LLM may issue before the object is held
+    early_releases: Mapping[str, tuple[str, str]] = field(default_factory=dict)

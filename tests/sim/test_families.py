@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.families import ALL, load
+from sim.families import ALL, Family, load
 from sim.task import TaskSpec
 
 FAMILIES = sorted(ALL)
@@ -32,14 +32,20 @@ def test_same_seed_gives_same_twin_state(name: str, cell_of) -> None:
 
 @pytest.mark.parametrize("name", FAMILIES)
 def test_sampled_objects_rest_on_supports(name: str, cell_of) -> None:
+    """Every object a task places rests on a support; where it was put, unless the family's reset physics moves it
+    on purpose (a cable curved by a push)."""
     cell = cell_of(name)
+    shaped = type(cell.family).shape_at_reset is not Family.shape_at_reset
     for seed in range(5):
         task = cell.family.sample(seed)
         cell.reset(task)
         state = cell.twin.state()
         for obj, o in state.objects.items():
+            if obj not in task.objects and not o.touching:
+                continue  # a body without colliders of its own (a cable's end): its cable is checked
             assert o.touching & set(cell.family.support_bodies), (seed, obj, o.touching)
-            assert np.linalg.norm(o.position[:2] - np.array(task.objects[obj].position[:2])) < 0.01
+            if not shaped and obj in task.objects:
+                assert np.linalg.norm(o.position[:2] - np.array(task.objects[obj].position[:2])) < 0.01
 
 
 @pytest.mark.parametrize("name", FAMILIES)
