@@ -164,6 +164,10 @@ class Twin:
         penetrating = self._penetrations()
         steps = self.family.shape_at_reset(m, d, task)
         max_steps = steps + int(MAX_SETTLE_S / m.opt.timestep)
+        # Settling is measured from where the submission put each object, or where the family's reset physics
+        # left it (a curved cable): that motion is the task's, not settling's.
+        start = {name: (d.xpos[self.objects[name].body].copy() if steps else np.array(pose.position))
+                 for name, pose in task.objects.items()}
         while steps < max_steps:
             mujoco.mj_step(m, d)
             steps += 1
@@ -171,8 +175,8 @@ class Twin:
                 break
         self.task = task
         moved = {}
-        for name, pose in task.objects.items():
-            dist = math.dist(pose.position, d.xpos[self.objects[name].body])
+        for name in task.objects:
+            dist = math.dist(start[name], d.xpos[self.objects[name].body])
             if dist > MOVED_TOL:
                 moved[name] = round(dist, 4)
         return Settling(round(steps * m.opt.timestep, 4), moved, penetrating, tuple(self.moving()))

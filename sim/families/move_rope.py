@@ -45,6 +45,7 @@ PATH_POINTS = 5
 TABLE_BACK_Y = 0.86  # [m] the table's back edge (0.9) less 4 cm
 # Reset physics (facts 3.4, step 5): a push up on one link curves the rope, then it settles.
 PUSH_STEPS, SETTLE_STEPS = 150, 350
+REST_STEPS, REST_SPEED = 1000, 0.01  # at most 2 s more, until no rope joint moves faster [m/s, rad/s]
 DEFAULT_PUSH = (12, 1.2)  # link, force [N] of a task without a scene seed
 # A PATH point the stand-in moves into the wall: at the groove's centre line where any sampled wall stands.
 WALL_MISTAKE = ((-0.08, 0.5, 0.30), (-0.07, 0.5, 0.30))
@@ -111,12 +112,12 @@ class MoveRope(Family):
     obstacle_tolerance = 0.05
     grammar = Grammar(verbs=("PICK", "PUT", WAIT), path_verbs=("PICK", "PUT", WAIT), path_points=PATH_POINTS,
                       compound=None)
-    standin = StandinProfile(errors=ErrorModel(0.5, 0.5), walls={"Alice": WALL_MISTAKE, "Bob": WALL_MISTAKE},
+    standin = StandinProfile(errors=ErrorModel(0.95, 0.06), walls={"Alice": WALL_MISTAKE, "Bob": WALL_MISTAKE},
                              mistakes=("wall_collision", "lone_actor", "early_release", "missing_line"),
                              early_releases={ENDS[0]: ("PUT", "groove_left_end"), ENDS[1]: ("PUT", "groove_right_end")})
     evenness_threshold = 0.3
     support_bodies = ("table", "groove_bottom", "groove")
-    max_steps = 5
+    max_steps = 10  # facts 3.1: the runner means 5 rounds for the rope but misspells the option, so 10 apply
     memo = MemoDefaults(k=40, eta=0.1, tau=0.7)
     texts = PromptTexts(
         task_context=(
@@ -191,7 +192,15 @@ class MoveRope(Family):
         data.xfrc_applied[body, 2] = 0.0
         for _ in range(SETTLE_STEPS):
             mujoco.mj_step(model, data)
-        return PUSH_STEPS + SETTLE_STEPS
+        # Then until every link rests (the twin's own settling looks at the root's free joint only).
+        root = model.body("rope")
+        dofs = slice(int(root.dofadr[0]), int(root.dofadr[0]) + 6 + 3 * (LINKS - 1))  # free joint, then ball joints
+        steps = PUSH_STEPS + SETTLE_STEPS
+        while steps < PUSH_STEPS + SETTLE_STEPS + REST_STEPS and np.abs(data.qvel[dofs]).max() > REST_SPEED:
+            for _ in range(10):
+                mujoco.mj_step(model, data)
+            steps += 10
+        return steps
 
     def grasp_point(self, state: SceneState, agent: str, obj: str) -> Point:
         p = state.objects[obj].position
@@ -324,7 +333,7 @@ class MoveRope(Family):
         for e in ENDS:
             p = state.objects[e].position
             lines.append(f"{e}: ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f})")
-        wall = state.objects.get("obstacle_wall")
+        wall = state.obstacles.get("obstacle_wall")
         if wall is not None:
             pose = ObjectPose(tuple(wall.position), _yaw(wall.quat))
             for side, c in zip(("front", "back"), wall_corners(pose), strict=True):
@@ -339,7 +348,7 @@ class MoveRope(Family):
         """Rope ends and grippers back from their coordinates; the rope counts as lying on the table."""
         number = r"(-?\d+(?:\.\d+)?)"
         point = rf"\(\s*{number}\s*,\s*{number}\s*,\s*{number}\s*\)"
-        end_re = re.compile(rf"^(rope_front_end|rope_back_end): {point}$")
+        end_re = re.compile(rf"^(rope_\w+_end|obstacle_wall_\w+_top): {point}$")
         grip_re = re.compile(rf"^(\w+)'s gripper: {point}, holding (\w+)$")
         identity = np.array([1.0, 0, 0, 0])
         objects, held, ee = {}, {}, {}
@@ -355,9 +364,17 @@ class MoveRope(Family):
         missing = [e for e in ENDS if e not in objects] + [a.name for a in self.agents if a.name not in ee]
         if missing:
             raise ValueError(f"scene description of {self.name} lacks {', '.join(missing)}")
+        corners = [objects.pop(f"obstacle_wall_{side}_top", None) for side in ("front", "back")]
+        obstacles = {}
+        if all(c is not None for c in corners):
+            front, back = (c.position for c in corners)
+            centre = (front + back) / 2 - np.array([0, 0, 0.25])
+            obstacles["obstacle_wall"] = ObjectState(centre, quat_from_yaw(math.atan2(front[0] - back[0],
+                                                                                      back[1] - front[1])),
+                                                     frozenset())
         mid = (objects[ENDS[0]].position + objects[ENDS[1]].position) / 2
         objects["rope"] = ObjectState(mid, identity, frozenset({"table"}))
-        return SceneState(objects, held, ee)
+        return SceneState(objects, held, ee, obstacles)
 
 
 def _yaw(quat: np.ndarray) -> float:

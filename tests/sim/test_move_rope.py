@@ -90,3 +90,19 @@ def test_expert_carries_the_rope_held_by_both_into_the_groove(cell_of) -> None:
     assert ROPE.success(final)
     a, b = (final.objects[e].position for e in ENDS)
     assert np.linalg.norm(a - b) <= (LINKS - 1) * SPACING + 0.005  # never stretched past its length
+
+
+def test_scene_text_reads_back(cell_of) -> None:
+    """What the stand-in plans from: ends, wall (from its two top corners) and grippers, to the text's 0.01 m."""
+    cell = cell_of("move_rope")
+    cell.reset(ROPE.sample(4))
+    state = cell.twin.state()
+    text = ROPE.describe(state)
+    assert "obstacle_wall_front_top" in text and "obstacle_wall_back_top" in text
+    back = ROPE.parse_description(text)
+    for e in ENDS:
+        assert np.abs(back.objects[e].position - state.objects[e].position).max() <= 0.006
+    wall, read = state.obstacles["obstacle_wall"], back.obstacles["obstacle_wall"]
+    assert np.abs(read.position - wall.position).max() <= 0.01
+    assert abs(abs(float(np.dot(read.quat, wall.quat))) - 1.0) < 1e-3
+    assert ROPE.expert_step(back).actions.keys() == {"Alice", "Bob"}

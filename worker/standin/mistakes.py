@@ -109,8 +109,32 @@ def robot_collision(family: Family, state: SceneState, step: Step, rng: random.R
     return Mistake("robot_collision", _path_edit(step, agent, k, step.actions[other].path[k]))
 
 
+def lone_actor(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """One robot acts while the other idles, in a step the family wants every robot to act in together (Move
+    Rope: one robot alone lifting or putting the rope)."""
+    agents = _acting(step)
+    if len(agents) < 2:
+        return None
+    idle = rng.choice(agents)
+    return Mistake("lone_actor", _with(step, **{idle: family.idle_action(state, idle)}))
+
+
+def early_release(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """A robot releases an object before it holds it: its grasping action turned into the release the family's
+    profile names for the object (Move Rope: an end PUT into the groove in the step the robots pick)."""
+    releases = family.standin.early_releases
+    agents = _acting(step, lambda a: a.obj in releases and a.target is None)
+    if not agents:
+        return None
+    agent = rng.choice(agents)
+    act = step.actions[agent]
+    verb, target = releases[act.obj]
+    return Mistake("early_release", _with(step, **{agent: Action(verb, act.obj, target, act.path)}))
+
+
 MAKERS: dict[str, Maker] = {maker.__name__: maker for maker in (
-    missing_line, wrong_target, unreachable_pick, too_high, wall_collision, robot_collision)}
+    missing_line, wrong_target, unreachable_pick, too_high, wall_collision, robot_collision, lone_actor,
+    early_release)}
 
 
 def makers_of(family: Family) -> list[Maker]:
