@@ -38,7 +38,8 @@ WALL_CLEARANCE = 0.1  # [m] the hands keep this far from the wall in planning (f
 SUCCESS_XY = 0.2  # [m]
 HEIGHT_LIMITS = (0.25, 0.55)  # what the prompt asks the grippers to keep within (facts 3.7)
 GRASP_LIFT = 0.012  # [m] end-effector site above a rope end's centre when grasping it (the fingers clear the table)
-CARRY_Z = 0.53  # [m] the expert's travel height: hands 0.15 m above the highest wall, rope sag included
+CARRY_Z = 0.53  # [m] the expert's travel height: hands 0.15 m above the highest sampled wall, rope sag included
+CARRY_OVER_WALL = 0.15  # [m] above a wall higher than the sampler puts one
 PUT_Z = 0.30  # [m] where an end is let go, above its groove end
 PUT_INSET = 0.07  # [m] the expert puts each end this far inside its groove end: the rope hangs slack (0.66 m)
 PATH_POINTS = 5
@@ -109,7 +110,9 @@ class MoveRope(Family):
     touchable = ("rope",)  # facts 3.5: the rope may touch every link of both robots
     hand_clearance = {"obstacle_wall": WALL_CLEARANCE}
     obstacle_names = ("obstacle_wall",)
-    obstacle_tolerance = 0.05
+    # The wall is compared by replaying the reference's paths against it (collision checking in alpha), at any
+    # distance: a wall that moved off the cached paths leaves them reusable.
+    obstacle_tolerance = math.inf
     grammar = Grammar(verbs=("PICK", "PUT", WAIT), path_verbs=("PICK", "PUT", WAIT), path_points=PATH_POINTS,
                       compound=None)
     standin = StandinProfile(errors=ErrorModel(0.95, 0.06), walls={"Alice": WALL_MISTAKE, "Bob": WALL_MISTAKE},
@@ -278,24 +281,30 @@ class MoveRope(Family):
         alice_front = front[1] <= back[1]
         return {"Alice": ENDS[0] if alice_front else ENDS[1], "Bob": ENDS[1] if alice_front else ENDS[0]}
 
+    def _carry_z(self, state: SceneState) -> float:
+        wall = state.obstacles.get("obstacle_wall")
+        top = float(wall.position[2]) + WALL_HALF[2] if wall is not None else 0.0
+        return max(CARRY_Z, round(top + CARRY_OVER_WALL, 3))
+
     def expert_step(self, state: SceneState) -> Step | None:
         """Both PICK their ends (hovering over the rope at the carry height), then both PUT: the end further
-        along -x to the left groove end, each hand travelling over the wall at CARRY_Z. A state where only one
-        robot holds an end has no expert step."""
+        along -x to the left groove end, each hand travelling over the wall at CARRY_Z (higher over a higher
+        wall). A state where only one robot holds an end has no expert step."""
         if self.success(state):
             return None
+        carry = self._carry_z(state)
         held = {a.name: state.held.get(a.name) for a in self.agents}
         if all(h is None for h in held.values()):
             ends = self._assignment(state)
             return Step({a: Action("PICK", ends[a], path=even_path(tuple(state.ee[a][0]),
-                                                                     self.grasp_point(state, a, ends[a]), CARRY_Z))
+                                                                     self.grasp_point(state, a, ends[a]), carry))
                          for a in ("Alice", "Bob")})
         if any(h not in ENDS for h in held.values()) or len(set(held.values())) < 2:
             return None
         order = sorted(held, key=lambda a: state.objects[held[a]].position[0])
         goals = dict(zip(order, GROOVE_ENDS, strict=True))
         return Step({a: Action("PUT", held[a], goals[a], even_path(tuple(state.ee[a][0]), self.put_point(goals[a]),
-                                                                   CARRY_Z))
+                                                                   carry))
                      for a in ("Alice", "Bob")})
 
     def subtasks(self, step: Step, state: SceneState) -> dict[str, Subtask]:

@@ -1,0 +1,86 @@
+"""Move Rope through the engine: alpha with the rope held by two robots and the wall as a task obstacle; a wall
+moved onto the cached path is not served by reuse, a wall moved off it is, and what is served succeeds."""
+
+from __future__ import annotations
+
+import pytest
+
+from sim.task import ObjectPose, TaskSpec
+from tests.worker.rig import Rig
+from worker.engine.engine import Engine
+from worker.engine.similarity import reuse_ratio
+from worker.engine.store import InMemoryStore
+from worker.engine.task_model import CachedTask, signature
+from worker.llm.client import ChatClient
+from worker.standin.server import start_in_thread
+
+FAMILY = "move_rope"
+
+
+def _wall_moved(spec: TaskSpec, dx: float = 0.0, z: float | None = None) -> TaskSpec:
+    wall = spec.obstacles["obstacle_wall"]
+    x, y, z0 = wall.position
+    pose = ObjectPose((x + dx, y, z0 if z is None else z), wall.yaw)
+    return TaskSpec(spec.family, spec.objects, {"obstacle_wall": pose}, spec.constraints, spec.seed)
+
+
+@pytest.fixture(scope="module")
+def standin():
+    url, stop = start_in_thread(seed=0, error_rate=0.0, fix_rate=1.0)
+    yield url
+    stop()
+
+
+@pytest.fixture
+def rig(standin, cells) -> Rig:
+    eng = Engine(ChatClient(standin, "meco-standin"), "central")
+    eng.cells = cells
+    return Rig(eng, InMemoryStore())
+
+
+@pytest.fixture(scope="module")
+def reference(cells) -> CachedTask:
+    from sim.families import load
+    from sim.runner import Cell
+
+    cell = cells.setdefault(FAMILY, Cell(load(FAMILY)))
+    spec = cell.family.sample(0)
+    outcome = cell.run_expert(spec, 0)
+    assert outcome.success, outcome.reason
+    return CachedTask(FAMILY, spec, outcome.plan, len(outcome.plan.steps), signature(cell.family, spec))
+
+
+def test_alpha_keeps_a_wall_moved_off_the_path_and_drops_for_one_moved_onto_it(rig, reference) -> None:
+    cell = rig.cell(FAMILY)
+    cell.reset(reference.spec)
+    same = reuse_ratio(cell, reference, reference.spec)
+    assert same.similar and same.score > 0.95 and len(same.alphas) == 4  # PICK and PUT of both robots
+    aside = _wall_moved(reference.spec, dx=-0.1)
+    cell.reset(aside)
+    assert reuse_ratio(cell, reference, aside).similar
+    # Raised 11 cm: the wall's top (0.44) comes within the hands' 10 cm of the carry (0.53): the PUTs are cut there.
+    onto = _wall_moved(reference.spec, z=0.36)
+    cell.reset(onto)
+    blocked = reuse_ratio(cell, reference, onto)
+    assert not blocked.similar and blocked.score < cell.family.memo.tau
+    assert min(blocked.alphas[:2]) > 0.95 and max(blocked.alphas[2:]) < 0.5  # the PICKs stay, the PUTs do not
+
+
+def test_a_wall_moved_onto_the_cached_path_is_replanned_and_the_plan_succeeds(rig, reference) -> None:
+    rig.store.add(reference)
+    rig.store.refresh(FAMILY, 40)
+    solution = rig.solve(_wall_moved(reference.spec, z=0.36), seed=1)
+    assert solution.source == "llm" and solution.reference_task is None  # alpha below tau: no reuse
+    assert solution.success, solution.error
+    cell = rig.cell(FAMILY)
+    assert cell.family.success(cell.twin.state())
+    put = solution.plan.steps[-1]
+    assert all(max(p[2] for p in a.path) >= 0.44 + 0.1 for a in put.actions.values())  # over the raised wall
+
+
+def test_a_wall_moved_off_the_cached_path_is_served_by_the_splanner(rig, reference) -> None:
+    rig.store.add(reference)
+    rig.store.refresh(FAMILY, 40)
+    solution = rig.solve(_wall_moved(reference.spec, dx=-0.1), seed=2)
+    assert (solution.source, solution.reference_task) == ("s_planner", reference.id)
+    assert solution.success and solution.metrics.llm_calls == 0
