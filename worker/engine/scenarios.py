@@ -28,14 +28,14 @@ def _perturb(spec: TaskSpec, rng: np.random.Generator, scale: float) -> TaskSpec
         dx, dy = rng.uniform(-SHIFT, SHIFT, size=2) * scale
         x, y, z = pose.position
         objects[name] = ObjectPose((x + dx, y + dy, z), (pose.yaw + rng.uniform(-TURN, TURN) * scale) % (2 * math.pi))
-    return TaskSpec(spec.family, objects, dict(spec.obstacles), spec.constraints)
+    # The scene seed stays: what a family's reset physics draws from it (a push that curves a cable) stays too.
+    return TaskSpec(spec.family, objects, dict(spec.obstacles), spec.constraints, spec.seed)
 
 
 def _rests(cell: Cell, spec: TaskSpec) -> bool:
-    cell.reset(spec)
-    state = cell.twin.state()
-    return all(np.linalg.norm(state.objects[n].position[:2] - np.array(p.position[:2])) < SETTLE_TOL
-               for n, p in spec.objects.items())
+    """Settling moved no object further than SETTLE_TOL from where it was put, or from where the family's reset
+    physics put it."""
+    return all(d < SETTLE_TOL for d in cell.reset(spec).moved.values())
 
 
 def _content(task: CachedTask) -> tuple[str, str]:
