@@ -3,8 +3,12 @@ moved onto the cached path is not served by reuse, a wall moved off it is, and w
 
 from __future__ import annotations
 
+import random
+
+import numpy as np
 import pytest
 
+from sim.step_planning import plan_step
 from sim.task import ObjectPose, TaskSpec
 from tests.worker.rig import Rig
 from worker.engine.engine import Engine
@@ -12,6 +16,7 @@ from worker.engine.similarity import reuse_ratio
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
 from worker.llm.client import ChatClient
+from worker.standin.mistakes import early_release, lone_actor, wall_collision
 from worker.standin.server import start_in_thread
 
 FAMILY = "move_rope"
@@ -84,3 +89,23 @@ def test_a_wall_moved_off_the_cached_path_is_served_by_the_splanner(rig, referen
     solution = rig.solve(_wall_moved(reference.spec, dx=-0.1), seed=2)
     assert (solution.source, solution.reference_task) == ("s_planner", reference.id)
     assert solution.success and solution.metrics.llm_calls == 0
+
+
+def test_the_standins_rope_mistakes_are_each_caught_before_anything_moves(rig) -> None:
+    """A PATH through the wall, one robot acting alone, an end released too early: validation names each."""
+    cell = rig.cell(FAMILY)
+    family = cell.family
+    cell.reset(family.sample(3))
+    state = cell.twin.state()
+    pick = family.expert_step(state)
+    rng = random.Random(0)
+    alone = lone_actor(family, state, pick, rng)
+    early = early_release(family, state, pick, rng)
+    assert any("ACTION is not supported" in m for m in family.rule_violations(state, alone.step))
+    assert any("is not in contact" in m for m in family.rule_violations(state, early.step))
+    wall = wall_collision(family, state, pick, rng)
+    assert family.rule_violations(state, wall.step) == []
+    plan = plan_step(cell.twin, cell.checker, wall.step, np.random.default_rng(0))
+    # The point in the wall is a collision, or, this far off the path, first an uneven PATH.
+    assert not plan.ok and plan.reasons[0].kind in ("collision", "path"), [r.message for r in plan.reasons]
+    assert "obstacle_wall" in plan.reasons[0].message or "evenly spaced" in plan.reasons[0].message
