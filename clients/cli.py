@@ -66,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     phys.add_argument("--json", action="store_true")
     phys.set_defaults(run="clients.commands.bench:bench")
     srch = bsub.add_parser("search", help="search time of hits and misses as the global table grows")
-    srch.add_argument("--families", "--family", default="sort_cubes,pack_grocery", help="commas")
+    srch.add_argument("--families", "--family", default=None, help="commas (default: every registered family)")
     srch.add_argument("--entries", default="10,100,1000", help="global-table sizes, commas")
     srch.add_argument("--queries", type=int, default=10, help="hit and miss tasks per size")
     srch.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),

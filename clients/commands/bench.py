@@ -77,7 +77,8 @@ def physics(args: argparse.Namespace) -> int:
 
 
 def search(args: argparse.Namespace) -> int:
-    out = run_search_bench(args.families.split(","), [int(n) for n in args.entries.split(",")], args.queries,
+    families = args.families.split(",") if args.families else sorted(ALL)
+    out = run_search_bench(families, [int(n) for n in args.entries.split(",")], args.queries,
                            get_settings().data_dir, args.workers)
     print(json.dumps(out) if args.json else format_search(out))
 def wait(args: argparse.Namespace) -> int:

@@ -24,6 +24,7 @@ from worker.engine.task_model import CachedTask
 FINE_STEP = 0.01  # [rad] joint resolution at which a reference path is traced
 REPLAY_SPACING = 0.02  # [m] end-effector spacing of the replayed points
 TRACE_CACHE = 4096  # reference steps whose traces a worker keeps
+COARSE = 4  # a candidate is first replayed with collisions checked at every COARSE-th point (a tighter bound)
 
 
 @dataclass(frozen=True)
@@ -114,6 +115,7 @@ class Segment:
     kept: dict[str, np.ndarray]  # agent -> indices surviving back checking, in order
     first_collision: int | None  # index of the first colliding configuration
     goal_distance: dict[str, float] = field(default_factory=dict)  # agent -> delta x goal
+    arc: dict[str, np.ndarray] = field(default_factory=dict)  # agent -> horizontal length travelled to each point
 
     def valid(self, agent: str) -> np.ndarray:
         """The agent's reusable indices: back-checked, cut before the first collision."""
@@ -124,7 +126,15 @@ class Segment:
         goal = self.goal_distance[agent]
         if goal < 1e-3:
             return 1.0
-        return float(np.clip(horizontal_length(self.ee[agent][self.valid(agent)]) / goal, 0.0, 1.0))
+        k = self.valid(agent)
+        if len(k) < 2:
+            return 0.0
+        arc = self.arc.get(agent)
+        if arc is not None and k[-1] - k[0] + 1 == len(k):  # a run of points: its length is a difference
+            length = float(arc[k[-1]] - arc[k[0]])
+        else:
+            length = horizontal_length(self.ee[agent][k])
+        return min(1.0, max(0.0, length / goal))
 
 
 def grasping_of(targets: dict[str, Subtask]) -> dict[str, set[str]]:
@@ -140,6 +150,15 @@ class Trace:
     fine: np.ndarray  # (M, n)
     ee: dict[str, np.ndarray]  # agent -> (M, 3)
     _even: dict[tuple[str, ...], np.ndarray] = field(default_factory=dict, compare=False)
+    _arcs: dict[tuple[str, ...], dict[str, np.ndarray]] = field(default_factory=dict, compare=False)
+
+    def arcs(self, agents: tuple[str, ...]) -> dict[str, np.ndarray]:
+        """Per agent, the horizontal length of its end-effector path up to each point of `even(agents)`."""
+        if agents not in self._arcs:
+            idx = self.even(agents)
+            self._arcs[agents] = {a: np.concatenate([[0.0], np.cumsum(np.linalg.norm(
+                np.diff(self.ee[a][idx, :2], axis=0), axis=1))]) for a in agents}
+        return self._arcs[agents]
 
     def even(self, agents: tuple[str, ...]) -> np.ndarray:
         """Indices of the fine path at even spacing of the agents' summed end-effector travel."""
@@ -172,6 +191,7 @@ class TraceCache:
     def __init__(self, size: int = TRACE_CACHE) -> None:
         self.size = size
         self._traces: OrderedDict[tuple, Trace] = OrderedDict()
+        self.computed = 0  # traces computed (each moved the checker's robots)
 
     def get(self, checker: CollisionChecker, ref: CachedTask, j: int) -> Trace:
         q = ref.plan.steps[j].trajectory.q
@@ -180,17 +200,19 @@ class TraceCache:
             self._traces.move_to_end(key)
             return self._traces[key]
         trace = self._traces[key] = trace_of(checker, ref.plan.steps[j])
+        self.computed += 1
         if len(self._traces) > self.size:
             self._traces.popitem(last=False)
         return trace
 
 
 def replay(checker: CollisionChecker, ref_step: Step, targets: dict[str, Subtask], held: dict[str, Held],
-           trace: Trace | None = None, collide: bool = True) -> Segment:
+           trace: Trace | None = None, collide: bool = True, stride: int = 1) -> Segment:
     """Replay the main phase of `ref_step` in the checker's current world, measuring each robot's subtask in
     `targets`. The path is resampled to even end-effector spacing, so that index steps are even steps in space.
-    collide=False skips collision checking: the segment then bounds the real one from above (a collision only
-    cuts valid points off)."""
+    collide=False skips collision checking, and stride > 1 checks every stride-th point only: either segment
+    bounds the real one from above (a collision only cuts valid points off, and the first one found among
+    every stride-th point is no earlier than the true first)."""
     trace = trace or trace_of(checker, ref_step)
     idx = trace.even(tuple(targets))
     q = trace.fine[idx]
@@ -198,13 +220,13 @@ def replay(checker: CollisionChecker, ref_step: Step, targets: dict[str, Subtask
     first = None
     if collide:
         allowed = checker.allowed(held, grasping_of(targets))
-        first = next((i for i, config in enumerate(q) if not checker.is_free(config, allowed, 0.0, held)), None)
+        first = next((i for i in range(0, len(q), stride) if not checker.is_free(q[i], allowed, 0.0, held)), None)
     kept, goal = {}, {}
     for a, t in targets.items():
         kept[a] = np.flatnonzero(back_check(ee[a][:, 0], t.x_c, t.reaching))
         start = ee[a][0, :2] if t.start_xy is None else t.start_xy
         goal[a] = float(np.linalg.norm(t.goal_xy - start))
-    return Segment(q, ee, kept, first, goal)
+    return Segment(q, ee, kept, first, goal, trace.arcs(tuple(targets)))
 
 
 def _pick_pose_in_tcp(checker: CollisionChecker, agent: str, ref: CachedTask, step_index: int, obj: str) -> Held:
@@ -226,14 +248,15 @@ def _pick_pose_in_tcp(checker: CollisionChecker, agent: str, ref: CachedTask, st
 
 def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec, traces: TraceCache | None = None,
                 bound: bool = False, floor: float = 0.0, bounds: tuple[float, ...] = (),
-                state: SceneState | None = None) -> Similarity:
+                state: SceneState | None = None, stride: int = 1) -> Similarity:
     """alpha = mean over the reference's subtasks of reusable horizontal length / goal distance, with the
     reference's joint paths replayed in the current scene (the twin must hold `cur`). Objects the reference
     has already packed are taken out of the way; objects it carries are carried as it held them. What a step's
     subtasks are and who holds what after it is the family's to say. bound=True leaves collisions out: an
     upper bound of alpha at the cost of back checking alone, once the reference's traces are cached. Given
-    the per-subtask `bounds`, the replay stops as soon as alpha can no longer reach `floor`. `state` is the
-    twin's (a search of many candidates reads it once)."""
+    the per-subtask `bounds`, the replay stops as soon as alpha can no longer reach `floor`; stride > 1
+    checks collisions at every stride-th point only, for a tighter bound at a fraction of the cost. `state` is
+    the twin's (a search of many candidates reads it once)."""
     family = cell.family
     why = _same_context(family, ref.spec, cur)
     if why:
@@ -245,12 +268,13 @@ def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec, traces: TraceCache |
     state = state or cell.twin.state()
     held: dict[str, Held] = dict(checker.held)  # tools a robot holds from the start
     alphas: list[float] = []
+    computed = traces.computed
     try:
         for j, step in enumerate(ref.plan.steps):
             targets = family.subtasks(step, state)
             if not targets:
                 continue
-            seg = replay(checker, step, targets, held, traces.get(checker, ref, j), collide=not bound)
+            seg = replay(checker, step, targets, held, traces.get(checker, ref, j), collide=not bound, stride=stride)
             alphas += [seg.alpha(a) for a in targets]
             if bound:
                 continue
@@ -267,11 +291,14 @@ def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec, traces: TraceCache |
                 elif a not in held or held[a].obj != obj:
                     held[a] = _pick_pose_in_tcp(checker, a, ref, j, obj)
     finally:
-        checker.sync()
+        if not bound or traces.computed != computed:
+            checker.sync()
     if not alphas:
         return Similarity(False, 0.0, "the reference has no subtask to reuse")
-    alpha = float(np.mean(alphas))
+    alpha = sum(alphas) / len(alphas)
     tau = cell.family.memo.tau or 1.0
+    if stride > 1:
+        return Similarity(False, alpha, f"alpha at most {alpha:.3f} (collisions every {stride}th point)", tuple(alphas))
     verdict = "reusable" if alpha >= tau else "below tau"
     return Similarity(alpha >= tau, alpha, f"alpha {alpha:.3f} {verdict} ({tau})", tuple(alphas))
 
@@ -349,7 +376,13 @@ def rank(cell: Cell, candidates: list[CachedTask], cur: TaskSpec, want: int = 1,
                                      f"alpha at most {ub:.3f}, below tau {tau}" if ub < tau
                                      else f"alpha at most {ub:.3f}, cannot beat {beat:.3f}"))
             continue
-        sim = reuse_ratio(cell, task, cur, traces, floor=max(tau, beat), bounds=ubs, state=state)
+        need = max(tau, beat)
+        coarse = reuse_ratio(cell, task, cur, traces, floor=need, bounds=ubs, state=state, stride=COARSE)
+        if coarse.score < need:  # the cheap replay already rules it out
+            out.skipped += 1
+            out.tested.append(Tested(task.id, round(coarse.score, 4), False, coarse.reason))
+            continue
+        sim = reuse_ratio(cell, task, cur, traces, floor=need, bounds=coarse.alphas, state=state)
         out.tested.append(Tested(task.id, round(sim.score, 4), sim.similar, sim.reason))
         if sim.similar and sim.score > floor:
             _insert(out.matches, Match(task, sim), want)
