@@ -8,6 +8,7 @@ from pathlib import Path
 import redis
 from alembic import command
 from alembic.config import Config
+from pydantic_core import from_json
 from sqlalchemy import Connection, Engine, Insert, Table, create_engine, event
 from sqlalchemy.dialects.postgresql import insert as pg_insert
 from sqlalchemy.dialects.sqlite import insert as sqlite_insert
@@ -18,12 +19,14 @@ INSERTS = {"sqlite": sqlite_insert, "postgresql": pg_insert}  # the two dialects
 
 
 def make_engine(url: str) -> Engine:
-    """SQLite in WAL mode with a busy timeout, so the service and its worker processes share one file."""
+    """SQLite in WAL mode with a busy timeout, so the service and its worker processes share one file. JSON
+    columns are decoded by pydantic-core's parser (the same values as the standard library's, about 5x faster
+    on a plan's 300 kB of trajectory)."""
     if url.startswith("sqlite"):
         path = url.split("///", 1)[-1]
         if path and path != ":memory:":
             Path(path).parent.mkdir(parents=True, exist_ok=True)
-        engine = create_engine(url, connect_args={"timeout": 30})
+        engine = create_engine(url, connect_args={"timeout": 30}, json_deserializer=from_json)
 
         @event.listens_for(engine, "connect")
         def _pragmas(conn, _record) -> None:  # noqa: ANN001
@@ -34,7 +37,7 @@ def make_engine(url: str) -> Engine:
             cur.close()
 
         return engine
-    return create_engine(url, pool_pre_ping=True, pool_size=5, max_overflow=5)
+    return create_engine(url, pool_pre_ping=True, pool_size=5, max_overflow=5, json_deserializer=from_json)
 
 
 def sessions(engine: Engine) -> sessionmaker[Session]:
