@@ -17,13 +17,20 @@ MODES = {"notice": {"wait_notify": True}, "polling": {"wait_notify": False, "wai
 TARGET_P50_S = 0.05
 
 
-def _round_trips(settings: Settings, spec: dict, n: int) -> tuple[list[float], list[float]]:
-    """Solve `spec` once (so it is cached), then time `n` identical submissions, each answered through ?wait:
-    the round trips, and the jobs' own times (row written to result committed, from the task's timestamps)."""
+SEEDS_TRIED = 10  # scene seeds tried for the first solve (the stand-in fails some tasks, as an LLM does)
+
+
+def _round_trips(settings: Settings, family: str, scene_seed: int, n: int) -> tuple[int, list[float], list[float]]:
+    """Solve a task of `family` once (so it is cached; from `scene_seed` on, the first seed that succeeds), then
+    time `n` identical submissions, each answered through ?wait: the seed, the round trips, and the jobs' own
+    times (row written to result committed, from the task's timestamps)."""
     with serve_embedded(settings) as svc, MeCoClient(svc.url, svc.submit_key) as client:
-        first = client.run(spec)
-        if first.status != "succeeded":
-            raise RuntimeError(f"the first solve of {spec} failed: {first.error}")
+        for seed in range(scene_seed, scene_seed + SEEDS_TRIED):
+            spec = {"family": family, "scene_seed": seed}
+            if client.run(spec).status == "succeeded":
+                break
+        else:
+            raise RuntimeError(f"no {family} task of scene seeds {scene_seed} to {seed} was solved")
         times, jobs = [], []
         for _ in range(n):
             t0 = time.perf_counter()
@@ -32,17 +39,16 @@ def _round_trips(settings: Settings, spec: dict, n: int) -> tuple[list[float], l
             if task.source != "identical":
                 raise RuntimeError(f"an identical task was served as {task.source}, not from the cache")
             jobs.append(task.finished_at - task.created_at)
-    return times, jobs
+    return seed, times, jobs
 
 
 def run_wait_bench(base: Settings, family: str, scene_seed: int, n: int) -> dict:
-    spec = {"family": family, "scene_seed": scene_seed}
     rows = {}
     for mode, update in MODES.items():
         settings = base.model_copy(update={"data_dir": Path(tempfile.mkdtemp(prefix=f"meco-wait-{mode}-")),
                                            "database_url": "", "redis_url": "", "port": 0,
                                            "bootstrap_admin_key": False, **update})
-        times, jobs = _round_trips(settings, spec, n)
+        scene_seed, times, jobs = _round_trips(settings, family, scene_seed, n)  # the next mode: the same task
         rows[mode] = {"p50_s": round(statistics.median(times), 4), "p95_s": round(_p95(times), 4), "n": n,
                       "job_p50_s": round(statistics.median(jobs), 4),
                       "beyond_job_p50_s": round(statistics.median(t - j for t, j in zip(times, jobs, strict=True)), 4)}

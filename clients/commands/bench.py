@@ -74,7 +74,7 @@ def physics(args: argparse.Namespace) -> int:
 
 def wait(args: argparse.Namespace) -> int:
     base = get_settings().model_copy(update={"standin_seed": args.seed})
-    out = run_wait_bench(base, args.family, args.scene_seed, args.repeat)
+    out = run_wait_bench(base, args.family or sorted(ALL)[0], args.scene_seed, args.repeat)
     print(json.dumps(out) if args.json else format_wait(out))
     return 0
 
