@@ -28,7 +28,7 @@ def test_an_entry_point_family_is_registered_beside_the_built_in_ones(toy_dist: 
         sys.path.remove(str(toy_dist))
         refresh()
     assert "toy" not in ALL
-    with pytest.raises(KeyError, match="valid: pack_grocery, sort_cubes"):
+    with pytest.raises(KeyError, match="valid: " + ", ".join(sorted(BUILT_IN))):
         load("toy")
 
 
