@@ -39,6 +39,7 @@ class Settling:
     moved: dict[str, float]  # object -> distance settling moved it [m], if more than MOVED_TOL
     penetrating: tuple[tuple[str, str, float], ...] = ()  # (object, other body, depth [m]) at submission
     still_moving: tuple[str, ...] = ()  # objects not at rest after MAX_SETTLE_S
+    family_refusal: str | None = None  # why the family refuses the settled scene (Family.refusal)
 
     @property
     def refusal(self) -> str | None:
@@ -49,6 +50,8 @@ class Settling:
         if self.still_moving:
             return (f"the scene is refused: {', '.join(self.still_moving)} did not come to rest within "
                     f"{MAX_SETTLE_S:g} s")
+        if self.family_refusal:
+            return f"the scene is refused: {self.family_refusal}"
         return None
 
 
@@ -179,7 +182,8 @@ class Twin:
             dist = math.dist(start[name], d.xpos[self.objects[name].body])
             if dist > MOVED_TOL:
                 moved[name] = round(dist, 4)
-        return Settling(round(steps * m.opt.timestep, 4), moved, penetrating, tuple(self.moving()))
+        return Settling(round(steps * m.opt.timestep, 4), moved, penetrating, tuple(self.moving()),
+                        self.family.refusal(self.state()))
 
     def _place_obstacles(self, poses: dict[str, ObjectPose]) -> None:
         """Each obstacle at the task's pose, or where `build` put it when the task names none."""

@@ -181,6 +181,11 @@ class Family(ABC):
         3.4: a push that curves a cable); returns the physics steps taken. Default: none."""
         return 0
 
+    def refusal(self, state: SceneState) -> str | None:
+        """Why a settled scene cannot be planned, in the family's terms (Move Rope: an end hanging off the table,
+        which no gripper takes from above); None: it can."""
+        return None
+
     def region_of(self, obj: str, position: Point) -> str | None:
         """Low-overlap families: the region an object position falls in (for the point mapping Pi)."""
         return None

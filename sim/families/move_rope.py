@@ -32,6 +32,7 @@ LINK_RADIUS = 0.01
 LINK_MASS = 0.01  # [kg]
 ENDS = ("rope_front_end", "rope_back_end")  # the first and the last link's centre (CB0, CB24)
 GROOVE = (0.6, 0.5, 0.16)  # groove body origin (facts 3.2)
+GROOVE_WALLS = ("groove_wall_front", "groove_wall_back")
 GROOVE_ENDS = {"groove_left_end": (0.2, 0.5, 0.36), "groove_right_end": (1.0, 0.5, 0.36)}
 WALL_HALF = (0.03, 0.30, 0.08)
 WALL_CLEARANCE = 0.1  # [m] the hands keep this far from the wall in planning (facts 3.2: pair margin 0.1)
@@ -40,10 +41,11 @@ HEIGHT_LIMITS = (0.25, 0.55)  # what the prompt asks the grippers to keep within
 GRASP_LIFT = 0.012  # [m] end-effector site above a rope end's centre when grasping it (the fingers clear the table)
 CARRY_Z = 0.53  # [m] the expert's travel height: hands 0.15 m above the highest sampled wall, rope sag included
 CARRY_OVER_WALL = 0.15  # [m] above a wall higher than the sampler puts one
-PUT_Z = 0.30  # [m] where an end is let go, above its groove end
+PUT_Z = 0.27  # [m] where an end is let go, above its groove end (the groove walls top at 0.24)
 PUT_INSET = 0.07  # [m] the expert puts each end this far inside its groove end: the rope hangs slack (0.66 m)
 PATH_POINTS = 5
-TABLE_BACK_Y = 0.86  # [m] the table's back edge (0.9) less 4 cm
+TABLE_EDGES_Y = (0.14, 0.86)  # [m] the table's front and back edges (0.1, 0.9), 4 cm inside
+HANGING_Z = 0.15  # [m] a rope end's centre below the table top: it hangs off the table
 # Reset physics (facts 3.4, step 5): a push up on one link curves the rope, then it settles.
 PUSH_STEPS, SETTLE_STEPS = 150, 350
 REST_STEPS, REST_SPEED = 1000, 0.01  # at most 2 s more, until no rope joint moves faster [m/s, rad/s]
@@ -62,10 +64,11 @@ def draw_scene(rng: np.random.Generator) -> tuple[ObjectPose, tuple[int, float],
     yaw = float(rng.uniform(-math.pi / 6, math.pi / 6))
     if abs(yaw) > 0.3:
         x = -1.1
-    # A deliberate fix of the facts' sampler: a rope whose far end would lie past the table's back edge (root y
-    # 0.6 and yaw near pi/6 reach y 0.96) is moved toward the front until that end lies 4 cm inside it; a hanging
-    # end cannot be grasped from above without the fingers meeting the table's edge.
-    y -= max(0.0, y + (LINKS - 1) * SPACING * math.sin(yaw) - TABLE_BACK_Y)
+    # A deliberate fix of the facts' sampler: a rope whose far end would lie past the table's back or front edge
+    # (root y 0.6 and yaw pi/6 reach y 0.96; y 0.45 and -pi/6, 0.09) is moved across until that end lies 4 cm
+    # inside it; a hanging end cannot be grasped from above without the fingers meeting the table's edge.
+    y_far = y + (LINKS - 1) * SPACING * math.sin(yaw)
+    y -= max(0.0, y_far - TABLE_EDGES_Y[1]) - max(0.0, TABLE_EDGES_Y[0] - y_far)
     link = int(rng.integers(8, 16))
     force = float(rng.uniform(1.0, 1.4))
     wx, wz = float(rng.uniform(-0.15, 0.0)), float(rng.uniform(0.20, 0.30))
@@ -121,7 +124,7 @@ class MoveRope(Family):
                              mistakes=("wall_collision", "lone_actor", "early_release", "missing_line"),
                              early_releases={ENDS[0]: ("PUT", "groove_left_end"), ENDS[1]: ("PUT", "groove_right_end")})
     evenness_threshold = 0.3
-    support_bodies = ("table", "groove_bottom", "groove")
+    support_bodies = ("table", "groove_bottom") + GROOVE_WALLS
     max_steps = 10  # facts 3.1: the runner means 5 rounds for the rope but misspells the option, so 10 apply
     memo = MemoDefaults(k=40, eta=0.1, tau=0.7)
     texts = PromptTexts(
@@ -161,10 +164,12 @@ class MoveRope(Family):
         grey = [0.15, 0.15, 0.15, 1]
         floor = spec.worldbody.add_body(name="groove_bottom", pos=list(GROOVE))
         floor.add_geom(type=box, size=[0.45, 0.08, 0.03], rgba=grey, friction=[1, 0.005, 0.0001])
-        walls = spec.worldbody.add_body(name="groove", pos=list(GROOVE))
-        for dy in (-0.10, 0.10):
-            walls.add_geom(type=box, pos=[0, dy, 0.05], size=[0.45, 0.06, 0.03], rgba=[0.25, 0.25, 0.25, 1],
-                           friction=[1, 0.005, 0.0001])
+        # One body per side wall: MuJoCo 4's mid-phase of a body with several geoms skips pairs whose geom contact
+        # bits were changed after compiling, as the twin's ghosting of a held rope does (measured: a ghosted rope
+        # passed through both walls of one two-geom body, and is stopped by each one-geom body).
+        for side, dy in zip(GROOVE_WALLS, (-0.10, 0.10), strict=True):
+            wall = spec.worldbody.add_body(name=side, pos=[GROOVE[0], GROOVE[1] + dy, GROOVE[2]])
+            wall.add_geom(type=box, size=[0.45, 0.06, 0.08], rgba=[0.25, 0.25, 0.25, 1], friction=[1, 0.005, 0.0001])
         for name, pos in GROOVE_ENDS.items():
             floor.add_site(name=name, pos=[pos[0] - GROOVE[0], pos[1] - GROOVE[1], pos[2] - GROOVE[2]],
                            size=[0.01, 0, 0], rgba=[1, 1, 1, 0.3], group=4)
@@ -206,6 +211,12 @@ class MoveRope(Family):
                 mujoco.mj_step(model, data)
             steps += 10
         return steps
+
+    def refusal(self, state: SceneState) -> str | None:
+        """An end hanging off the table (a scene moved from the sampler's, or submitted so) cannot be picked."""
+        low = [f"{e} hangs off the table (z {state.objects[e].position[2]:.3f})" for e in ENDS
+               if state.objects[e].position[2] < HANGING_Z]
+        return "; ".join(low) or None
 
     def grasp_point(self, state: SceneState, agent: str, obj: str) -> Point:
         p = state.objects[obj].position

@@ -33,9 +33,10 @@ def _perturb(spec: TaskSpec, rng: np.random.Generator, scale: float) -> TaskSpec
 
 
 def _rests(cell: Cell, spec: TaskSpec) -> bool:
-    """Settling moved no object further than SETTLE_TOL from where it was put, or from where the family's reset
-    physics put it."""
-    return all(d < SETTLE_TOL for d in cell.reset(spec).moved.values())
+    """The scene is not refused and settling moved no object further than SETTLE_TOL from where it was put, or
+    from where the family's reset physics put it."""
+    settling = cell.reset(spec)
+    return settling.refusal is None and all(d < SETTLE_TOL for d in settling.moved.values())
 
 
 def _content(task: CachedTask) -> tuple[str, str]:
