@@ -9,6 +9,7 @@ import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from clients.bench import format_table, run_bench
 from clients.embedded import serve_embedded
@@ -18,6 +19,9 @@ from clients.report import header, write
 from clients.sdk import MeCoClient
 from clients.search_bench import format_table as format_search
 from clients.search_bench import run_search_bench
+from clients.shift_bench import format_table as format_shift
+from clients.shift_bench import plot as plot_shift
+from clients.shift_bench import run_shift_bench
 from clients.stats_bench import format_table as format_stats
 from clients.stats_bench import run_stats_bench
 from clients.sweep import markdown, run_sweep
@@ -35,6 +39,8 @@ def bench(args: argparse.Namespace) -> int:
         return physics(args)
     if getattr(args, "bench_command", None) == "search":
         return search(args)
+    if getattr(args, "bench_command", None) == "shift":
+        return shift(args)
     if getattr(args, "bench_command", None) == "wait":
         return wait(args)
     if getattr(args, "bench_command", None) == "stats":
@@ -81,6 +87,28 @@ def search(args: argparse.Namespace) -> int:
     out = run_search_bench(families, [int(n) for n in args.entries.split(",")], args.queries,
                            get_settings().data_dir, args.workers)
     print(json.dumps(out) if args.json else format_search(out))
+    return 0
+
+
+def shift(args: argparse.Namespace) -> int:
+    if args.url:
+        print("meco bench shift starts an empty embedded service per setting; drop --url", file=sys.stderr)
+        return 2
+
+    def service(aging: int) -> contextlib.AbstractContextManager[MeCoClient]:
+        args.data_dir = tempfile.mkdtemp(prefix="meco-shift-")
+        return _service(args, {args.family: args.k}, lfu_aging_hits=aging)
+
+    out = run_shift_bench(service, args.family or sorted(ALL)[0], [int(a) for a in args.aging.split(",")],
+                          args.tasks, args.scenes, args.window)
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        (Path(args.out) / "shift.json").write_text(json.dumps(out, indent=1))
+        print(plot_shift(out, Path(args.out) / "shift.png"), file=sys.stderr)
+    print(json.dumps(out) if args.json else format_shift(out))
+    return 0
+
+
 def wait(args: argparse.Namespace) -> int:
     base = get_settings().model_copy(update={"standin_seed": args.seed})
     out = run_wait_bench(base, args.family or sorted(ALL)[0], args.scene_seed, args.repeat)
@@ -95,8 +123,9 @@ def stats(args: argparse.Namespace) -> int:
 
 
 @contextlib.contextmanager
-def _service(args: argparse.Namespace, cache_k: dict[str, int] | None) -> Iterator[MeCoClient]:
-    """A client of the service at --url, or of the embedded service in a data dir kept for this run."""
+def _service(args: argparse.Namespace, cache_k: dict[str, int] | None, **settings_update: Any) -> Iterator[MeCoClient]:
+    """A client of the service at --url, or of the embedded service in a data dir kept for this run (with
+    `settings_update` on top of the environment's settings)."""
     if args.url:
         if not args.key:
             raise SystemExit("--url needs --key (an API key of the service: meco keys create --role submit)")
@@ -107,6 +136,7 @@ def _service(args: argparse.Namespace, cache_k: dict[str, int] | None) -> Iterat
         args.data_dir = tempfile.mkdtemp(prefix="meco-bench-")
     settings = get_settings().model_copy(update={
         "data_dir": Path(args.data_dir), "database_url": "", "redis_url": "", "port": 0,
-        "bootstrap_admin_key": False, "standin_seed": args.seed, **({"cache_k": cache_k} if cache_k else {})})
+        "bootstrap_admin_key": False, "standin_seed": args.seed, **({"cache_k": cache_k} if cache_k else {}),
+        **settings_update})
     with serve_embedded(settings) as svc, MeCoClient(svc.url, svc.submit_key) as client:
         yield client

@@ -4,7 +4,8 @@ Identity is looked up by an indexed exact key and similarity candidates by an in
 family's constraints, objects and obstacles and, where similarity is the point mapping, every object's
 region), so neither scans the global table. Rows written before this revision get their keys from the first
 worker that searches their family (computing a region needs the family). A task records its search
-(search), and LFU aging counts each family's hits (lfu_clocks).
+(search), and LFU aging counts each family's hits (lfu_clocks). The cache table, the top k by f and then by
+recency, is read from an index on (family, f, recency) instead of sorting every entry of the family.
 
 Revision ID: 0004
 Revises: 0003
@@ -26,8 +27,13 @@ def upgrade() -> None:
     with op.batch_alter_table('cache_entries', schema=None) as batch_op:
         batch_op.add_column(sa.Column('exact_key', sa.String(length=40), nullable=True))
         batch_op.add_column(sa.Column('context_key', sa.String(length=40), nullable=True))
+        batch_op.add_column(sa.Column('recency', sa.Float(), nullable=True))
+        batch_op.create_index('ix_cache_entries_family_rank', ['family', 'frequency', 'recency'], unique=False)
         batch_op.create_index('ix_cache_entries_family_exact_key', ['family', 'exact_key'], unique=False)
         batch_op.create_index('ix_cache_entries_family_context_key', ['family', 'context_key'], unique=False)
+    entries = sa.table('cache_entries', sa.column('recency', sa.Float), sa.column('last_used_at', sa.Float),
+                       sa.column('created_at', sa.Float))
+    op.execute(entries.update().values(recency=sa.func.coalesce(entries.c.last_used_at, entries.c.created_at)))
     with op.batch_alter_table('jobs', schema=None) as batch_op:
         batch_op.add_column(sa.Column('search', sa.JSON(), nullable=True))
     op.create_table('lfu_clocks',
@@ -42,5 +48,7 @@ def downgrade() -> None:
     with op.batch_alter_table('cache_entries', schema=None) as batch_op:
         batch_op.drop_index('ix_cache_entries_family_context_key')
         batch_op.drop_index('ix_cache_entries_family_exact_key')
+        batch_op.drop_index('ix_cache_entries_family_rank')
+        batch_op.drop_column('recency')
         batch_op.drop_column('context_key')
         batch_op.drop_column('exact_key')

@@ -106,6 +106,7 @@ class Engine:
     cells: dict[str, Cell] = field(default_factory=dict)
     traces: TraceCache = field(default_factory=TraceCache)
     decoded: DecodedTasks = field(default_factory=DecodedTasks)
+    keyed: set[str] = field(default_factory=set)  # families whose entries all have keys
 
     def cell(self, family: str) -> Cell:
         if family not in self.cells:
@@ -113,9 +114,13 @@ class Engine:
         return self.cells[family]
 
     def _keyed(self, store: CacheStore, family: Family) -> None:
-        """Entries stored before the keys existed get them (computing a region needs the family)."""
+        """Entries stored before the keys existed get them (computing a region needs the family), once per
+        family by each worker: every entry written since carries its keys."""
+        if family.name in self.keyed:
+            return
         for task in store.keyless(family.name):
             store.set_keys(task.id, exact_key(task.spec), context_key(family, task.spec))
+        self.keyed.add(family.name)
 
     def identical(self, store: CacheStore, family: Family, spec: TaskSpec) -> CachedTask | None:
         """The identical task anywhere in the global table, looked up by its exact key."""
@@ -126,12 +131,13 @@ class Engine:
         """The cache table's candidates, looked up by the task's context key, ranked by similarity (the cell
         holds `spec`); a miss explains itself."""
         family = cell.family
-        ids = store.context_ids(family.name, context_key(family, spec), among=store.cache_ids(family.name))
-        tasks = [t for t in (self.decoded.get(store, i) for i in ids) if t is not None]
+        table = store.cache_ids(family.name)
+        ids = set(store.context_ids(family.name, context_key(family, spec))) & set(table)
+        tasks = [t for t in (self.decoded.get(store, i) for i in sorted(ids)) if t is not None]
         ranking = rank(cell, tasks, spec, 1, self.traces)
         if not ranking.matches and not ranking.tested:
-            table = (self.decoded.get(store, i) for i in store.cache_ids(family.name))
-            ranking.tested += why_missed(family, {t.id: t.spec for t in table if t is not None}, spec, ranking)
+            scenes = {i: t.spec for i in table if (t := self.decoded.get(store, i)) is not None}
+            ranking.tested += why_missed(family, scenes, spec, ranking)
         return ranking
 
     def solve(self, store: CacheStore, spec: TaskSpec, memoize: bool = True, planner: str | None = None,

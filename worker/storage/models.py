@@ -87,8 +87,10 @@ class CacheEntryRow(Base):
     job_id: Mapped[str | None] = mapped_column(String(32), unique=True, nullable=True)
     exact_key: Mapped[str | None] = mapped_column(String(40), nullable=True)  # the scene exactly: identity
     context_key: Mapped[str | None] = mapped_column(String(40), nullable=True)  # what similarity needs to match
+    recency: Mapped[float | None] = mapped_column(Float, nullable=True)  # last use, else creation: LFU's tie-break
 
     __table_args__ = (Index("ix_cache_entries_family_frequency", "family", "frequency"),
+                      Index("ix_cache_entries_family_rank", "family", "frequency", "recency"),
                       Index("ix_cache_entries_family_exact_key", "family", "exact_key"),
                       Index("ix_cache_entries_family_context_key", "family", "context_key"))
 

@@ -10,7 +10,7 @@ import uuid
 from collections.abc import Callable, Iterable, Iterator
 
 import redis
-from sqlalchemy import delete, func, select, update
+from sqlalchemy import delete, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -26,7 +26,7 @@ SPEC_BATCH = 500  # ids per IN (...) list: well under SQLite's bound on query pa
 
 
 def recency_of(row: CacheEntryRow) -> float:
-    return max(row.created_at, row.last_used_at or 0.0)
+    return row.recency if row.recency is not None else max(row.created_at, row.last_used_at or 0.0)
 
 
 def task_of(row: CacheEntryRow, plan: PlanRow) -> CachedTask:
@@ -44,9 +44,10 @@ def insert_plan(session: Session, family: str, plan: Plan) -> PlanRow:
 
 
 def insert_entry(session: Session, task: CachedTask, plan_id: str, job_id: str | None = None) -> CacheEntryRow:
+    now = time.time()
     row = CacheEntryRow(id=task.id, family=task.family, signature=task.signature, spec=task.spec.to_dict(),
-                        plan_id=plan_id, steps=task.steps, frequency=task.frequency, created_at=time.time(),
-                        last_used_at=None, job_id=job_id, exact_key=task.exact_key or None,
+                        plan_id=plan_id, steps=task.steps, frequency=task.frequency, created_at=now,
+                        last_used_at=None, job_id=job_id, exact_key=task.exact_key or None, recency=now,
                         context_key=task.context_key or None)
     session.add(row)
     return row
@@ -56,7 +57,7 @@ def increment_entry(session: Session, task_id: str) -> tuple[str, int, float] | 
     """f += 1 in one statement; returns (family, new f, recency) or None if the entry was deleted."""
     now = time.time()
     row = session.execute(update(CacheEntryRow).where(CacheEntryRow.id == task_id)
-                          .values(frequency=CacheEntryRow.frequency + 1, last_used_at=now)
+                          .values(frequency=CacheEntryRow.frequency + 1, last_used_at=now, recency=now)
                           .returning(CacheEntryRow.family, CacheEntryRow.frequency)).first()
     return None if row is None else (row[0], row[1], now)
 
@@ -85,9 +86,8 @@ def count_hits(session: Session, family: str, n: int, period: int) -> bool:
 
 
 def top_k_query(family: str, k: int):  # noqa: ANN201 (a SQLAlchemy Select)
-    recency = func.coalesce(CacheEntryRow.last_used_at, CacheEntryRow.created_at)
     return (select(CacheEntryRow.id).where(CacheEntryRow.family == family)
-            .order_by(CacheEntryRow.frequency.desc(), recency.desc(), CacheEntryRow.id).limit(k))
+            .order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.recency.desc(), CacheEntryRow.id).limit(k))
 
 
 class SqlStore(CacheStore):
