@@ -8,6 +8,7 @@ from sim.families import load
 from sim.families.move_rope import ENDS, LINKS, SPACING, WALL_CLEARANCE
 from sim.plan import WAIT, Action, Step
 from sim.seeds import EXPERT, Seeds
+from sim.task import ObjectPose, TaskSpec
 from worker.llm.parser import ParseFailure, parse_reply
 
 ROPE = load("move_rope")
@@ -106,3 +107,12 @@ def test_scene_text_reads_back(cell_of) -> None:
     assert np.abs(read.position - wall.position).max() <= 0.01
     assert abs(abs(float(np.dot(read.quat, wall.quat))) - 1.0) < 1e-3
     assert ROPE.expert_step(back).actions.keys() == {"Alice", "Bob"}
+
+
+def test_a_scene_with_an_end_off_the_table_is_refused(cell_of) -> None:
+    cell = cell_of("move_rope")
+    spec = ROPE.sample(0)
+    off = TaskSpec(spec.family, {"rope": ObjectPose((-1.25, 0.6, 0.2), 0.52)}, spec.obstacles, seed=1)  # unfixed seed 1
+    refusal = cell.reset(off).refusal
+    assert refusal is not None and "hangs off the table" in refusal
+    assert cell.reset(spec).refusal is None
