@@ -118,7 +118,7 @@ class MoveRope(Family):
     obstacle_tolerance = math.inf
     grammar = Grammar(verbs=("PICK", "PUT", WAIT), path_verbs=("PICK", "PUT", WAIT), path_points=PATH_POINTS,
                       compound=None)
-    # (0.95, 0.065) gave plain Central planning 0.783 over 60 fresh tasks (30 seeds, stand-in seeds 0 and 1); the
+    # (0.95, 0.065) gives plain Central planning 0.767 over 60 fresh tasks (30 seeds, stand-in seeds 0 and 1); the
     # paper's DeepSeek-V3 without the S-Planner: 0.78 (0.95, 0.06: 0.733 and 0.95, 0.07: 0.833 over 30).
     standin = StandinProfile(errors=ErrorModel(0.95, 0.065), walls={"Alice": WALL_MISTAKE, "Bob": WALL_MISTAKE},
                              mistakes=("wall_collision", "lone_actor", "early_release", "missing_line"),
