@@ -13,7 +13,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import lru_cache
 
 import redis
@@ -144,12 +144,16 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
     m = sol.metrics
     bumps: list[tuple[str, str, int, float]] = []
     with ctx.sessions.begin() as s:
-        plan = insert_plan(s, job.family, sol.plan)
-        s.flush()
+        plan_id = None
+        if sol.source == "identical":  # its plan is its reference's, row and all (plan rows are never deleted)
+            plan_id = s.execute(select(CacheEntryRow.plan_id).where(CacheEntryRow.id == sol.reference_task)).scalar()
+        if plan_id is None:
+            plan_id = insert_plan(s, job.family, sol.plan).id
+            s.flush()
         done = s.execute(fenced(job.id, attempt).values(
             status="succeeded" if sol.success else "failed", spec=spec.to_dict(), source=sol.source,
-            reference_task=sol.reference_task, similarity=sol.similarity, plan_id=plan.id,
-            metrics=sol.to_dict()["metrics"], planning_time_s=m.planning_time_s, llm_calls=m.llm_calls,
+            reference_task=sol.reference_task, similarity=sol.similarity, plan_id=plan_id,
+            metrics=asdict(m), planning_time_s=m.planning_time_s, llm_calls=m.llm_calls,
             prompt_tokens=m.prompt_tokens, completion_tokens=m.completion_tokens,
             admitted=bool(sol.admission and sol.admission.admitted), error=sol.error, settled=sol.settled,
             search=sol.search, finished_at=time.time(), lease_until=None))
@@ -163,7 +167,7 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
                 bumps.append((task_id, *out))
         aged = count_hits(s, job.family, len(bumps), ctx.settings.lfu_aging_hits)
         for task in effects.added:
-            insert_entry(s, task, plan.id, job_id=job.id)
+            insert_entry(s, task, plan_id, job_id=job.id)
     for b in bumps:
         ctx.store.bumped(*b)
     if aged:
