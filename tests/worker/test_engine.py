@@ -16,7 +16,6 @@ from worker.engine.scenarios import _perturb, scenario
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
 from worker.llm.client import ChatClient
-from worker.standin.server import start_in_thread
 
 
 class Recording:
@@ -28,13 +27,6 @@ class Recording:
     def chat(self, messages, max_tokens, temperature=0.0):
         self.prompts.append("\n".join(m["content"] for m in messages))
         return self.client.chat(messages, max_tokens, temperature)
-
-
-@pytest.fixture(scope="module")
-def standin():
-    url, stop = start_in_thread(seed=0, error_rate=0.0, fix_rate=1.0)
-    yield url
-    stop()
 
 
 @pytest.fixture

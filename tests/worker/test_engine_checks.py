@@ -16,32 +16,17 @@ from tests.worker.rig import Rig
 from worker.engine.engine import Engine, Solution
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
-from worker.llm.client import ChatClient, ChatReply, LLMError
-from worker.standin.server import start_in_thread
+from worker.llm.client import ChatReply, LLMError
 
 
-@pytest.fixture(scope="module")
-def standin():
-    url, stop = start_in_thread(seed=0, error_rate=0.0, fix_rate=1.0)
-    yield url
-    stop()
-
-
-@pytest.fixture
-def engine(standin, cells) -> Rig:  # noqa: ANN001
-    eng = Engine(ChatClient(standin, "meco-standin"), "central")
-    eng.cells = cells
-    return Rig(eng, InMemoryStore())
-
-
-def _reference(engine: Rig, family: str, seed: int) -> CachedTask:
-    cell = engine.cell(family)
+def _reference(rig: Rig, family: str, seed: int) -> CachedTask:
+    cell = rig.cell(family)
     spec = cell.family.sample(seed)
     outcome = cell.run_expert(spec, seed)
     assert outcome.success, outcome.reason
     task = CachedTask(family, spec, outcome.plan, len(outcome.plan.steps), signature(cell.family, spec))
-    engine.store.add(task)
-    engine.store.refresh(family, 50)
+    rig.store.add(task)
+    rig.store.refresh(family, 50)
     return task
 
 
@@ -49,69 +34,69 @@ def _with(spec: TaskSpec, name: str, position: tuple[float, float, float]) -> Ta
     return dataclasses.replace(spec, objects={**spec.objects, name: ObjectPose(position, spec.objects[name].yaw)})
 
 
-def _assert_passes(engine: Rig, spec: TaskSpec, solution: Solution) -> None:
-    verdict = validate_plan(engine.cell(spec.family), spec, solution.plan)
+def _assert_passes(rig: Rig, spec: TaskSpec, solution: Solution) -> None:
+    verdict = validate_plan(rig.cell(spec.family), spec, solution.plan)
     assert verdict.ok, verdict.summary()
 
 
-def test_a_similar_task_is_adapted_by_the_s_planner_and_counts_its_phases(engine) -> None:
-    ref = _reference(engine, "sort_cubes", 2)
+def test_a_similar_task_is_adapted_by_the_s_planner_and_counts_its_phases(rig) -> None:
+    ref = _reference(rig, "sort_cubes", 2)
     x, y, z = ref.spec.objects["blue_square"].position
     spec = _with(ref.spec, "blue_square", (x + 0.01, y - 0.01, z))
-    solution = engine.solve(spec, seed=2)
+    solution = rig.solve(spec, seed=2)
     assert solution.success and solution.source == "s_planner" and solution.reference_task == ref.id
     m = solution.metrics
     assert m.llm_calls == 0 and m.reused_phases + m.replanned_phases >= len(solution.plan.steps)
     assert m.validation_time_s > 0 and m.sim_time_s >= m.validation_time_s
-    _assert_passes(engine, spec, solution)
-    again = engine.solve(TaskSpec.from_dict(ref.spec.to_dict()), seed=2)
+    _assert_passes(rig, spec, solution)
+    again = rig.solve(TaskSpec.from_dict(ref.spec.to_dict()), seed=2)
     assert again.source == "identical" and again.metrics.sim_time_s == 0
 
 
-def test_an_item_where_the_reference_carries_another_is_not_shoved(engine) -> None:
+def test_an_item_where_the_reference_carries_another_is_not_shoved(rig) -> None:
     """The issue's case: in a Pack scene where an item stands where the cached plan's carried item passes, the
     served plan (adapted, or the LLM's when alpha falls below tau) never pushes it: it passes the validator."""
-    ref = _reference(engine, "pack_grocery", 0)
+    ref = _reference(rig, "pack_grocery", 0)
     bx, by, _ = ref.spec.objects["bread"].position
     spec = _with(ref.spec, "banana", (bx, by + 0.09, ref.spec.objects["banana"].position[2]))
-    assert not validate_plan(engine.cell("pack_grocery"), spec, ref.plan).valid  # the reference as it is would
-    solution = engine.solve(spec, seed=0)
+    assert not validate_plan(rig.cell("pack_grocery"), spec, ref.plan).valid  # the reference as it is would
+    solution = rig.solve(spec, seed=0)
     if solution.success:
-        _assert_passes(engine, spec, solution)
+        _assert_passes(rig, spec, solution)
     else:
         assert solution.admission is None or not solution.admission.admitted
 
 
-def test_a_floating_object_is_planned_where_it_settles(engine) -> None:
-    spec = engine.cell("sort_cubes").family.sample(3)
+def test_a_floating_object_is_planned_where_it_settles(rig) -> None:
+    spec = rig.cell("sort_cubes").family.sample(3)
     x, y, z = spec.objects["pink_polygon"].position
     floating = _with(spec, "pink_polygon", (x, y, z + 0.12))
-    solution = engine.solve(floating, seed=3)
+    solution = rig.solve(floating, seed=3)
     assert solution.settled.keys() == {"pink_polygon"} and solution.settled["pink_polygon"] > 0.1
     assert solution.success, solution.error
-    _assert_passes(engine, floating, solution)
+    _assert_passes(rig, floating, solution)
 
 
-def test_interpenetrating_objects_are_refused_before_any_llm_call(engine) -> None:
-    spec = engine.cell("sort_cubes").family.sample(3)
+def test_interpenetrating_objects_are_refused_before_any_llm_call(rig) -> None:
+    spec = rig.cell("sort_cubes").family.sample(3)
     x, y, z = spec.objects["blue_square"].position
-    solution = engine.solve(_with(spec, "yellow_trapezoid", (x + 0.02, y, z)), seed=3)
+    solution = rig.solve(_with(spec, "yellow_trapezoid", (x + 0.02, y, z)), seed=3)
     assert not solution.success and solution.source is None
     assert "blue_square and yellow_trapezoid" in solution.error and "interpenetrate" in solution.error
     assert solution.metrics.llm_calls == 0 and solution.admission is None
-    assert engine.store.global_table("sort_cubes") == []
+    assert rig.store.global_table("sort_cubes") == []
 
 
-def test_a_plan_that_fails_the_final_validation_is_neither_served_nor_cached(engine, monkeypatch) -> None:
+def test_a_plan_that_fails_the_final_validation_is_neither_served_nor_cached(rig, monkeypatch) -> None:
     fault = StepReason(2, Reason("physics", "Physics check failed: milk was pushed 0.150 m by Alice", "Alice",
                                  "Execution", "milk"))
     monkeypatch.setattr(worker.engine.engine, "validate_plan",
                         lambda cell, spec, plan: PlanVerdict(False, False, [fault]))
-    solution = engine.solve(engine.cell("sort_cubes").family.sample(4), seed=4)
+    solution = rig.solve(rig.cell("sort_cubes").family.sample(4), seed=4)
     assert not solution.success and not solution.admission.admitted
     assert solution.error == ("the final plan failed validation: step 2: Physics check failed: milk was pushed "
                               "0.150 m by Alice")
-    assert engine.store.global_table("sort_cubes") == []
+    assert rig.store.global_table("sort_cubes") == []
 
 
 class _Slow:

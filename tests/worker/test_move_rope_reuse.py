@@ -10,14 +10,9 @@ import pytest
 
 from sim.step_planning import plan_step
 from sim.task import ObjectPose, TaskSpec
-from tests.worker.rig import Rig
-from worker.engine.engine import Engine
 from worker.engine.similarity import reuse_ratio
-from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
-from worker.llm.client import ChatClient
 from worker.standin.mistakes import early_release, lone_actor, wall_collision
-from worker.standin.server import start_in_thread
 
 FAMILY = "move_rope"
 
@@ -27,20 +22,6 @@ def _wall_moved(spec: TaskSpec, dx: float = 0.0, z: float | None = None) -> Task
     x, y, z0 = wall.position
     pose = ObjectPose((x + dx, y, z0 if z is None else z), wall.yaw)
     return TaskSpec(spec.family, spec.objects, {"obstacle_wall": pose}, spec.constraints, spec.seed)
-
-
-@pytest.fixture(scope="module")
-def standin():
-    url, stop = start_in_thread(seed=0, error_rate=0.0, fix_rate=1.0)
-    yield url
-    stop()
-
-
-@pytest.fixture
-def rig(standin, cells) -> Rig:
-    eng = Engine(ChatClient(standin, "meco-standin"), "central")
-    eng.cells = cells
-    return Rig(eng, InMemoryStore())
 
 
 @pytest.fixture(scope="module")

@@ -5,31 +5,12 @@ alpha bound never skips the best reference."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from sim.plan import Action, Plan, Step
 from sim.task import ObjectPose, TaskSpec
 from tests.worker.rig import Rig
-from worker.engine.engine import Engine
 from worker.engine.similarity import TraceCache, rank, reuse_ratio
-from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask
-from worker.llm.client import ChatClient
-from worker.standin.server import start_in_thread
-
-
-@pytest.fixture(scope="module")
-def standin():
-    url, stop = start_in_thread(seed=0, error_rate=0.0, fix_rate=1.0)
-    yield url
-    stop()
-
-
-@pytest.fixture
-def engine(standin, cells) -> Rig:
-    eng = Engine(ChatClient(standin, "meco-standin"), "central")
-    eng.cells = cells
-    return Rig(eng, InMemoryStore())
 
 
 def _moved(spec: TaskSpec, name: str, dx: float) -> TaskSpec:
@@ -62,47 +43,47 @@ def _cache(rig: Rig, *tasks: CachedTask) -> None:
     rig.store.set_cache_ids(tasks[0].family, [t.id for t in tasks])
 
 
-def test_a_reference_the_splanner_cannot_carry_hands_over_to_the_next_without_an_llm_call(engine) -> None:
-    family = engine.cell("sort_cubes").family
+def test_a_reference_the_splanner_cannot_carry_hands_over_to_the_next_without_an_llm_call(rig) -> None:
+    family = rig.cell("sort_cubes").family
     spec = family.sample(0)
-    good = _solved(engine, _moved(spec, sorted(spec.objects)[0], 0.004), 0, "good")
-    broken = _broken_at(_solved(engine, spec, 0, "ref"), 0, "broken")
-    _cache(engine, good, broken)
+    good = _solved(rig, _moved(spec, sorted(spec.objects)[0], 0.004), 0, "good")
+    broken = _broken_at(_solved(rig, spec, 0, "ref"), 0, "broken")
+    _cache(rig, good, broken)
     task = _moved(spec, sorted(spec.objects)[0], 0.001)  # nearer to the broken one: it is tried first
-    solution = engine.solve(task, seed=0)
+    solution = rig.solve(task, seed=0)
     assert (solution.source, solution.reference_task, solution.success) == ("s_planner", "good", True)
     assert solution.metrics.llm_calls == 0
     attempts = solution.search["attempts"]
     assert [a["id"] for a in attempts] == ["broken", "good"]
     assert "failed at reference step 1" in attempts[0]["outcome"] and attempts[1]["outcome"] == "carried the task"
-    assert engine.store.get("good").frequency == 1 and engine.store.get("broken").frequency == 0
+    assert rig.store.get("good").frequency == 1 and rig.store.get("broken").frequency == 0
 
 
-def test_when_no_reference_carries_the_task_the_llm_goes_on_from_the_one_that_got_furthest(engine) -> None:
-    family = engine.cell("sort_cubes").family
+def test_when_no_reference_carries_the_task_the_llm_goes_on_from_the_one_that_got_furthest(rig) -> None:
+    family = rig.cell("sort_cubes").family
     spec = family.sample(1)
-    ref = _solved(engine, spec, 1, "ref")
+    ref = _solved(rig, spec, 1, "ref")
     early = _broken_at(ref, 0, "early")
     late = _broken_at(ref, 1, "late")
-    _cache(engine, early, late)
-    engine.engine.more_references = 1
-    solution = engine.solve(_moved(spec, sorted(spec.objects)[0], 0.001), seed=1)
+    _cache(rig, early, late)
+    rig.engine.more_references = 1
+    solution = rig.solve(_moved(spec, sorted(spec.objects)[0], 0.001), seed=1)
     assert solution.source == "s_planner+llm" and solution.reference_task == "late"
     assert solution.plan.steps[0].lines() == ref.plan.steps[0].lines()  # the step "late" carried stays done
     assert [a["id"] for a in solution.search["attempts"]] == ["early", "late"]
-    cell = engine.cell("sort_cubes")
+    cell = rig.cell("sort_cubes")
     assert solution.success == family.success(cell.twin.state())
 
 
-def test_a_miss_lists_the_cached_tasks_it_tested_and_why_they_differ(engine) -> None:
-    family = engine.cell("sort_cubes").family
+def test_a_miss_lists_the_cached_tasks_it_tested_and_why_they_differ(rig) -> None:
+    family = rig.cell("sort_cubes").family
     spec = family.sample(2)
-    ref = _solved(engine, spec, 2, "ref")
-    _cache(engine, ref)
+    ref = _solved(rig, spec, 2, "ref")
+    _cache(rig, ref)
     cube = sorted(spec.objects)[0]
     far = _moved(spec, cube, 0.3 if spec.objects[cube].position[0] < 0 else -0.3)
     assert family.region_of(cube, far.objects[cube].position) != family.region_of(cube, spec.objects[cube].position)
-    solution = engine.solve(far, seed=2, admit_result=False)
+    solution = rig.solve(far, seed=2, admit_result=False)
     assert solution.source == "llm" and solution.reference_task is None
     record = solution.search
     assert record["used"] is None and record["candidates"][0]["id"] == "ref"
@@ -110,17 +91,17 @@ def test_a_miss_lists_the_cached_tasks_it_tested_and_why_they_differ(engine) -> 
     assert record["summary"] == f"miss: nearest ref: region of {cube} differs"
 
 
-def test_a_read_only_run_changes_no_frequency(engine) -> None:
-    family = engine.cell("sort_cubes").family
+def test_a_read_only_run_changes_no_frequency(rig) -> None:
+    family = rig.cell("sort_cubes").family
     spec = family.sample(3)
-    ref = _solved(engine, spec, 3, "ref")
-    _cache(engine, ref)
+    ref = _solved(rig, spec, 3, "ref")
+    _cache(rig, ref)
     near = _moved(spec, sorted(spec.objects)[0], 0.002)
-    assert engine.solve(near, seed=3, admit_result=False).reference_task == "ref"
-    assert engine.solve(TaskSpec.from_dict(spec.to_dict()), seed=3, admit_result=False).source == "identical"
-    assert engine.store.get("ref").frequency == 0
-    engine.solve(near, seed=3)
-    assert engine.store.get("ref").frequency == 1
+    assert rig.solve(near, seed=3, admit_result=False).reference_task == "ref"
+    assert rig.solve(TaskSpec.from_dict(spec.to_dict()), seed=3, admit_result=False).source == "identical"
+    assert rig.store.get("ref").frequency == 0
+    rig.solve(near, seed=3)
+    assert rig.store.get("ref").frequency == 1
 
 
 def test_alpha_never_exceeds_its_bound_and_the_bounded_search_finds_the_true_best(cell_of) -> None:
