@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from sim.geometry import angle_between, quat_from_yaw
-from sim.plan import Step
+from sim.plan import Point, Step
 from sim.state import SceneState
 
 
@@ -60,3 +60,21 @@ def hand_rules(state: SceneState, step: Step, known: tuple[str, ...], two_handed
         elif act.verb == "PLACE" and agent not in holders:
             out.append(f"{agent} can't PLACE {act.obj}, robot {agent} is not in contact with it")
     return out
+
+
+def even_path(p0: Point, p1: Point, z_travel: float, n: int = 4) -> tuple[Point, ...]:
+    """n points evenly spaced along up - across - down from p0 to p1 (both ends excluded): a PATH that passes
+    a family's evenness rule."""
+    corners = [np.array(p0, float), np.array([p0[0], p0[1], z_travel]), np.array([p1[0], p1[1], z_travel]),
+               np.array(p1, float)]
+    seg = [float(np.linalg.norm(b - a)) for a, b in zip(corners[:-1], corners[1:], strict=True)]
+    out = []
+    for k in range(1, n + 1):
+        s = sum(seg) * k / (n + 1)
+        for i, length in enumerate(seg):
+            if s <= length or i == len(seg) - 1:
+                p = corners[i] + (corners[i + 1] - corners[i]) * (min(s / length, 1.0) if length > 0 else 0.0)
+                out.append(tuple(round(float(v), 3) for v in p))
+                break
+            s -= length
+    return tuple(out)

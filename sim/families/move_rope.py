@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from sim.families.bodies import CableEnd
-from sim.families.common import hand_rules
+from sim.families.common import even_path, hand_rules
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
 from sim.families.grammar import Grammar
 from sim.families.profile import ErrorModel, StandinProfile
@@ -83,21 +83,6 @@ def wall_corners(pose: ObjectPose) -> tuple[Point, Point]:
     return ((x + 0.3 * s, y - 0.3 * c, z + 0.25), (x - 0.3 * s, y + 0.3 * c, z + 0.25))
 
 
-def even_path(p0: Point, p1: Point, z_travel: float, n: int = PATH_POINTS) -> tuple[Point, ...]:
-    """n points evenly spaced along up - across - down from p0 to p1 (both ends excluded)."""
-    corners = [np.array(p0, float), np.array([p0[0], p0[1], z_travel]), np.array([p1[0], p1[1], z_travel]),
-               np.array(p1, float)]
-    seg = [float(np.linalg.norm(b - a)) for a, b in zip(corners[:-1], corners[1:], strict=True)]
-    out = []
-    for k in range(1, n + 1):
-        s = sum(seg) * k / (n + 1)
-        for i, length in enumerate(seg):
-            if s <= length or i == len(seg) - 1:
-                p = corners[i] + (corners[i + 1] - corners[i]) * (min(s / length, 1.0) if length > 0 else 0.0)
-                out.append(tuple(round(float(v), 3) for v in p))
-                break
-            s -= length
-    return tuple(out)
 
 
 class MoveRope(Family):
@@ -309,15 +294,15 @@ class MoveRope(Family):
         held = {a.name: state.held.get(a.name) for a in self.agents}
         if all(h is None for h in held.values()):
             ends = self._assignment(state)
-            return Step({a: Action("PICK", ends[a], path=even_path(tuple(state.ee[a][0]),
-                                                                     self.grasp_point(state, a, ends[a]), carry))
-                         for a in ("Alice", "Bob")})
+            return Step({a: Action("PICK", ends[a], path=even_path(
+                tuple(state.ee[a][0]), self.grasp_point(state, a, ends[a]), carry, PATH_POINTS))
+                for a in ("Alice", "Bob")})
         if any(h not in ENDS for h in held.values()) or len(set(held.values())) < 2:
             return None
         order = sorted(held, key=lambda a: state.objects[held[a]].position[0])
         goals = dict(zip(order, GROOVE_ENDS, strict=True))
         return Step({a: Action("PUT", held[a], goals[a], even_path(tuple(state.ee[a][0]), self.put_point(goals[a]),
-                                                                   carry))
+                                                                   carry, PATH_POINTS))
                      for a in ("Alice", "Bob")})
 
     def subtasks(self, step: Step, state: SceneState) -> dict[str, Subtask]:

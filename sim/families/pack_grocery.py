@@ -9,7 +9,7 @@ import re
 import mujoco
 import numpy as np
 
-from sim.families.common import add_free_object, hand_rules, top_grasp_quats
+from sim.families.common import add_free_object, even_path, hand_rules, top_grasp_quats
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
 from sim.families.grammar import Grammar
 from sim.families.profile import ErrorModel, StandinProfile
@@ -67,22 +67,6 @@ def _footprint_overlap(p1: tuple, yaw1: float, half1: tuple, p2: tuple, yaw2: fl
     return True
 
 
-def even_path(p0: Point, p1: Point, z_travel: float, n: int = 4) -> tuple[Point, ...]:
-    """n points evenly spaced along up - across - down from p0 to p1 (both ends excluded)."""
-    corners = [np.array(p0, float), np.array([p0[0], p0[1], z_travel]), np.array([p1[0], p1[1], z_travel]),
-               np.array(p1, float)]
-    seg = [np.linalg.norm(b - a) for a, b in zip(corners[:-1], corners[1:], strict=True)]
-    total = sum(seg)
-    out = []
-    for k in range(1, n + 1):
-        s = total * k / (n + 1)
-        for a, b, length in zip(corners[:-1], corners[1:], seg, strict=True):
-            if s <= length or b is corners[-1]:
-                p = a + (b - a) * (s / length if length > 0 else 0.0)
-                out.append(tuple(round(float(v), 3) for v in p))
-                break
-            s -= length
-    return tuple(out)
 
 
 class PackGrocery(Family):

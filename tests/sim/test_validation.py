@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim.families.common import even_path
 from sim.families.family import Phase, Target
-from sim.families.pack_grocery import even_path
 from sim.plan import WAIT, Action, Step
 from sim.seeds import Seeds
 from sim.step_planning import _phase_goals, plan_step
