@@ -107,6 +107,7 @@ class Engine:
     traces: TraceCache = field(default_factory=TraceCache)
     decoded: DecodedTasks = field(default_factory=DecodedTasks)
     keyed: set[str] = field(default_factory=set)  # families whose entries all have keys
+    regions: dict[str, dict[str, str | None]] = field(default_factory=dict)  # cached task -> its objects' regions
 
     def cell(self, family: str) -> Cell:
         if family not in self.cells:
@@ -137,7 +138,7 @@ class Engine:
         ranking = rank(cell, tasks, spec, 1, self.traces)
         if not ranking.matches and not ranking.tested:
             scenes = {i: t.spec for i in table if (t := self.decoded.get(store, i)) is not None}
-            ranking.tested += why_missed(family, scenes, spec, ranking)
+            ranking.tested += why_missed(family, scenes, spec, ranking, self.regions)
         return ranking
 
     def solve(self, store: CacheStore, spec: TaskSpec, memoize: bool = True, planner: str | None = None,

@@ -14,6 +14,7 @@ from worker.engine.similarity import Match, Ranking, Tested, displacement
 RECORDED = 10  # candidates kept in a record, best first
 EXPLAINED = 3  # on a miss of a low-overlap family, this many nearest cache-table tasks are explained
 NEAR_ALPHA = 0.1  # a miss is near when the best alpha came within this of tau
+KNOWN_REGIONS = 4096  # cached tasks whose regions a worker keeps
 
 
 @dataclass(frozen=True)
@@ -24,17 +25,25 @@ class Attempt:
     outcome: str
 
 
-def regions_apart(family: Family, ref: TaskSpec, cur: TaskSpec) -> list[str]:
-    """The objects of `cur` that lie in another region than in `ref` (what keeps Pi from holding)."""
-    return [o for o, p in sorted(cur.objects.items()) if o in ref.objects
-            and family.region_of(o, ref.objects[o].position) != family.region_of(o, p.position)]
+def regions(family: Family, spec: TaskSpec) -> dict[str, str | None]:
+    return {o: family.region_of(o, p.position) for o, p in sorted(spec.objects.items())}
 
 
-def why_missed(family: Family, specs: dict[str, TaskSpec], spec: TaskSpec, ranking: Ranking) -> list[Tested]:
+def regions_apart(ref: dict[str, str | None], cur: dict[str, str | None]) -> list[str]:
+    """The objects that lie in another region in `cur` than in `ref` (what keeps Pi from holding)."""
+    return [o for o, r in cur.items() if o in ref and ref[o] != r]
+
+
+def why_missed(family: Family, specs: dict[str, TaskSpec], spec: TaskSpec, ranking: Ranking,
+               known: dict[str, dict[str, str | None]]) -> list[Tested]:
     """A low-overlap miss finds no candidate by its key, so nothing was tested: explain the cache-table tasks
-    (`specs`, their scenes by id) nearest to it instead, fewest objects in another region first."""
+    (`specs`, their scenes by id) nearest to it instead, fewest objects in another region first. `known` keeps
+    the cached tasks' regions between searches (a cached scene never changes)."""
     if family.overlap != "low" or ranking.tested:
         return []
+    if len(known) > KNOWN_REGIONS:
+        known.clear()
+    mine = regions(family, spec)
     out = []
     for task_id, ref in specs.items():
         if tuple(ref.constraints) != tuple(spec.constraints):
@@ -42,7 +51,9 @@ def why_missed(family: Family, specs: dict[str, TaskSpec], spec: TaskSpec, ranki
         elif set(ref.objects) != set(spec.objects) or set(ref.obstacles) != set(spec.obstacles):
             out.append((1_000, 0.0, task_id, "different objects or obstacles"))
         else:
-            apart = regions_apart(family, ref, spec)
+            if task_id not in known:
+                known[task_id] = regions(family, ref)
+            apart = regions_apart(known[task_id], mine)
             what = (f"region of {apart[0]} differs" if len(apart) == 1
                     else f"regions of {', '.join(apart)} differ") if apart else "an obstacle differs"
             out.append((len(apart), displacement(ref, spec), task_id, what))
