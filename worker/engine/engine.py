@@ -133,7 +133,10 @@ class Engine:
         holds `spec`); a miss explains itself."""
         family = cell.family
         table = store.cache_ids(family.name)
-        ids = set(store.context_ids(family.name, context_key(family, spec))) & set(table)
+        # Low overlap: few entries share a layout, so the index finds them; high overlap: most share the
+        # objects, so only the cache table's are asked for.
+        among = table if family.overlap == "high" else None
+        ids = set(store.context_ids(family.name, context_key(family, spec), among)) & set(table)
         tasks = [t for t in (self.decoded.get(store, i) for i in sorted(ids)) if t is not None]
         ranking = rank(cell, tasks, spec, 1, self.traces)
         if not ranking.matches and not ranking.tested:
