@@ -8,6 +8,6 @@ bash scripts/setup.sh
 export MUJOCO_GL=${MUJOCO_GL:-egl}
 .venv/bin/meco demo
 mkdir -p out
-for family in sort_cubes pack_grocery move_rope; do
+for family in $(.venv/bin/python -c "from sim.families import ALL; print(' '.join(sorted(ALL)))"); do
   .venv/bin/meco sim render --family "$family" --seed 0 --out "out/${family}_seed0.png"
 done
