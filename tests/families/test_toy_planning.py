@@ -13,7 +13,8 @@ from sim.plan import WAIT, Action, Step
 from sim.runner import Cell
 from sim.task import ObjectPose, TaskSpec
 from worker.engine.engine import Engine
-from worker.engine.similarity import reuse_ratio, search
+from worker.engine.ranking import search
+from worker.engine.similarity import reuse_ratio
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
 from worker.llm.client import ChatClient

@@ -9,7 +9,8 @@ import numpy as np
 from sim.plan import Action, Plan, Step
 from sim.task import ObjectPose, TaskSpec
 from tests.worker.rig import Rig
-from worker.engine.similarity import TraceCache, rank, reuse_ratio
+from worker.engine.ranking import rank
+from worker.engine.similarity import TraceCache, reuse_ratio
 from worker.engine.task_model import CachedTask
 
 

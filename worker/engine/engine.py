@@ -18,8 +18,9 @@ from sim.twin import Snapshot
 from sim.validate import validate_plan
 from worker.engine.caching import Admission, admit, record_hit
 from worker.engine.continuous import continue_plan
+from worker.engine.ranking import Ranking, rank
 from worker.engine.search_record import Attempt, record, why_missed
-from worker.engine.similarity import Match, Ranking, TraceCache, displacement, rank
+from worker.engine.similarity import Match, TraceCache, displacement
 from worker.engine.splanner import SPlannerRun, run_splanner
 from worker.engine.store import CacheStore, DecodedTasks
 from worker.engine.task_model import CachedTask, context_key, exact_key

@@ -11,7 +11,8 @@ import numpy as np
 
 from sim.runner import Cell
 from sim.task import ObjectPose, TaskSpec
-from worker.engine.similarity import point_mapping, reuse_ratio, search
+from worker.engine.ranking import search
+from worker.engine.similarity import point_mapping, reuse_ratio
 from worker.engine.store import CacheStore, InMemoryStore
 from worker.engine.task_model import CachedTask, signature
 

@@ -9,7 +9,8 @@ from typing import Any
 
 from sim.families.family import Family
 from sim.task import TaskSpec
-from worker.engine.similarity import Match, Ranking, Tested, displacement
+from worker.engine.ranking import Ranking, Tested
+from worker.engine.similarity import Match, displacement
 
 RECORDED = 10  # candidates kept in a record, best first
 EXPLAINED = 3  # on a miss of a low-overlap family, this many nearest cache-table tasks are explained
