@@ -33,18 +33,9 @@ from worker.storage.settings import get_settings
 
 
 def bench(args: argparse.Namespace) -> int:
-    if getattr(args, "bench_command", None) == "sweep":
-        return sweep(args)
-    if getattr(args, "bench_command", None) == "physics":
-        return physics(args)
-    if getattr(args, "bench_command", None) == "search":
-        return search(args)
-    if getattr(args, "bench_command", None) == "shift":
-        return shift(args)
-    if getattr(args, "bench_command", None) == "wait":
-        return wait(args)
-    if getattr(args, "bench_command", None) == "stats":
-        return stats(args)
+    sub = {"sweep": sweep, "physics": physics, "search": search, "shift": shift, "wait": wait, "stats": stats}
+    if getattr(args, "bench_command", None) in sub:
+        return sub[args.bench_command](args)
     with _service(args, None) as client:
         info = client.info()
         meta = header(info, client.url)

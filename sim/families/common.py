@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -78,3 +79,27 @@ def even_path(p0: Point, p1: Point, z_travel: float, n: int = 4) -> tuple[Point,
                 break
             s -= length
     return tuple(out)
+
+
+POINT = r"\(\s*(-?\d+(?:\.\d+)?)\s*,\s*(-?\d+(?:\.\d+)?)\s*,\s*(-?\d+(?:\.\d+)?)\s*\)"  # "(x, y, z)"
+_GRIPPER = re.compile(rf"^(\w+)'s gripper: {POINT}, holding (\w+)$")
+
+
+def gripper_lines(state: SceneState, agents: tuple[str, ...]) -> list[str]:
+    """The scene text's line per robot: where its gripper is and what it holds (Pack Grocery's format)."""
+    out = []
+    for a in agents:
+        p = state.ee[a][0]
+        out.append(f"{a}'s gripper: ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}), holding {state.held.get(a) or 'nothing'}")
+    return out
+
+
+def read_gripper(line: str, agents: tuple[str, ...], ee: dict, held: dict) -> bool:
+    """Read one of `gripper_lines` back into `ee` (position, identity orientation) and `held`; False if the
+    line is not one."""
+    m = _GRIPPER.match(line.strip())
+    if not m or m.group(1) not in agents:
+        return False
+    ee[m.group(1)] = (np.array([float(m.group(k)) for k in (2, 3, 4)]), np.array([1.0, 0, 0, 0]))
+    held[m.group(1)] = None if m.group(5) == "nothing" else m.group(5)
+    return True

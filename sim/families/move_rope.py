@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from sim.families.bodies import CableEnd
-from sim.families.common import even_path, hand_rules
+from sim.families.common import POINT, even_path, gripper_lines, hand_rules, read_gripper
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
 from sim.families.grammar import Grammar
 from sim.families.profile import ErrorModel, StandinProfile
@@ -345,29 +345,21 @@ class MoveRope(Family):
             pose = ObjectPose(tuple(wall.position), _yaw(wall.quat))
             for side, c in zip(("front", "back"), wall_corners(pose), strict=True):
                 lines.append(f"obstacle_wall_{side}_top: ({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f})")
-        for a in self.agents:
-            p = state.ee[a.name][0]
-            lines.append(f"{a.name}'s gripper: ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}), "
-                         f"holding {state.held.get(a.name) or 'nothing'}")
+        lines += gripper_lines(state, tuple(a.name for a in self.agents))
         return "\n".join(lines)
 
     def parse_description(self, text: str) -> SceneState:
         """Rope ends and grippers back from their coordinates; the rope counts as lying on the table."""
-        number = r"(-?\d+(?:\.\d+)?)"
-        point = rf"\(\s*{number}\s*,\s*{number}\s*,\s*{number}\s*\)"
-        end_re = re.compile(rf"^(rope_\w+_end|obstacle_wall_\w+_top): {point}$")
-        grip_re = re.compile(rf"^(\w+)'s gripper: {point}, holding (\w+)$")
+        end_re = re.compile(rf"^(rope_\w+_end|obstacle_wall_\w+_top): {POINT}$")
         identity = np.array([1.0, 0, 0, 0])
+        names = tuple(a.name for a in self.agents)
         objects, held, ee = {}, {}, {}
         for line in text.splitlines():
             m = end_re.match(line.strip())
             if m:
                 objects[m.group(1)] = ObjectState(np.array([float(m.group(k)) for k in (2, 3, 4)]), identity,
                                                   frozenset({"table"}))
-            m = grip_re.match(line.strip())
-            if m and m.group(1) in ("Alice", "Bob"):
-                ee[m.group(1)] = (np.array([float(m.group(k)) for k in (2, 3, 4)]), identity)
-                held[m.group(1)] = None if m.group(5) == "nothing" else m.group(5)
+            read_gripper(line, names, ee, held)
         missing = [e for e in ENDS if e not in objects] + [a.name for a in self.agents if a.name not in ee]
         if missing:
             raise ValueError(f"scene description of {self.name} lacks {', '.join(missing)}")

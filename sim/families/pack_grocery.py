@@ -9,7 +9,15 @@ import re
 import mujoco
 import numpy as np
 
-from sim.families.common import add_free_object, even_path, hand_rules, top_grasp_quats
+from sim.families.common import (
+    POINT,
+    add_free_object,
+    even_path,
+    gripper_lines,
+    hand_rules,
+    read_gripper,
+    top_grasp_quats,
+)
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
 from sim.families.grammar import Grammar
 from sim.families.profile import ErrorModel, StandinProfile
@@ -280,20 +288,15 @@ class PackGrocery(Family):
             lines.append(f"{item}: ({top[0]:.2f}, {top[1]:.2f}, {top[2]:.2f}), {where}")
         for slot, (x, y, z) in SLOTS.items():
             lines.append(f"{slot}: ({x:.2f}, {y:.2f}, {z:.2f})")
-        for a in self.agents:
-            p = state.ee[a.name][0]
-            lines.append(f"{a.name}'s gripper: ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}), "
-                         f"holding {state.held.get(a.name) or 'nothing'}")
+        lines += gripper_lines(state, tuple(a.name for a in self.agents))
         return "\n".join(lines)
 
     def parse_description(self, text: str) -> SceneState:
         """Items back from their top coordinates (packed ones touch the bin), grippers' positions and holds;
         orientations are not in the text and come back as identity."""
-        number = r"(-?\d+(?:\.\d+)?)"
-        point = rf"\(\s*{number}\s*,\s*{number}\s*,\s*{number}\s*\)"
-        item_re = re.compile(rf"^(\w+): {point}, (on table|inside slot \w+)$")
-        grip_re = re.compile(rf"^(\w+)'s gripper: {point}, holding (\w+)$")
+        item_re = re.compile(rf"^(\w+): {POINT}, (on table|inside slot \w+)$")
         identity = np.array([1.0, 0, 0, 0])
+        names = tuple(a.name for a in self.agents)
         objects, held, ee = {}, {}, {}
         for line in text.splitlines():
             m = item_re.match(line.strip())
@@ -302,10 +305,7 @@ class PackGrocery(Family):
                 top = np.array([float(m.group(k)) for k in (2, 3, 4)]) - np.array([0, 0, 0.05])
                 touching = frozenset({"bin"} if m.group(5).startswith("inside") else {"table"})
                 objects[name] = ObjectState(top - np.array([0, 0, ITEMS[name][0][2]]), identity, touching)
-            m = grip_re.match(line.strip())
-            if m and m.group(1) in ("Alice", "Bob"):
-                ee[m.group(1)] = (np.array([float(m.group(k)) for k in (2, 3, 4)]), identity)
-                held[m.group(1)] = None if m.group(5) == "nothing" else m.group(5)
+            read_gripper(line, names, ee, held)
         missing = [i for i in ITEMS if i not in objects] + [a.name for a in self.agents if a.name not in ee]
         if missing:
             raise ValueError(f"scene description of {self.name} lacks {', '.join(missing)}")
