@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import threading
 import time
 import uuid
+from collections import OrderedDict
 from typing import Any
 
 from sqlalchemy import func, select
@@ -98,8 +100,40 @@ def plan_public(steps: list[dict[str, Any]]) -> PlanPublic:
     return PlanPublic.model_validate({"steps": out})
 
 
-def task_public(*, session: Session, job: JobRow) -> TaskPublic:
-    plan = session.get(PlanRow, job.plan_id) if job.plan_id else None
+PLANS_KEPT = 32  # encoded public plans a service process keeps (a few hundred kB each)
+_plans: OrderedDict[str, bytes] = OrderedDict()
+_plans_lock = threading.Lock()
+
+
+def plan_json(*, session: Session, plan_id: str) -> bytes:
+    """A plan row's public form as JSON, encoded once per process: plan rows never change, and reading,
+    decoding and encoding a plan is most of what answering a cache hit costs."""
+    with _plans_lock:
+        if (body := _plans.get(plan_id)) is not None:
+            _plans.move_to_end(plan_id)
+            return body
+    body = plan_public(session.get(PlanRow, plan_id).steps).model_dump_json().encode()
+    with _plans_lock:
+        _plans[plan_id] = body
+        while len(_plans) > PLANS_KEPT:
+            _plans.popitem(last=False)
+    return body
+
+
+def task_json(*, session: Session, job_id: str) -> tuple[str, bytes] | None:
+    """A task's status and public form as JSON, its plan from plan_json: what ?wait and GET answer."""
+    job = session.get(JobRow, job_id)
+    if job is None or job.kind != "task":
+        return None
+    head = task_public(session=session, job=job, with_plan=False)
+    if job.plan_id is None:
+        return job.status, head.model_dump_json().encode()
+    return job.status, (head.model_dump_json(exclude={"plan"}).encode()[:-1] + b',"plan":'
+                        + plan_json(session=session, plan_id=job.plan_id) + b"}")
+
+
+def task_public(*, session: Session, job: JobRow, with_plan: bool = True) -> TaskPublic:
+    plan = session.get(PlanRow, job.plan_id) if job.plan_id and with_plan else None
     legacy = "cache" if job.source == "identical" or (
         job.source == "s_planner" and job.metrics and not job.metrics.get("replanned_phases", 1)) else job.source
     return TaskPublic(id=job.id, status=job.status, family=job.family, planner=job.planner, memoize=job.memoize,

@@ -7,7 +7,7 @@ import asyncio
 import contextlib
 import time
 from collections.abc import Callable
-from typing import Annotated, Any
+from typing import Annotated
 
 from fastapi import Path, Query
 from fastapi.concurrency import run_in_threadpool
@@ -24,19 +24,24 @@ JobId = Annotated[str, Path(min_length=1, max_length=64)]
 Wait = Annotated[float, Query(ge=0, le=MAX_WAIT_S, description="seconds to wait")]
 
 
-async def submit(rt: Runtime, make: Callable[[Session], JobRow], read: Callable[[Session, str], BaseModel | None],
-                 wait: float) -> Response:
-    """`make` adds the job row in a session; `read` gives the job's public form by id. A waiting request is
-    woken by the job's end notice and re-reads the row every `wait_poll_s` in case a notice was lost."""
+Read = Callable[[Session, str], BaseModel | tuple[str, bytes] | None]
+
+
+async def submit(rt: Runtime, make: Callable[[Session], JobRow], read: Read, wait: float) -> Response:
+    """`make` adds the job row in a session; `read` gives the job's public form by id (a model, or its status
+    and JSON already encoded). A waiting request is woken by the job's end notice and re-reads the row every
+    `wait_poll_s` in case a notice was lost."""
 
     def create() -> str:
         with rt.sessions.begin() as s:
             return make(s).id
 
-    def finished() -> Any:
+    def finished() -> bytes | None:
         with rt.sessions() as s:
             out = read(s, job_id)
-        return out if out is not None and out.status in ("succeeded", "failed") else None
+        if isinstance(out, BaseModel):
+            out = out.status, out.model_dump_json().encode()  # pydantic's own encoder: a plan is big
+        return out[1] if out is not None and out[0] in ("succeeded", "failed") else None
 
     job_id = await run_in_threadpool(create)
     if wait <= 0:
@@ -47,8 +52,8 @@ async def submit(rt: Runtime, make: Callable[[Session], JobRow], read: Callable[
         await run_in_threadpool(rt.dispatcher.offer, job_id)
         while True:
             ended.clear()  # before the read: a notice that comes after it wakes the wait below
-            if (out := await run_in_threadpool(finished)) is not None:  # pydantic's own encoder: a plan is big
-                return Response(out.model_dump_json(), status_code=200, media_type="application/json")
+            if (body := await run_in_threadpool(finished)) is not None:
+                return Response(body, status_code=200, media_type="application/json")
             left = deadline - time.monotonic()
             if left <= 0:
                 return _accepted(job_id)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Depends, HTTPException, Query
+from fastapi.responses import Response
 
 from service import crud
 from service.deps import RuntimeDep, SessionDep, require_submit
@@ -17,8 +18,8 @@ from service.trajectories import joint_trajectories
 router = APIRouter(prefix="/v1/tasks", tags=["tasks"], dependencies=[Depends(require_submit)])
 
 
-def _read(session, job_id: str) -> TaskPublic | None:  # noqa: ANN001
-    return crud.get_task(session=session, job_id=job_id)
+def _read(session, job_id: str) -> tuple[str, bytes] | None:  # noqa: ANN001
+    return crud.task_json(session=session, job_id=job_id)
 
 
 @router.post("", status_code=202, response_model=JobAccepted,
@@ -29,12 +30,12 @@ async def submit_task(task: TaskCreate, rt: RuntimeDep, wait: Wait = 0):
 
 
 @router.get("/{job_id}", response_model=TaskPublic, responses={404: {"model": Message}})
-def read_task(job_id: JobId, session: SessionDep) -> TaskPublic:
+def read_task(job_id: JobId, session: SessionDep) -> Response:
     """The task's status and, once finished, its plan, source, reference and metrics."""
-    out = crud.get_task(session=session, job_id=job_id)
+    out = crud.task_json(session=session, job_id=job_id)
     if out is None:
         raise HTTPException(404, f"no task {job_id}")
-    return out
+    return Response(out[1], media_type="application/json")
 
 
 @router.get("/{job_id}/trajectories", response_model=TrajectoriesPublic,

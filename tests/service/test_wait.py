@@ -7,7 +7,10 @@ import time
 
 import pytest
 
+from service import crud
+from service.public import TaskPublic
 from tests.embedded import running_service
+from worker.storage.models import JobRow
 
 POLL_S = 60.0  # the fallback: far longer than any wait below
 
@@ -29,3 +32,16 @@ def test_wait_answers_on_the_end_notice_not_the_poll(slow_poll) -> None:
             assert took < 25, f"answered after {took:.1f} s: at the wait's end, so no notice woke it"
         assert r.json()["source"] == "identical"
         assert slow_poll.runtime.dispatcher.notices.waiters() == 0
+
+
+def test_the_encoded_answer_is_the_task_as_its_model_gives_it(slow_poll) -> None:
+    """?wait and GET splice a plan encoded once per plan row into the task's JSON: the same task either way."""
+    spec = {"family": "sort_cubes", "scene_seed": 5}
+    with slow_poll.client() as c:
+        waited = c.post("/v1/tasks", params={"wait": 30}, json=spec)
+        got = c.get(f"/v1/tasks/{waited.json()['id']}")
+    assert waited.status_code == got.status_code == 200 and waited.content == got.content
+    with slow_poll.runtime.sessions() as s:
+        model = crud.task_public(session=s, job=s.get(JobRow, waited.json()["id"]))
+    assert model.plan is not None and len(model.plan.steps) > 0
+    assert TaskPublic.model_validate_json(got.content) == model

@@ -51,8 +51,8 @@ def test_a_task_comes_back_exactly_as_it_went_in(store: SqlStore) -> None:
     assert back.spec == task.spec and back.plan.to_dict() == task.plan.to_dict()
     assert (back.family, back.steps, back.signature, back.frequency) == ("fam_a", 1, "sig1", 2)
     assert (back.exact_key, back.context_key) == ("x1", "c1")
-    assert [t.id for t in store.by_exact_key("fam_a", "x1")] == [task.id]
-    assert store.by_exact_key("fam_a", "x2") == [] and store.get("nope") is None
+    assert store.exact_ids("fam_a", "x1") == [task.id]
+    assert store.exact_ids("fam_a", "x2") == [] and store.get("nope") is None
 
 
 def test_candidates_are_looked_up_by_context_key_and_keyless_rows_get_their_keys(store: SqlStore) -> None:

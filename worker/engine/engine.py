@@ -125,9 +125,13 @@ class Engine:
         self.keyed.add(family.name)
 
     def identical(self, store: CacheStore, family: Family, spec: TaskSpec) -> CachedTask | None:
-        """The identical task anywhere in the global table, looked up by its exact key."""
+        """The identical task anywhere in the global table, looked up by its exact key; its plan decoded once
+        per worker (a repeated task is served without reading its plan again)."""
         self._keyed(store, family)
-        return next((t for t in store.by_exact_key(family.name, exact_key(spec)) if _same_task(t.spec, spec)), None)
+        ids = store.exact_ids(family.name, exact_key(spec))
+        scenes = store.specs(ids) if ids else {}
+        same = next((i for i in ids if i in scenes and _same_task(scenes[i], spec)), None)
+        return None if same is None else self.decoded.get(store, same)
 
     def rank_cache(self, store: CacheStore, cell: Cell, spec: TaskSpec) -> Ranking:
         """The cache table's candidates, looked up by the task's context key, ranked by similarity (the cell

@@ -48,9 +48,9 @@ class CacheStore(ABC):
         self.set_cache_ids(family, ids)
         return ids
 
-    def by_exact_key(self, family: str, key: str) -> list[CachedTask]:
-        """Tasks of the global table with this exact key (where an identical task would be)."""
-        return [t for t in self.global_table(family) if t.exact_key == key]
+    def exact_ids(self, family: str, key: str) -> list[str]:
+        """Ids of global-table tasks with this exact key (where an identical task would be), in id order."""
+        return sorted(t.id for t in self.global_table(family) if t.exact_key == key)
 
     def context_ids(self, family: str, key: str, among: Iterable[str] | None = None) -> list[str]:
         """Ids of global-table tasks with this context key (of those in `among`, if given), in id order."""

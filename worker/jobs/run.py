@@ -66,8 +66,8 @@ class JobEffects(CacheStore):
     def cache_ids(self, family: str) -> list[str]:
         return self.base.cache_ids(family)
 
-    def by_exact_key(self, family: str, key: str) -> list[CachedTask]:
-        return self.base.by_exact_key(family, key)
+    def exact_ids(self, family: str, key: str) -> list[str]:
+        return self.base.exact_ids(family, key)
 
     def context_ids(self, family: str, key: str, among: Iterable[str] | None = None) -> list[str]:
         return self.base.context_ids(family, key, among)

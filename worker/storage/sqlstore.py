@@ -151,11 +151,11 @@ class SqlStore(CacheStore):
                              .where(CacheEntryRow.family == family)).all()
             return [task_of(e, p) for e, p in rows]
 
-    def by_exact_key(self, family: str, key: str) -> list[CachedTask]:
+    def exact_ids(self, family: str, key: str) -> list[str]:
         with self.sessions() as s:
-            rows = s.execute(select(CacheEntryRow, PlanRow).join(PlanRow, PlanRow.id == CacheEntryRow.plan_id)
-                             .where(CacheEntryRow.family == family, CacheEntryRow.exact_key == key)).all()
-            return [task_of(e, p) for e, p in rows]
+            return list(s.execute(select(CacheEntryRow.id).where(CacheEntryRow.family == family,
+                                                                 CacheEntryRow.exact_key == key)
+                                  .order_by(CacheEntryRow.id)).scalars())
 
     def context_ids(self, family: str, key: str, among: Iterable[str] | None = None) -> list[str]:
         q = select(CacheEntryRow.id).where(CacheEntryRow.family == family, CacheEntryRow.context_key == key)
