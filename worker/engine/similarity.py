@@ -123,18 +123,20 @@ class Segment:
         return k if self.first_collision is None else k[k < self.first_collision]
 
     def alpha(self, agent: str) -> float:
-        goal = self.goal_distance[agent]
-        if goal < 1e-3:
-            return 1.0
-        k = self.valid(agent)
-        if len(k) < 2:
-            return 0.0
-        arc = self.arc.get(agent)
-        if arc is not None and k[-1] - k[0] + 1 == len(k):  # a run of points: its length is a difference
-            length = float(arc[k[-1]] - arc[k[0]])
-        else:
-            length = horizontal_length(self.ee[agent][k])
-        return min(1.0, max(0.0, length / goal))
+        return path_alpha(self.ee[agent], self.valid(agent), self.goal_distance[agent], self.arc.get(agent))
+
+
+def path_alpha(ee: np.ndarray, k: np.ndarray, goal: float, arc: np.ndarray | None) -> float:
+    """One subtask's alpha: the horizontal length of its reusable points `k` over its goal distance."""
+    if goal < 1e-3:
+        return 1.0
+    if len(k) < 2:
+        return 0.0
+    if arc is not None and k[-1] - k[0] + 1 == len(k):  # a run of points: its length is a difference
+        length = float(arc[k[-1]] - arc[k[0]])
+    else:
+        length = horizontal_length(ee[k])
+    return min(1.0, max(0.0, length / goal))
 
 
 def grasping_of(targets: dict[str, Subtask]) -> dict[str, set[str]]:
@@ -151,6 +153,7 @@ class Trace:
     ee: dict[str, np.ndarray]  # agent -> (M, 3)
     _even: dict[tuple[str, ...], np.ndarray] = field(default_factory=dict, compare=False)
     _arcs: dict[tuple[str, ...], dict[str, np.ndarray]] = field(default_factory=dict, compare=False)
+    _even_ee: dict[tuple[str, ...], dict[str, np.ndarray]] = field(default_factory=dict, compare=False)
 
     def arcs(self, agents: tuple[str, ...]) -> dict[str, np.ndarray]:
         """Per agent, the horizontal length of its end-effector path up to each point of `even(agents)`."""
@@ -159,6 +162,13 @@ class Trace:
             self._arcs[agents] = {a: np.concatenate([[0.0], np.cumsum(np.linalg.norm(
                 np.diff(self.ee[a][idx, :2], axis=0), axis=1))]) for a in agents}
         return self._arcs[agents]
+
+    def even_ee(self, agents: tuple[str, ...]) -> dict[str, np.ndarray]:
+        """Per agent, its end-effector positions at the points of `even(agents)`."""
+        if agents not in self._even_ee:
+            idx = self.even(agents)
+            self._even_ee[agents] = {a: self.ee[a][idx] for a in agents}
+        return self._even_ee[agents]
 
     def even(self, agents: tuple[str, ...]) -> np.ndarray:
         """Indices of the fine path at even spacing of the agents' summed end-effector travel."""
@@ -207,26 +217,39 @@ class TraceCache:
 
 
 def replay(checker: CollisionChecker, ref_step: Step, targets: dict[str, Subtask], held: dict[str, Held],
-           trace: Trace | None = None, collide: bool = True, stride: int = 1) -> Segment:
+           trace: Trace | None = None, stride: int = 1) -> Segment:
     """Replay the main phase of `ref_step` in the checker's current world, measuring each robot's subtask in
     `targets`. The path is resampled to even end-effector spacing, so that index steps are even steps in space.
-    collide=False skips collision checking, and stride > 1 checks every stride-th point only: either segment
-    bounds the real one from above (a collision only cuts valid points off, and the first one found among
-    every stride-th point is no earlier than the true first)."""
+    stride > 1 checks collisions at every stride-th point only: its segment bounds the real one from above (a
+    collision only cuts valid points off, and the first one found among every stride-th point is no earlier
+    than the true first); bound_alphas leaves collisions out altogether."""
     trace = trace or trace_of(checker, ref_step)
     idx = trace.even(tuple(targets))
     q = trace.fine[idx]
-    ee = {a: trace.ee[a][idx] for a in targets}
-    first = None
-    if collide:
-        allowed = checker.allowed(held, grasping_of(targets))
-        first = next((i for i in range(0, len(q), stride) if not checker.is_free(q[i], allowed, 0.0, held)), None)
+    ee = trace.even_ee(tuple(targets))
+    allowed = checker.allowed(held, grasping_of(targets))
+    first = next((i for i in range(0, len(q), stride) if not checker.is_free(q[i], allowed, 0.0, held)), None)
     kept, goal = {}, {}
     for a, t in targets.items():
         kept[a] = np.flatnonzero(back_check(ee[a][:, 0], t.x_c, t.reaching))
         start = ee[a][0, :2] if t.start_xy is None else t.start_xy
         goal[a] = float(np.linalg.norm(t.goal_xy - start))
     return Segment(q, ee, kept, first, goal, trace.arcs(tuple(targets)))
+
+
+def bound_alphas(trace: Trace, targets: dict[str, Subtask]) -> list[float]:
+    """Each subtask's alpha with collisions left out (back checking alone, on the cached trace): what replay
+    would give without collisions, without building its segment, since a search bounds every candidate."""
+    agents = tuple(targets)
+    ee, arcs = trace.even_ee(agents), trace.arcs(agents)
+    out = []
+    for a, t in targets.items():
+        e = ee[a]
+        start = e[0, :2] if t.start_xy is None else t.start_xy
+        dx, dy = t.goal_xy[0] - start[0], t.goal_xy[1] - start[1]
+        kept = np.flatnonzero(back_check(e[:, 0], t.x_c, t.reaching))
+        out.append(path_alpha(e, kept, math.hypot(dx, dy), arcs[a]))
+    return out
 
 
 def _pick_pose_in_tcp(checker: CollisionChecker, agent: str, ref: CachedTask, step_index: int, obj: str) -> Held:
@@ -274,10 +297,11 @@ def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec, traces: TraceCache |
             targets = family.subtasks(step, state)
             if not targets:
                 continue
-            seg = replay(checker, step, targets, held, traces.get(checker, ref, j), collide=not bound, stride=stride)
-            alphas += [seg.alpha(a) for a in targets]
             if bound:
+                alphas += bound_alphas(traces.get(checker, ref, j), targets)
                 continue
+            seg = replay(checker, step, targets, held, traces.get(checker, ref, j), stride=stride)
+            alphas += [seg.alpha(a) for a in targets]
             if len(bounds) > len(alphas):
                 most = (sum(alphas) + sum(bounds[len(alphas):])) / len(bounds)
                 if most < floor:
