@@ -14,14 +14,15 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from clients.sdk import MeCoClient
-from service.public import TaskPublic
+from clients.sdk import MeCoClient, ServerError
+from service.public import ScenarioPublic, TaskPublic
 
 WARM_SEED = 10_000  # warm-up tasks use other seeds than the scenarios
 WARM_TRIES = 3  # warm-up seeds tried per wanted cache entry
 TSTD_TAU = 5.0  # the paper's truncated std: drop values more than 5 std from the mean
 ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}
-MODES = ("random", "similar", "dissimilar")
+MODES = ("random", "similar", "dissimilar", "near")
+ALPHA_BANDS = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # the reference's score by band (Figure 2 tests alpha by interval)
 
 
 @dataclass(frozen=True)
@@ -38,17 +39,22 @@ class Record:
     llm_calls: int
     prompt_tokens: int
     completion_tokens: int
+    reference: str | None = None  # the scenario's best reference when it was made (see ScenarioSimilarity)
+    score: float | None = None  # its alpha or Pi score
+    verdict: str = ""
 
     @property
     def tokens(self) -> int:
         return self.prompt_tokens + self.completion_tokens
 
     @classmethod
-    def of(cls, task: TaskPublic, scenario: str, method: str) -> Record:
+    def of(cls, task: TaskPublic, scenario: str, method: str, made: ScenarioPublic | None = None) -> Record:
         m = task.metrics
+        sim = made.similarity if made is not None else None
         return cls(task.id, task.family, scenario, method, task.status == "succeeded", task.source or "none",
                    m.planning_time_s if m else 0.0, m.llm_calls if m else 0, m.prompt_tokens if m else 0,
-                   m.completion_tokens if m else 0)
+                   m.completion_tokens if m else 0, sim.reference if sim else None, sim.score if sim else None,
+                   sim.verdict if sim else "")
 
 
 def truncated_std(values: list[float], tau: float = TSTD_TAU) -> float:
@@ -119,18 +125,45 @@ def warm_up(client: MeCoClient, family: str, want: int, planner: str, concurrenc
     return {"wanted": want, "tried": seed - WARM_SEED, "global_table": st.global_table, "cache_entries": st.entries}
 
 
-def run_pairs(client: MeCoClient, specs: list[dict[str, Any]], scenario: str, planner: str, concurrency: int,
+def run_pairs(client: MeCoClient, made: list[ScenarioPublic], scenario: str, planner: str, concurrency: int,
               bar: tqdm) -> list[Record]:
     """Each task with MeCo (the cache read but left as it was) and with plain LLM planning."""
-    jobs = [(spec, method) for spec in specs for method in ("meco", "plain")]
+    jobs = [(m, method) for m in made for method in ("meco", "plain")]
 
-    def one(job: tuple[dict[str, Any], str]) -> TaskPublic:
-        spec, method = job
+    def one(job: tuple[ScenarioPublic, str]) -> TaskPublic:
+        m, method = job
         options = {"memoize": True, "admit": False} if method == "meco" else {"memoize": False}
-        return client.run(spec, planner=planner, **options)
+        return client.run(m.task.model_dump(), planner=planner, **options)
 
     tasks = parallel(one, jobs, concurrency, bar)
-    return [Record.of(t, scenario, method) for t, (_, method) in zip(tasks, jobs, strict=True)]
+    return [Record.of(t, scenario, method, m) for t, (m, method) in zip(tasks, jobs, strict=True)]
+
+
+def make_scenarios(client: MeCoClient, family: str, mode: str, tasks: int) -> tuple[list[ScenarioPublic], list[str]]:
+    """The scenario's tasks, seeds 0 to tasks - 1, and why the seeds that made none made none (a similar task
+    the sampler did not draw within its budget: the cache is too small to be similar to)."""
+    made, missing = [], []
+    for seed in range(tasks):
+        try:
+            made.append(client.make_scenario(family, mode, seed))
+        except ServerError as e:
+            missing.append(f"seed {seed}: {e.detail}")
+    return made, missing
+
+
+def by_band(records: list[Record]) -> list[dict[str, Any]]:
+    """MeCo's success and LLM calls by the band of the reference's alpha (high overlap) when it was made."""
+    out = []
+    for lo, hi in zip(ALPHA_BANDS, ALPHA_BANDS[1:], strict=False):
+        rs = [r for r in records if r.method == "meco" and r.score is not None and "alpha" in r.verdict
+              and lo <= r.score < hi + (1e-9 if hi == 1.0 else 0.0)]
+        if rs:
+            out.append({"family": rs[0].family, "scenario": rs[0].scenario, "alpha": f"[{lo:.1f}, {hi:.1f}"
+                        + ("]" if hi == 1.0 else ")"), "tasks": len(rs),
+                        "success_rate": round(sum(r.success for r in rs) / len(rs), 3),
+                        "llm_calls": round(statistics.fmean(r.llm_calls for r in rs), 3),
+                        "s_planner_alone": round(sum(r.source == "s_planner" for r in rs) / len(rs), 3)})
+    return out
 
 
 def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tasks: int, warm: int,
@@ -141,7 +174,7 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
     bad = [s for s in scenarios if s not in MODES]
     if bad:
         raise ValueError(f"unknown scenario {', '.join(bad)}; valid: {', '.join(MODES)} (or S1, S2, S3)")
-    results, records, warmed = [], [], {}
+    results, records, warmed, bands, missing = [], [], {}, [], {}
     total = len(families) * (warm + 2 * tasks * len(scenarios))  # the warm-up may need more
     with tqdm(total=total, desc="meco bench", disable=not show, unit="task") as bar:
         for family in families:
@@ -149,11 +182,16 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
             warmed[family] = warm_up(client, family, warm, planner, concurrency, bar)
             for mode in scenarios:
                 bar.set_postfix_str(f"{family} {mode}")
-                specs = [client.scenario(family, mode, seed) for seed in range(tasks)]
-                recs = run_pairs(client, specs, mode, planner, concurrency, bar)
+                made, why = make_scenarios(client, family, mode, tasks)
+                if why:
+                    missing[f"{family} {mode}"] = why
+                    bar.update(2 * len(why))
+                recs = run_pairs(client, made, mode, planner, concurrency, bar)
                 records += recs
+                bands += by_band(recs)
                 results += compare(family, mode, planner, recs)
-    return {"results": results, "warm": warmed, "tasks": [asdict(r) for r in records]}
+    return {"results": results, "warm": warmed, "alpha_bands": bands, "scenarios_not_made": missing,
+            "tasks": [asdict(r) for r in records]}
 
 
 def format_table(backend: str, results: list[dict[str, Any]]) -> str:

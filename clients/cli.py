@@ -39,7 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
     mbench.add_argument("--families", "--family", default=None,
                         help="commas (default: every family the service has registered)")
     mbench.add_argument("--scenarios", "--scenario", default="random,similar,dissimilar",
-                        help="random, similar, dissimilar (or S1, S2, S3); commas")
+                        help="random, similar, dissimilar (or S1, S2, S3), near (an easier variant: a cached task "
+                             "moved a little); commas")
     mbench.add_argument("--tasks", type=int, default=30, help="scenario tasks per family and scenario")
     mbench.add_argument("--warm", type=int, default=10, help="random tasks the LLM solves into the cache first")
     mbench.add_argument("--planner", default="central", choices=["central", "roco"])
@@ -53,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--family", required=True)
     sweep.add_argument("--k", default="1,5,10,20,40", help="cache bounds, commas")
     sweep.add_argument("--tasks", type=int, default=10, help="scenario tasks per k")
-    sweep.add_argument("--scenario", default="random", choices=["random", "similar", "dissimilar"])
+    sweep.add_argument("--scenario", default="random", choices=["random", "similar", "dissimilar", "near"])
     sweep.add_argument("--planner", default="central", choices=["central", "roco"])
     sweep.add_argument("--concurrency", type=int, default=2)
     sweep.add_argument("--seed", type=int, default=0)

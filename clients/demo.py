@@ -53,7 +53,7 @@ def _demo(client: MeCoClient, families: list[str] | None, seed: int, wait_s: flo
                          search_cache=False)
             if first:
                 break
-        similar = client.scenario(family, "similar", seed)
+        similar = client.scenario(family, "near", seed)  # one cached task: S2 may find none
         solved += first + _run(client, similar, "similar", wait_s) + _run(client, similar, "same", wait_s)
     stats = client.stats().families
     for family in families:

@@ -21,7 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 METRICS = (("success_rate", "success rate", lambda r: r["success_rate"]),
            ("planning_time", "planning time [s]", lambda r: r["planning_time_s"]["mean"]),
            ("tokens", "tokens per task", lambda r: r["tokens"]["mean"]))
-LABEL = {"random": "S1 random", "similar": "S2 similar", "dissimilar": "S3 dissimilar"}
+LABEL = {"random": "S1 random", "similar": "S2 similar", "dissimilar": "S3 dissimilar",
+         "near": "near (not the paper's S2)"}
 COLOURS = {"meco": "#2c7fb8", "plain": "#bdbdbd"}
 
 
@@ -74,6 +75,14 @@ def markdown(report: dict[str, Any]) -> str:
             lines += [f"| MeCo / plain | | {ratio(meco['success_rate_ratio'])} | "
                       f"{ratio(meco['planning_time_s_ratio'])} | {ratio(meco['llm_calls_ratio'])} | "
                       f"{ratio(meco['tokens_ratio'])} | |", ""]
+    for key, why in report.get("scenarios_not_made", {}).items():
+        lines += [f"- {key}: {len(why)} tasks not made ({why[0]})"]
+    if report.get("alpha_bands"):
+        lines += ["", "## MeCo by the reference's alpha when the task was made", "",
+                  "| family | scenario | alpha | tasks | success | S-Planner alone | LLM calls |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
+        lines += [f"| {b['family']} | {b['scenario']} | {b['alpha']} | {b['tasks']} | {b['success_rate']:.2f} | "
+                  f"{b['s_planner_alone']:.2f} | {b['llm_calls']:.1f} |" for b in report["alpha_bands"]]
     return "\n".join(lines)
 
 

@@ -33,7 +33,7 @@ def main() -> None:
             for family in families:
                 new = {"family": family, "scene_seed": 2 + r}
                 meco.run(new)
-                meco.run(meco.scenario(family, "similar", seed=r))
+                meco.run(meco.scenario(family, "near", seed=r))
                 meco.run(new)
             time.sleep(20)  # the chart's next minute
         with httpx.Client(base_url=svc.url, timeout=60) as c:

@@ -16,6 +16,7 @@ from service.public import (
     EntryPublic,
     PlanPublic,
     ScenarioPublic,
+    ScenarioSimilarity,
     TaskPublic,
     TaskSpecPublic,
     ValidationPublic,
@@ -70,9 +71,10 @@ def get_scenario(*, session: Session, job_id: str) -> ScenarioPublic | None:
     job = session.get(JobRow, job_id)
     if job is None or job.kind != "scenario":
         return None
-    task = (job.result or {}).get("task")
+    task, sim = (job.result or {}).get("task"), (job.result or {}).get("similarity")
     return ScenarioPublic(id=job.id, status=job.status, family=job.family, mode=job.payload["mode"], seed=job.seed,
-                          task=TaskSpecPublic.model_validate(task) if task else None, error=job.error,
+                          task=TaskSpecPublic.model_validate(task) if task else None,
+                          similarity=ScenarioSimilarity.model_validate(sim) if sim else None, error=job.error,
                           created_at=job.created_at, finished_at=job.finished_at)
 
 

@@ -216,6 +216,14 @@ class TaskSpecPublic(BaseModel):
     constraints: list[str] = Field(default_factory=list)
 
 
+class ScenarioSimilarity(BaseModel):
+    reference: str | None = Field(None, description="the best similar cached task (S2, near), or the nearest "
+                                  "one tested (S3)")
+    score: float | None = Field(None, description="its alpha (high overlap) or Pi score (low overlap)")
+    verdict: str = Field("", description='e.g. "alpha 0.912 reusable (0.85)", "every object stays in its region"')
+    draws: int = Field(1, description="sampled scenes tried before one qualified")
+
+
 class ScenarioPublic(BaseModel):
     """A MeCoBench scenario task, made by a worker against the live cache (it runs physics and similarity)."""
 
@@ -225,6 +233,8 @@ class ScenarioPublic(BaseModel):
     mode: str
     seed: int
     task: TaskSpecPublic | None = Field(None, description="the task, ready to POST to /v1/tasks")
+    similarity: ScenarioSimilarity | None = Field(None, description="what similarity testing said of the task "
+                                                  "against the cache table when it was made")
     error: str | None = None
     created_at: float
     finished_at: float | None = None

@@ -152,7 +152,10 @@ class ValidationCreate(SceneCreate):
 class ScenarioCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
     family: FamilyName
-    mode: Literal["random", "similar", "dissimilar"]
+    mode: Literal["random", "similar", "dissimilar", "near", "S1", "S2", "S3"] = Field(
+        description="S1 random: the sampler; S2 similar: a sampled task similar to a cache-table task (alpha >= "
+                    "tau or Pi holds); S3 dissimilar: a sampled task nothing cached is similar to; near: a cached "
+                    "task with its objects moved a little (an easier variant, not the paper's)")
     seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = 0
 
 

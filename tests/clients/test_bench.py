@@ -50,6 +50,11 @@ def test_report_numbers_are_the_tasks_own(report) -> None:
         assert sum(row["sources"].values()) == pytest.approx(1.0)
         for t in mine:
             assert t.memoize == (row["method"] == "meco") and (t.admit is False or not t.memoize)
+    for t in rep["tasks"]:  # S2: sampled tasks Pi holds for, each naming the cache entry it holds against
+        if t["scenario"] == "similar":
+            assert t["reference"] and t["score"] > 0 and t["verdict"] == "every object stays in its region", t
+            if t["method"] == "meco":
+                assert tasks[t["id"]].reference_task == t["reference"]
     similar_meco = rep["results"][2]
     assert similar_meco["llm_calls"]["mean"] == 0 and similar_meco["tokens_ratio"] == 0
     assert rep["warm"]["sort_cubes"]["cache_entries"] == rep["warm"]["sort_cubes"]["global_table"] == 2

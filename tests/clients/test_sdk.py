@@ -23,7 +23,7 @@ def test_submit_wait_get_scenario_stats(svc) -> None:
         assert isinstance(task, TaskPublic) and task.status == "succeeded" and task.source == "llm"
         assert task.plan.steps[0].trajectory.joint_names and task.metrics.llm_calls > 0
         assert c.get(task.id).plan == task.plan
-        similar = c.scenario("sort_cubes", "similar", seed=1)
+        similar = c.scenario("sort_cubes", "near", seed=1)
         hit = c.run(similar)
         assert hit.reference_task is not None and hit.metrics.llm_calls == 0
         stats = c.stats()

@@ -35,7 +35,7 @@ def main(families: list[str]) -> None:
             store = InMemoryStore()  # each family's tasks see only their own cache
             first = load(name).sample(SCENE_SEED)
             solved = [("first", engine.solve(store, first, seed=TASK_SEED))]
-            similar = scenario(engine.cell(name), store, "similar", SCENE_SEED)  # near the task just cached
+            similar = scenario(engine.cell(name), store, "near", SCENE_SEED).spec  # near the task just cached
             solved.append(("similar", engine.solve(store, similar, seed=TASK_SEED)))
             solved.append(("mistakes", wrong.solve(InMemoryStore(), first, memoize=False, seed=TASK_SEED)))
             for label, sol in solved:

@@ -12,7 +12,8 @@ from sim.seeds import Seeds
 from sim.task import ObjectPose, TaskSpec
 from tests.worker.rig import Rig
 from worker.engine.engine import Engine
-from worker.engine.scenarios import _perturb, scenario
+from worker.engine.scenarios import NoScenario, _perturb, scenario
+from worker.engine.similarity import point_mapping
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
 from worker.llm.client import ChatClient
@@ -134,14 +135,21 @@ def test_plain_planning_never_touches_the_cache(engine) -> None:
 
 def test_scenarios_are_reproducible_and_keep_their_promise(engine) -> None:
     cell = engine.cell("sort_cubes")
+    family = cell.family
     ref = _expert_reference(engine, "sort_cubes", 2)
     engine.store.add(ref)
     engine.store.set_cache_ids("sort_cubes", [ref.id])
-    from worker.engine.similarity import point_mapping
-
     similar = scenario(cell, engine.store, "similar", 3)
     assert similar == scenario(cell, engine.store, "S2", 3)
-    assert point_mapping(cell.family, ref.spec, similar).similar and similar != ref.spec
+    assert similar.spec == family.sample(similar.spec.seed), "S2 is a draw of the sampler, not a perturbed copy"
+    assert point_mapping(family, ref.spec, similar.spec).similar and similar.reference == ref.id
+    assert similar.score is not None and "region" in similar.verdict
+    near = scenario(cell, engine.store, "near", 3)
+    assert point_mapping(family, ref.spec, near.spec).similar and near.spec != ref.spec
+    assert near.spec.seed == ref.spec.seed and near.spec != family.sample(ref.spec.seed)
     dissimilar = scenario(cell, engine.store, "dissimilar", 3)
-    assert not point_mapping(cell.family, ref.spec, dissimilar).similar
-    assert scenario(cell, engine.store, "random", 3) == cell.family.sample(3)
+    assert not point_mapping(family, ref.spec, dissimilar.spec).similar
+    assert dissimilar.verdict.startswith("nothing similar") and dissimilar.reference == ref.id
+    assert scenario(cell, engine.store, "random", 3).spec == family.sample(3)
+    with pytest.raises(NoScenario):
+        scenario(cell, engine.store, "similar", 3, draws=0)

@@ -98,5 +98,5 @@ def test_a_similar_scenario_does_not_depend_on_the_order_tasks_were_cached_in(ce
         for spec in order:
             store.add(CachedTask(family.name, spec, Plan(), 3, signature(family, spec)))
         store.refresh(family.name, family.memo.k)
-        made.append(scenario(cell, store, "similar", 5).to_dict())
+        made.append(scenario(cell, store, "near", 5).spec.to_dict())
     assert made[0] == made[1]

@@ -226,10 +226,11 @@ def _validate(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
 
 def _scenario(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """A MeCoBench task of the payload's mode, made against the live cache; the task is the job's result."""
-    spec = scenario(ctx.engine.cell(job.family), ctx.store, job.payload["mode"], int(job.payload["seed"]))
-    raw = spec.to_dict()
+    made = scenario(ctx.engine.cell(job.family), ctx.store, job.payload["mode"], int(job.payload["seed"]),
+                    traces=ctx.engine.traces)
+    raw = made.spec.to_dict()
     raw.pop("scene_seed", None)
-    return _finish(ctx, job, attempt, {"task": raw})
+    return _finish(ctx, job, attempt, {"task": raw, "similarity": made.to_dict()})
 
 
 def _thumbnail(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
