@@ -9,6 +9,7 @@ import os
 import sys
 
 from sim.errors import UnknownName
+from worker.standin.config import LATENCY_FIXED_S, LATENCY_MODES, LATENCY_PER_TOKEN_S
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     mbench.add_argument("--planner", default="central", choices=["central", "roco"])
     mbench.add_argument("--concurrency", type=int, default=2, help="submissions in flight")
     mbench.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
+    mbench.add_argument("--llm-latency", choices=LATENCY_MODES, default="model",
+                        help="the embedded stand-in's latency model: model (counted as LLM time, not waited), "
+                             "sleep (really waited), off")
     mbench.add_argument("--out", default=None, help="write report.json, report.md and PNG figures here")
     mbench.add_argument("--json", action="store_true")
     mbench.set_defaults(run="clients.commands.bench:bench")
@@ -58,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--planner", default="central", choices=["central", "roco"])
     sweep.add_argument("--concurrency", type=int, default=2)
     sweep.add_argument("--seed", type=int, default=0)
+    sweep.add_argument("--llm-latency", choices=LATENCY_MODES, default="model")
     sweep.add_argument("--out", default=None, help="write sweep.json, sweep.md and sweep.png here")
     sweep.add_argument("--json", action="store_true")
     sweep.set_defaults(run="clients.commands.bench:bench")
@@ -121,8 +126,10 @@ def build_parser() -> argparse.ArgumentParser:
     standin.add_argument("--error-rate", type=float, default=None, help="chance of a mistake (default: per family)")
     standin.add_argument("--fix-rate", type=float, default=None,
                          help="chance of fixing a mistake from feedback (default: per family)")
-    standin.add_argument("--latency-fixed-s", type=float, default=0.0)
-    standin.add_argument("--latency-per-token-s", type=float, default=0.0)
+    standin.add_argument("--latency", choices=LATENCY_MODES, default="off",
+                         help="model: report a DeepSeek-like latency per call in usage; sleep: wait it")
+    standin.add_argument("--latency-fixed-s", type=float, default=LATENCY_FIXED_S)
+    standin.add_argument("--latency-per-token-s", type=float, default=LATENCY_PER_TOKEN_S)
     standin.set_defaults(run="clients.commands.standin:standin_llm")
 
     serve = sub.add_parser("serve", help="the HTTP service (settings: MECO_* variables, see the README)")

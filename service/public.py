@@ -114,7 +114,10 @@ class MetricsPublic(BaseModel):
     planning_time_s: float
     search_time_s: float
     splanner_time_s: float
-    llm_time_s: float
+    llm_time_s: float = Field(description="the LLM's share of planning time, its modelled latency included")
+    modelled_llm_time_s: float = Field(0.0, description="LLM latency the backend modelled rather than took "
+                                       "(the offline stand-in's latency model), part of llm_time_s and "
+                                       "planning_time_s")
     motion_planning_time_s: float
     sim_time_s: float = Field(description="physics: executing steps while planning, and the final validation")
     validation_time_s: float = Field(0.0, description="the final plan checked from the initial scene [s]")

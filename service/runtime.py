@@ -22,6 +22,7 @@ from worker.jobs.notify import RedisListener
 from worker.jobs.sweeper import Sweeper
 from worker.process import free_port
 from worker.standin.config import MODEL as STANDIN_MODEL
+from worker.standin.config import latency_model
 from worker.storage.session import make_engine, migrate, redis_client, sessions
 from worker.storage.settings import Settings
 from worker.storage.sqlstore import SqlStore
@@ -61,11 +62,11 @@ def say(text: str) -> None:
     print(f"meco: {text}", file=sys.stderr, flush=True)
 
 
-def start_standin(seed: int) -> tuple[str, Callable[[], None]]:
+def start_standin(seed: int, latency: str = "off") -> tuple[str, Callable[[], None]]:
     """The offline stand-in as a child process (it exits with this one): its base URL and a stop."""
     port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "worker.standin", "--port", str(port), "--seed", str(seed),
-                             "--quiet", "--parent", str(os.getpid())])
+                             "--latency", latency, "--quiet", "--parent", str(os.getpid())])
     url = f"http://127.0.0.1:{port}/v1"
     deadline = time.monotonic() + STANDIN_READY_S
     while True:
@@ -102,10 +103,12 @@ def start(settings: Settings) -> Runtime:
     if settings.llm_model == STANDIN_MODEL:
         backend = f"offline stand-in ({STANDIN_MODEL}) at {settings.llm_base_url}"
     if not settings.redis_url and not settings.llm_base_url:
-        url, stop = start_standin(settings.standin_seed)
+        url, stop = start_standin(settings.standin_seed, settings.standin_latency)
         stops.append(stop)
         settings = settings.model_copy(update={"llm_base_url": url, "llm_model": STANDIN_MODEL})
-        backend = f"offline stand-in at {url} (seed {settings.standin_seed}, default error model, DeepSeek tokenizer)"
+        backend = (f"offline stand-in at {url} (seed {settings.standin_seed}, error model calibrated per family "
+                   f"against the paper's 'without S-Planner' success rates, DeepSeek tokenizer, "
+                   f"{latency_model(settings.standin_latency)})")
         say(f"no LLM endpoint configured (MECO_LLM_BASE_URL): started the offline stand-in at {url}")
     facts = families()
 

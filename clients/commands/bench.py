@@ -36,7 +36,7 @@ def bench(args: argparse.Namespace) -> int:
     sub = {"sweep": sweep, "physics": physics, "search": search, "shift": shift, "wait": wait, "stats": stats}
     if getattr(args, "bench_command", None) in sub:
         return sub[args.bench_command](args)
-    with _service(args, None) as client:
+    with _service(args, None, standin_latency=args.llm_latency) as client:
         info = client.info()
         meta = header(info, client.url)
         families = args.families.split(",") if args.families else sorted(info["k"])  # every family it serves
@@ -57,8 +57,10 @@ def sweep(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     ks = [int(k) for k in args.k.split(",")]
-    out = run_sweep(lambda k: _service(args, {args.family: k}), args.family, ks, args.tasks, args.scenario,
-                    args.planner, args.concurrency)
+    def service(k: int) -> contextlib.AbstractContextManager[MeCoClient]:
+        return _service(args, {args.family: k}, standin_latency=args.llm_latency)
+
+    out = run_sweep(service, args.family, ks, args.tasks, args.scenario, args.planner, args.concurrency)
     if args.out:
         for path in write_sweep(Path(args.out), out):
             print(path, file=sys.stderr)

@@ -9,6 +9,6 @@ from worker.standin.server import serve
 
 
 def standin_llm(args: argparse.Namespace) -> int:
-    serve(args.host, args.port, StandinConfig(args.seed, args.error_rate, args.fix_rate, args.latency_fixed_s,
-                                              args.latency_per_token_s))
+    serve(args.host, args.port, StandinConfig(args.seed, args.error_rate, args.fix_rate, args.latency,
+                                              args.latency_fixed_s, args.latency_per_token_s))
     return 0

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sim.families import load
 from sim.plan import Action, Plan, Step
 from sim.seeds import Seeds
 from sim.task import ObjectPose, TaskSpec
@@ -17,6 +18,8 @@ from worker.engine.similarity import point_mapping
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
 from worker.llm.client import ChatClient
+from worker.standin.config import LATENCY_FIXED_S, LATENCY_PER_TOKEN_S
+from worker.standin.server import start_in_thread
 
 
 class Recording:
@@ -153,3 +156,19 @@ def test_scenarios_are_reproducible_and_keep_their_promise(engine) -> None:
     assert scenario(cell, engine.store, "random", 3).spec == family.sample(3)
     with pytest.raises(NoScenario):
         scenario(cell, engine.store, "similar", 3, draws=0)
+
+
+def test_modelled_llm_latency_is_planning_time(cells) -> None:
+    """With the stand-in's latency model on, every call's modelled latency is LLM time and planning time."""
+    url, stop = start_in_thread(seed=0, quiet=True, error_rate=0.0, fix_rate=1.0, latency="model")
+    try:
+        eng = Engine(ChatClient(url, "meco-standin"), "central")
+        eng.cells = cells
+        sol = Rig(eng, InMemoryStore()).solve(load("sort_cubes").sample(6), memoize=False, seed=6)
+    finally:
+        stop()
+    m = sol.metrics
+    assert sol.success and m.llm_calls > 0
+    floor = m.llm_calls * LATENCY_FIXED_S + m.completion_tokens * LATENCY_PER_TOKEN_S
+    assert m.modelled_llm_time_s == pytest.approx(floor, rel=1e-3)
+    assert m.llm_time_s >= m.modelled_llm_time_s and m.planning_time_s >= m.modelled_llm_time_s

@@ -13,8 +13,11 @@ import pytest
 
 from sim.errors import MecoError
 from worker.llm.client import BudgetedChat, ChatClient, ChatReply, LLMError
+from worker.llm.loop import Usage
 from worker.llm.parser import ParseFailure, parse_reply
+from worker.llm.planner import Attempt
 from worker.llm.prompts import central_prompt
+from worker.standin.config import LATENCY_KEY
 from worker.standin.server import start_in_thread
 
 OK_BODY = {"id": "x", "object": "chat.completion", "created": 0, "model": "m",
@@ -61,6 +64,44 @@ def test_client_gets_a_parseable_plan_and_usage_from_the_standin(standin: str, c
     step = parse_reply(cell.family, reply.text)
     assert not isinstance(step, ParseFailure), step
     assert step.actions == cell.family.expert_step(cell.twin.state()).actions
+
+
+@pytest.mark.parametrize("mode", ["off", "model", "sleep"])
+def test_the_standins_latency_model_is_reported_or_waited_never_both(mode: str, cell_of) -> None:
+    """model: a DeepSeek-like latency (fixed part + completion tokens / 60) in usage, counted by the client as
+    LLM time not waited; sleep: waited, not reported; off: neither."""
+    cell = cell_of("sort_cubes")
+    cell.reset(cell.family.sample(0))
+    fixed, per_token = 0.05, 0.001  # small, so that sleep stays quick
+    url, stop = start_in_thread(seed=0, error_rate=0.0, fix_rate=1.0, latency=mode, latency_fixed_s=fixed,
+                                latency_per_token_s=per_token)
+    try:
+        with ChatClient(url, "deepseek-chat") as client:
+            reply = client.chat([{"role": "system", "content": central_prompt(cell.family, cell.twin.state())}], 1024)
+    finally:
+        stop()
+    modelled = fixed + per_token * reply.completion_tokens
+    if mode == "model":
+        assert reply.modelled_s == pytest.approx(modelled, abs=1e-3)
+    else:
+        assert reply.modelled_s == 0.0
+    if mode == "sleep":
+        assert reply.latency_s >= modelled
+    usage = Usage()
+    usage.add(Attempt("", [], calls=[reply]))
+    assert usage.llm_time_s == pytest.approx(reply.latency_s + reply.modelled_s)
+    assert usage.modelled_s == reply.modelled_s
+
+
+def test_a_malformed_modelled_latency_counts_as_none() -> None:
+    for value in ("1.0", -1, True, None, float("nan")):
+        body = {**OK_BODY, "usage": {**OK_BODY["usage"], LATENCY_KEY: value}}
+        url, _, server = _scripted_server([(200, body)])
+        try:
+            with ChatClient(url, "deepseek-chat", "key") as client:
+                assert client.chat([{"role": "system", "content": "hi"}], 16).modelled_s == 0.0
+        finally:
+            server.shutdown()
 
 
 def test_client_retries_a_503_then_succeeds() -> None:

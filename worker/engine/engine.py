@@ -46,7 +46,8 @@ class Metrics:
     planning_time_s: float = 0.0  # everything but physics: search, S-Planner, LLM, IK and motion planning
     search_time_s: float = 0.0
     splanner_time_s: float = 0.0
-    llm_time_s: float = 0.0
+    llm_time_s: float = 0.0  # the LLM's share, its modelled latency included
+    modelled_llm_time_s: float = 0.0  # LLM latency the backend modelled rather than took (part of both above)
     motion_planning_time_s: float = 0.0
     sim_time_s: float = 0.0  # physics of planning and of the final validation
     validation_time_s: float = 0.0  # the final plan checked from the initial scene (part of sim_time_s)
@@ -66,6 +67,7 @@ class Metrics:
         self.prompt_tokens += loop.usage.prompt_tokens
         self.completion_tokens += loop.usage.completion_tokens
         self.llm_time_s += loop.usage.llm_time_s
+        self.modelled_llm_time_s += loop.usage.modelled_s
         self.motion_planning_time_s += loop.motion_time_s
         self.sim_time_s += loop.sim_time_s
 
@@ -212,7 +214,7 @@ class Engine:
             m.sim_time_s += verdict.time_s
             if not verdict.ok:
                 success, error = False, f"the final plan failed validation: {verdict.summary()}"
-        m.planning_time_s = time.perf_counter() - t0 - m.sim_time_s
+        m.planning_time_s = time.perf_counter() - t0 - m.sim_time_s + m.modelled_llm_time_s
         admission = None
         if memoize and admit_result:
             admission = admit(store, CachedTask.solved(family, spec, plan), family.s_base(spec), k, success)

@@ -15,6 +15,7 @@ import httpcore
 import httpx
 
 from sim.errors import MecoError
+from worker.standin.config import LATENCY_KEY
 
 DEFAULT_BASE_URL = "https://api.deepseek.com"
 DEFAULT_MODEL = "deepseek-chat"
@@ -38,6 +39,7 @@ class ChatReply:
     prompt_tokens: int
     completion_tokens: int
     latency_s: float  # wall time of the call, retries and back-off included [s]
+    modelled_s: float = 0.0  # what the backend says the call would have taken, beyond its wall time [s]
 
 
 def _clamp(timeout: float | None, late: type[httpcore.TimeoutException]) -> float | None:
@@ -169,6 +171,12 @@ def _retryable(status: int) -> bool:
     return status == 429 or status >= 500
 
 
+def _seconds(usage: dict, key: str) -> float:
+    """A non-negative number of seconds from a usage field a backend may add (0 if absent or malformed)."""
+    v = usage.get(key)
+    return float(v) if isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 1e6 else 0.0
+
+
 def _count(usage: dict, key: str) -> int:
     try:
         return int(usage.get(key) or 0)
@@ -288,7 +296,8 @@ class ChatClient:
                            + (f" (finish_reason {finish!r})" if finish else ""), 200)
         usage = data.get("usage")
         usage = usage if isinstance(usage, dict) else {}
-        return ChatReply(text, _count(usage, "prompt_tokens"), _count(usage, "completion_tokens"), latency_s)
+        return ChatReply(text, _count(usage, "prompt_tokens"), _count(usage, "completion_tokens"), latency_s,
+                         _seconds(usage, LATENCY_KEY))
 
 
 class BudgetedChat:

@@ -19,14 +19,16 @@ class Usage:
     calls: int = 0
     prompt_tokens: int = 0
     completion_tokens: int = 0
-    llm_time_s: float = 0.0
+    llm_time_s: float = 0.0  # wall time of the calls plus the backend's modelled latency
+    modelled_s: float = 0.0  # the modelled part: LLM time that no clock in this process saw go by
 
     def add(self, attempt: Attempt) -> None:
         for reply in attempt.calls:
             self.calls += 1
             self.prompt_tokens += reply.prompt_tokens
             self.completion_tokens += reply.completion_tokens
-            self.llm_time_s += reply.latency_s
+            self.llm_time_s += reply.latency_s + reply.modelled_s
+            self.modelled_s += reply.modelled_s
 
 
 @dataclass

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 
 from worker.process import exit_with_parent
-from worker.standin.config import StandinConfig
+from worker.standin.config import LATENCY_MODES, StandinConfig
 from worker.standin.server import serve
 
 
@@ -17,12 +17,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--error-rate", type=float, default=None)
     parser.add_argument("--fix-rate", type=float, default=None)
+    parser.add_argument("--latency", choices=LATENCY_MODES, default="off")
     parser.add_argument("--parent", type=int, default=None, help="exit when this process is gone")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args()
     if args.parent:
         exit_with_parent(args.parent)
-    serve(args.host, args.port, StandinConfig(args.seed, args.error_rate, args.fix_rate), quiet=args.quiet)
+    serve(args.host, args.port, StandinConfig(args.seed, args.error_rate, args.fix_rate, args.latency),
+          quiet=args.quiet)
 
 
 if __name__ == "__main__":

@@ -12,8 +12,26 @@ if TYPE_CHECKING:  # the service reads MODEL from here and loads no family (and 
     from sim.families.family import Family
 
 MODEL = "meco-standin"  # the model name the stand-in answers as
+# The latency model: what a DeepSeek-V3 call would take. 60 completion tokens per second is DeepSeek's stated
+# generation speed for V3 (release note "Introducing DeepSeek-V3", 2024-12-26: "60 tokens/second, 3x faster than
+# V2"); the fixed 1.0 s per call (connection, queueing and reading a prompt of a few thousand tokens before the
+# first token) is our choice, not a measurement (no LLM endpoint is reachable here).
+LATENCY_FIXED_S = 1.0
+LATENCY_PER_TOKEN_S = 1.0 / 60.0
+# off: answer at once; model: answer at once and report the modelled latency in `usage` (clients count it as
+# LLM time, so planning time means what it would with DeepSeek); sleep: really wait the modelled latency.
+LATENCY_MODES = ("off", "model", "sleep")
+LATENCY_KEY = "modelled_latency_s"  # the usage field the stand-in reports it in (no real backend has it)
 
-__all__ = ["MODEL", "ErrorModel", "StandinConfig"]
+__all__ = ["LATENCY_KEY", "LATENCY_MODES", "MODEL", "ErrorModel", "StandinConfig", "latency_model"]
+
+
+def latency_model(mode: str, fixed_s: float = LATENCY_FIXED_S, per_token_s: float = LATENCY_PER_TOKEN_S) -> str:
+    """The latency model in words, for reports and the service's backend line."""
+    if mode == "off":
+        return "no latency model (the stand-in answers at once; planning time has no LLM wait in it)"
+    how = "reported and counted as LLM time, not waited" if mode == "model" else "really waited"
+    return f"latency model {fixed_s:g} s + {1 / per_token_s:g} completion tokens/s per call ({how})"
 
 
 @dataclass(frozen=True)
@@ -21,8 +39,15 @@ class StandinConfig:
     seed: int = 0
     error_rate: float | None = None  # None: the family's default
     fix_rate: float | None = None
-    latency_fixed_s: float = 0.0  # added to every response [s]
-    latency_per_token_s: float = 0.0  # added per completion token [s]
+    latency: str = "off"  # one of LATENCY_MODES
+    latency_fixed_s: float = LATENCY_FIXED_S  # per call [s]
+    latency_per_token_s: float = LATENCY_PER_TOKEN_S  # per completion token [s]
+
+    def latency_s(self, completion_tokens: int) -> float:
+        """The modelled latency of one call (0 when the latency model is off)."""
+        if self.latency == "off":
+            return 0.0
+        return self.latency_fixed_s + self.latency_per_token_s * completion_tokens
 
     def errors(self, family: Family) -> ErrorModel:
         base = family.standin.errors

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -23,6 +24,7 @@ class Settings(BaseSettings):
     llm_timeout_s: float = 60.0
     llm_task_budget_s: float = Field(600.0, gt=0, description="LLM time one task may spend over all its calls")
     standin_seed: int = 0
+    standin_latency: Literal["off", "model", "sleep"] = "off"  # the embedded stand-in's latency model
     planner: str = "central"
     local_workers: int = Field(2, ge=1, le=64, description="processes of the embedded pool")
     job_time_limit_s: int = Field(900, ge=10, description="hard limit of one job in a worker")
