@@ -22,6 +22,9 @@ WARM_TRIES = 3  # warm-up seeds tried per wanted cache entry
 TSTD_TAU = 5.0  # the paper's truncated std: drop values more than 5 std from the mean
 ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}
 MODES = ("random", "similar", "dissimilar", "near")
+ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective")  # worker/engine/ablations.py
+# no-selective changes what the warm-up admits, so it runs against a cache of its own (see run_bench)
+SAME_CACHE = ("no-similarity", "no-splanner", "no-continuous")
 ALPHA_BANDS = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # the reference's score by band (Figure 2 tests alpha by interval)
 
 
@@ -32,7 +35,7 @@ class Record:
     id: str
     family: str
     scenario: str
-    method: str  # "meco" or "plain"
+    method: str  # "meco", "plain", or an ablation of MeCo (ABLATIONS)
     success: bool
     source: str
     planning_time_s: float
@@ -88,14 +91,19 @@ def summary(records: list[Record]) -> dict[str, Any]:
     }
 
 
-def compare(family: str, scenario: str, planner: str, records: list[Record]) -> list[dict[str, Any]]:
-    """The two result rows (meco, plain) of one family and scenario; the meco row carries MeCo / plain ratios."""
+def compare(family: str, scenario: str, planner: str, records: list[Record],
+            methods: tuple[str, ...] = ("meco", "plain")) -> list[dict[str, Any]]:
+    """The result rows of one family and scenario, one per method; every row but plain's carries its ratios
+    against plain."""
     out = [{"family": family, "scenario": scenario, "method": method, "planner": planner,
-            **summary([r for r in records if r.method == method])} for method in ("meco", "plain")]
-    m, p = out
-    m["success_rate_ratio"] = round(m["success_rate"] / p["success_rate"], 3) if p["success_rate"] else None
-    for key in ("planning_time_s", "tokens", "llm_calls"):
-        m[f"{key}_ratio"] = round(m[key]["mean"] / p[key]["mean"], 3) if p[key]["mean"] else None
+            **summary([r for r in records if r.method == method])} for method in methods]
+    p = next(r for r in out if r["method"] == "plain")
+    for m in out:
+        if m is p:
+            continue
+        m["success_rate_ratio"] = round(m["success_rate"] / p["success_rate"], 3) if p["success_rate"] else None
+        for key in ("planning_time_s", "tokens", "llm_calls"):
+            m[f"{key}_ratio"] = round(m[key]["mean"] / p[key]["mean"], 3) if p[key]["mean"] else None
     return out
 
 
@@ -112,27 +120,40 @@ def parallel(fn: Callable[[Any], TaskPublic], items: Iterable[Any], concurrency:
         return list(pool.map(step, items))
 
 
-def warm_up(client: MeCoClient, family: str, want: int, planner: str, concurrency: int, bar: tqdm) -> dict[str, int]:
+def warm_up(client: MeCoClient, family: str, want: int, planner: str, concurrency: int, bar: tqdm,
+            ablation: str | None = None) -> dict[str, int]:
     """Random tasks planned by the LLM and offered to the cache until the family's global table holds `want`
-    entries (the LLM fails some, and S > S_base is refused), trying at most WARM_TRIES x want seeds."""
+    entries (the LLM fails some, and S > S_base is refused), trying at most WARM_TRIES x want seeds. Counts the
+    tasks that succeeded but were refused by selective caching, and why."""
     seed, stop = WARM_SEED, WARM_SEED + WARM_TRIES * want
+    refused: dict[str, int] = {}
+    options = {"ablation": ablation} if ablation else {}
     while (have := client.stats().families[family].global_table) < want and seed < stop:
         batch = range(seed, min(seed + max(concurrency, want - have), stop))
-        parallel(lambda s: client.run({"family": family, "scene_seed": s}, memoize=True, search_cache=False,
-                                      planner=planner), batch, concurrency, bar)
+        done = parallel(lambda s: client.run({"family": family, "scene_seed": s}, memoize=True, search_cache=False,
+                                             planner=planner, **options), batch, concurrency, bar)
+        for t in done:
+            if t.status == "succeeded" and t.admitted is False:
+                why = ("S > S_base" if "S_base" in (t.admission or "") else
+                       "duplicate" if "duplicate" in (t.admission or "") else t.admission or "unknown")
+                refused[why] = refused.get(why, 0) + 1
         seed = batch.stop
     st = client.stats().families[family]
-    return {"wanted": want, "tried": seed - WARM_SEED, "global_table": st.global_table, "cache_entries": st.entries}
+    return {"wanted": want, "tried": seed - WARM_SEED, "global_table": st.global_table, "cache_entries": st.entries,
+            "refused": refused}
 
 
 def run_pairs(client: MeCoClient, made: list[ScenarioPublic], scenario: str, planner: str, concurrency: int,
-              bar: tqdm) -> list[Record]:
-    """Each task with MeCo (the cache read but left as it was) and with plain LLM planning."""
-    jobs = [(m, method) for m in made for method in ("meco", "plain")]
+              bar: tqdm, methods: tuple[str, ...] = ("meco", "plain")) -> list[Record]:
+    """Each task with MeCo (the cache read but left as it was), with plain LLM planning, and with each
+    ablation of MeCo in `methods` (read-only too)."""
+    jobs = [(m, method) for m in made for method in methods]
 
     def one(job: tuple[ScenarioPublic, str]) -> TaskPublic:
         m, method = job
-        options = {"memoize": True, "admit": False} if method == "meco" else {"memoize": False}
+        options: dict[str, Any] = {"memoize": False} if method == "plain" else {"memoize": True, "admit": False}
+        if method in ABLATIONS:
+            options["ablation"] = method
         return client.run(m.task.model_dump(), planner=planner, **options)
 
     tasks = parallel(one, jobs, concurrency, bar)
@@ -167,15 +188,26 @@ def by_band(records: list[Record]) -> list[dict[str, Any]]:
 
 
 def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tasks: int, warm: int,
-              planner: str = "central", concurrency: int = 2, progress: bool | None = None) -> dict[str, Any]:
-    """Per family: warm once, then per scenario `tasks` scenario tasks, each with both methods."""
+              planner: str = "central", concurrency: int = 2, progress: bool | None = None,
+              ablations: tuple[str, ...] = (), own_cache: Callable[[], Any] | None = None) -> dict[str, Any]:
+    """Per family: warm once, then per scenario `tasks` scenario tasks, each with MeCo, plain planning and
+    every ablation of `ablations` that reads the same cache. `no-selective` changes what the warm-up admits:
+    `own_cache()` gives a context manager of a client of an empty service, warmed with that ablation, which
+    then runs the same scenario tasks."""
     show = sys.stderr.isatty() if progress is None else progress
     scenarios = [ALIASES.get(s, s) for s in scenarios]
     bad = [s for s in scenarios if s not in MODES]
     if bad:
         raise ValueError(f"unknown scenario {', '.join(bad)}; valid: {', '.join(MODES)} (or S1, S2, S3)")
+    bad = [a for a in ablations if a not in ABLATIONS]
+    if bad:
+        raise ValueError(f"unknown ablation {', '.join(bad)}; valid: {', '.join(ABLATIONS)}")
+    methods = ("meco", "plain", *(a for a in ablations if a in SAME_CACHE))
+    selective = "no-selective" in ablations
     results, records, warmed, bands, missing = [], [], {}, [], {}
-    total = len(families) * (warm + 2 * tasks * len(scenarios))  # the warm-up may need more
+    made_by: dict[tuple[str, str], list[ScenarioPublic]] = {}
+    per_task = len(methods) + selective
+    total = len(families) * ((1 + selective) * warm + per_task * tasks * len(scenarios))  # the warm-up may need more
     with tqdm(total=total, desc="meco bench", disable=not show, unit="task") as bar:
         for family in families:
             bar.set_postfix_str(f"{family} warm-up")
@@ -183,15 +215,28 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
             for mode in scenarios:
                 bar.set_postfix_str(f"{family} {mode}")
                 made, why = make_scenarios(client, family, mode, tasks)
+                made_by[family, mode] = made
                 if why:
                     missing[f"{family} {mode}"] = why
-                    bar.update(2 * len(why))
-                recs = run_pairs(client, made, mode, planner, concurrency, bar)
-                records += recs
-                bands += by_band(recs)
-                results += compare(family, mode, planner, recs)
+                    bar.update(per_task * len(why))
+                records += run_pairs(client, made, mode, planner, concurrency, bar, methods)
+        if selective and own_cache is not None:
+            with own_cache() as other:
+                for family in families:
+                    bar.set_postfix_str(f"{family} warm-up without selective caching")
+                    warmed[f"{family} no-selective"] = warm_up(other, family, warm, planner, concurrency, bar,
+                                                               "no-selective")
+                    for mode in scenarios:
+                        records += run_pairs(other, made_by[family, mode], mode, planner, concurrency, bar,
+                                             ("no-selective",))
+    methods += ("no-selective",) if selective and own_cache is not None else ()
+    for family in families:
+        for mode in scenarios:
+            recs = [r for r in records if (r.family, r.scenario) == (family, mode)]
+            bands += by_band(recs)
+            results += compare(family, mode, planner, recs, methods)
     return {"results": results, "warm": warmed, "alpha_bands": bands, "scenarios_not_made": missing,
-            "tasks": [asdict(r) for r in records]}
+            "methods": list(methods), "tasks": [asdict(r) for r in records]}
 
 
 def format_table(backend: str, results: list[dict[str, Any]]) -> str:
@@ -203,8 +248,8 @@ def format_table(backend: str, results: list[dict[str, Any]]) -> str:
                      f"{r['planning_time_s']['mean']:8.2f} {r['planning_time_s']['p95']:7.2f} "
                      f"{r['llm_calls']['mean']:6.1f} {r['tokens']['mean']:8.0f} {r['tokens']['tstd']:7.0f}  "
                      + ", ".join(f"{k} {v:.0%}" for k, v in r["sources"].items()))
-        if r["method"] == "meco":
+        if r["method"] != "plain":
             lines.append(f"{'':13} {'':10} {'ratio':6} {'':5} {r['success_rate_ratio'] or 0:7.2f} "
                          f"{r['planning_time_s_ratio'] or 0:8.2f} {'':7} {r['llm_calls_ratio'] or 0:6.2f} "
-                         f"{r['tokens_ratio'] or 0:8.2f}   (MeCo / plain)")
+                         f"{r['tokens_ratio'] or 0:8.2f}   ({r['method']} / plain)")
     return "\n".join(lines)

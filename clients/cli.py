@@ -47,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     mbench.add_argument("--planner", default="central", choices=["central", "roco"])
     mbench.add_argument("--concurrency", type=int, default=2, help="submissions in flight")
     mbench.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
+    mbench.add_argument("--ablations", default="",
+                        help="MeCo without one mechanism, beside full MeCo and plain: no-similarity, no-splanner, "
+                             "no-continuous, no-selective (commas; the paper's Table 1 and appendix)")
     mbench.add_argument("--llm-latency", choices=LATENCY_MODES, default="model",
                         help="the embedded stand-in's latency model: model (counted as LLM time, not waited), "
                              "sleep (really waited), off")

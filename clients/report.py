@@ -24,6 +24,9 @@ METRICS = (("success_rate", "success rate", lambda r: r["success_rate"]),
 LABEL = {"random": "S1 random", "similar": "S2 similar", "dissimilar": "S3 dissimilar",
          "near": "near (not the paper's S2)"}
 COLOURS = {"meco": "#2c7fb8", "plain": "#bdbdbd"}
+METHOD_LABEL = {"meco": "MeCo", "plain": "plain", "no-similarity": "MeCo w/o similarity testing",
+                "no-splanner": "MeCo w/o S-Planner", "no-continuous": "MeCo w/o continuous planning",
+                "no-selective": "MeCo w/o selective caching"}
 
 
 def machine() -> dict[str, Any]:
@@ -34,6 +37,11 @@ def machine() -> dict[str, Any]:
 def header(info: dict[str, Any], url: str) -> dict[str, Any]:
     return {"date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"), "machine": machine(), "service": url,
             "llm_backend": info["llm_backend"], "database": info["database"], "queue": info["queue"], "k": info["k"]}
+
+
+def _refused(warm: dict[str, Any]) -> str:
+    refused = warm.get("refused") or {}
+    return f" ({', '.join(f'{n} refused: {why}' for why, n in refused.items())})" if refused else ""
 
 
 def _pct(share: dict[str, float]) -> str:
@@ -48,23 +56,24 @@ def markdown(report: dict[str, Any]) -> str:
              f"- service: {h['service']} (database {h['database']}; {h['queue']}; k {h['k']})",
              f"- machine: {m['host']}, {m['platform']}, {m['cpus']} CPUs, Python {m['python']}",
              f"- date: {h['date']}",
-             f"- {report['tasks_per_scenario']} tasks per scenario, each with both methods; the cache warmed with "
+             f"- {report['tasks_per_scenario']} tasks per scenario, each with every method "
+             f"({', '.join(METHOD_LABEL.get(x, x) for x in report.get('methods', ('meco', 'plain')))}); "
+             "the cache warmed with "
              f"up to {report['warm_per_family']} LLM-solved random tasks per family; MeCo reads the cache but does "
              "not add to it, so every scenario meets the same warm cache",
              "- warm-up: " + "; ".join(f"{f} {w['global_table']} entries from {w['tried']} tasks tried"
-                                       for f, w in report["warm"].items()), ""]
+                                       + _refused(w) for f, w in report["warm"].items()), ""]
     rows = report["results"]
     for family in dict.fromkeys(r["family"] for r in rows):
         for scenario in dict.fromkeys(r["scenario"] for r in rows if r["family"] == family):
-            meco, plain = (next(r for r in rows if (r["family"], r["scenario"], r["method"]) == (family, scenario, x))
-                           for x in ("meco", "plain"))
+            mine = [r for r in rows if (r["family"], r["scenario"]) == (family, scenario)]
             note = (" (the cache is empty, so these are random tasks)" if scenario == "similar"
                     and not report["warm"][family]["global_table"] else "")
             lines += [f"## {family}, {LABEL.get(scenario, scenario)}{note}", "",
                       "| method | tasks | success | planning time s (mean / tstd / p50 / p95) | LLM calls | tokens "
                       "(mean / tstd) | sources |", "| --- | --- | --- | --- | --- | --- | --- |"]
-            for name, r in (("MeCo", meco), ("plain", plain)):
-                t = r["planning_time_s"]
+            for r in mine:
+                name, t = METHOD_LABEL.get(r["method"], r["method"]), r["planning_time_s"]
                 lines.append(f"| {name} | {r['tasks']} | {r['success_rate']:.2f} | {t['mean']:.2f} / {t['tstd']:.2f} "
                              f"/ {t['p50']:.2f} / {t['p95']:.2f} | {r['llm_calls']['mean']:.1f} | "
                              f"{r['tokens']['mean']:,.0f} / {r['tokens']['tstd']:,.0f} | {_pct(r['sources'])} |")
@@ -72,9 +81,9 @@ def markdown(report: dict[str, Any]) -> str:
             def ratio(v: float | None) -> str:
                 return "-" if v is None else f"{v:.2f}"
 
-            lines += [f"| MeCo / plain | | {ratio(meco['success_rate_ratio'])} | "
-                      f"{ratio(meco['planning_time_s_ratio'])} | {ratio(meco['llm_calls_ratio'])} | "
-                      f"{ratio(meco['tokens_ratio'])} | |", ""]
+            lines += [f"| {METHOD_LABEL.get(r['method'], r['method'])} / plain | | {ratio(r['success_rate_ratio'])} | "
+                      f"{ratio(r['planning_time_s_ratio'])} | {ratio(r['llm_calls_ratio'])} | "
+                      f"{ratio(r['tokens_ratio'])} | |" for r in mine if r["method"] != "plain"] + [""]
     for key, why in report.get("scenarios_not_made", {}).items():
         lines += [f"- {key}: {len(why)} tasks not made ({why[0]})"]
     if report.get("alpha_bands"):

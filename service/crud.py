@@ -30,7 +30,8 @@ from worker.storage.tallies import record_created
 def create_job(*, session: Session, task: TaskCreate) -> JobRow:
     job = JobRow(id=uuid.uuid4().hex, family=task.family, spec=task.spec_dict(), planner=task.planner,
                  memoize=task.memoize, search_cache=task.search_cache, admit=task.admit, seed=task.seed,
-                 status="queued", attempt=0, created_at=time.time())
+                 status="queued", attempt=0, created_at=time.time(),
+                 payload={"ablation": task.ablation} if task.ablation else None)
     session.add(job)
     record_created(session.connection(), task.family)
     return job
@@ -139,9 +140,11 @@ def task_public(*, session: Session, job: JobRow, with_plan: bool = True) -> Tas
     legacy = "cache" if job.source == "identical" or (
         job.source == "s_planner" and job.metrics and not job.metrics.get("replanned_phases", 1)) else job.source
     return TaskPublic(id=job.id, status=job.status, family=job.family, planner=job.planner, memoize=job.memoize,
-                      search_cache=job.search_cache, admit=job.admit, spec=job.spec, source=job.source,
+                      search_cache=job.search_cache, admit=job.admit, ablation=(job.payload or {}).get("ablation"),
+                      spec=job.spec, source=job.source,
                       legacy_source=legacy, settled=job.settled or {}, reference_task=job.reference_task,
-                      similarity=job.similarity, admitted=job.admitted, seed=job.seed,
+                      similarity=job.similarity, admitted=job.admitted,
+                      admission=(job.result or {}).get("admission"), seed=job.seed,
                       plan=plan_public(plan.steps) if plan else None, metrics=job.metrics, search=job.search,
                       error=job.error,
                       attempt=job.attempt, created_at=job.created_at, finished_at=job.finished_at)

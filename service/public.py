@@ -164,6 +164,7 @@ class TaskPublic(BaseModel):
     memoize: bool
     search_cache: bool = True
     admit: bool = True
+    ablation: str | None = Field(None, description="the MeCo mechanism the task was planned without, if any")
     spec: dict[str, Any]
     source: Source | None = None
     legacy_source: LegacySource | None = Field(
@@ -174,6 +175,8 @@ class TaskPublic(BaseModel):
     reference_task: str | None = None
     similarity: float | None = None
     admitted: bool | None = None
+    admission: str | None = Field(None, description='why the task was or was not admitted to the cache, e.g. '
+                                  '"effective step count S=5 > S_base=4"')
     seed: int = Field(0, description="the seed the task's random choices were made from")
     plan: PlanPublic | None = None
     metrics: MetricsPublic | None = None

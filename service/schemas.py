@@ -89,6 +89,11 @@ class TaskCreate(SceneCreate):
                                                  "(warming a cache)")
     admit: bool = Field(True, description="false: use the cache but do not offer this task to it (a benchmark "
                                           "keeps its warm cache as it was)")
+    ablation: Literal["no-similarity", "no-splanner", "no-continuous", "no-selective"] | None = Field(
+        None, description="leave one MeCo mechanism out (the paper's ablations): no-similarity (the nearest cached "
+                          "task is the reference, untested), no-splanner (a hit goes to the LLM with the reference "
+                          "plan as an example), no-continuous (after an S-Planner failure the LLM starts over), "
+                          "no-selective (every success admitted, FIFO at k)")
 
 
 Coordinate = Annotated[float, Field(allow_inf_nan=False, ge=-1e3, le=1e3)]

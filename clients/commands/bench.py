@@ -36,12 +36,22 @@ def bench(args: argparse.Namespace) -> int:
     sub = {"sweep": sweep, "physics": physics, "search": search, "shift": shift, "wait": wait, "stats": stats}
     if getattr(args, "bench_command", None) in sub:
         return sub[args.bench_command](args)
+    ablations = tuple(a for a in (args.ablations or "").split(",") if a)
+
+    def own_cache() -> contextlib.AbstractContextManager[MeCoClient]:
+        """An empty embedded service of its own (the ablation without selective caching warms it)."""
+        args.data_dir = tempfile.mkdtemp(prefix="meco-bench-no-selective-")
+        return _service(args, None, standin_latency=args.llm_latency)
+
+    if "no-selective" in ablations and args.url:
+        print("meco bench: no-selective needs a cache of its own, so it runs on the embedded service only; "
+              "skipped with --url", file=sys.stderr)
     with _service(args, None, standin_latency=args.llm_latency) as client:
         info = client.info()
         meta = header(info, client.url)
         families = args.families.split(",") if args.families else sorted(info["k"])  # every family it serves
         run = run_bench(client, families, args.scenarios.split(","), args.tasks, args.warm, args.planner,
-                        args.concurrency)
+                        args.concurrency, ablations=ablations, own_cache=None if args.url else own_cache)
     report = {"meta": meta, "planner": args.planner, "tasks_per_scenario": args.tasks, "warm_per_family": args.warm,
               **run}
     if args.out:

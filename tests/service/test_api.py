@@ -85,7 +85,8 @@ def test_a_task_is_planned_and_its_plan_read_back(embedded) -> None:
     assert n > 12 and all(len(p["q"]) == n for p in traj["points"])
     assert [p["t"] for p in traj["points"]] == sorted(p["t"] for p in traj["points"])
     m = body["metrics"]
-    assert set(m) == {"planning_time_s", "search_time_s", "splanner_time_s", "llm_time_s", "motion_planning_time_s",
+    assert set(m) == {"planning_time_s", "search_time_s", "splanner_time_s", "llm_time_s", "modelled_llm_time_s",
+                      "motion_planning_time_s",
                       "sim_time_s", "validation_time_s", "reused_phases", "replanned_phases", "llm_calls",
                       "prompt_tokens", "completion_tokens"}
 

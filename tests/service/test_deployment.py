@@ -89,7 +89,7 @@ def test_llm_first_then_a_similar_task_without_the_llm(cluster) -> None:
         assert first["admitted"]
         before = stats(http, "sort_cubes")
         similar = http.post("/v1/scenarios", params={"wait": 60},
-                            json={"family": "sort_cubes", "mode": "similar", "seed": 11}).json()["task"]
+                            json={"family": "sort_cubes", "mode": "near", "seed": 11}).json()["task"]
         assert similar["objects"] != first["spec"]["objects"]
         second = submit(http, similar)
         assert second["status"] == "succeeded" and second["source"] == "s_planner"
@@ -143,7 +143,7 @@ def test_redis_restarted_empty_loses_no_job_and_the_hot_table_comes_back(cluster
         assert task["status"] == "succeeded" and task["source"] == "identical" and task["reference_task"]
         assert r.exists("meco:hot:ready") and r.zcard("meco:hot:rank:sort_cubes") == family_entries
         similar = http.post("/v1/scenarios", params={"wait": 60},
-                            json={"family": "sort_cubes", "mode": "similar", "seed": 5}).json()["task"]
+                            json={"family": "sort_cubes", "mode": "near", "seed": 5}).json()["task"]
         hit = submit(http, similar)
         assert hit["reference_task"] is not None and hit["metrics"]["llm_calls"] == 0
 

@@ -51,7 +51,7 @@ def test_meco_serve_runs_tasks_without_loading_mujoco(tmp_path, standin_url) -> 
         with httpx.Client(base_url=url, timeout=60, headers={"Authorization": f"Bearer {key}"}) as c:
             job = c.post("/v1/tasks", json={"family": "sort_cubes", "scene_seed": 9}).json()["id"]
             assert wait_status(c, job, timeout=120)["status"] == "succeeded"
-            made = c.post("/v1/scenarios", params={"wait": 60}, json={"family": "sort_cubes", "mode": "similar"})
+            made = c.post("/v1/scenarios", params={"wait": 60}, json={"family": "sort_cubes", "mode": "near"})
             assert made.json()["status"] == "succeeded"
         maps = Path(f"/proc/{proc.p.pid}/maps").read_text()
         assert "site-packages/mujoco/" not in maps and "site-packages/ompl/" not in maps

@@ -121,7 +121,7 @@ def test_continuous_planning_keeps_done_steps_and_prompts_from_the_failed_state(
     for line in steps[0].lines():
         assert line.split("NAME ")[1].split(" ACTION")[0] in first_prompt
     assert steps[0].lines()[0].split("ACTION ")[1] in first_prompt or "WAIT" in first_prompt
-    assert "can only be placed on" in first_prompt  # the failed step's reason
+    assert "but not on" in first_prompt  # the failed step's reason (the task text says "can only be placed on")
     # The scene in the prompt is the twin's state after step 1, not the initial one.
     cell = engine.cell("sort_cubes")
     cell.reset(_nudged(ref.spec))

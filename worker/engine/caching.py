@@ -22,6 +22,19 @@ def record_hit(store: CacheStore, reference: CachedTask, k: int) -> int:
     return f
 
 
+def admit_every(store: CacheStore, task: CachedTask, k: int, success: bool) -> Admission:
+    """The ablation without selective caching (paper, appendix): every successful task is admitted, with no
+    S <= S_base test and no de-duplication, and the oldest entries leave first once the family holds k (FIFO)."""
+    if not success:
+        return Admission(False, "the task failed")
+    older = sorted(store.global_table(task.family), key=lambda t: (t.created_at, t.id))
+    for old in older[:max(0, len(older) + 1 - k)]:
+        store.remove(old.id)
+    store.add(task)
+    store.refresh(task.family, k)
+    return Admission(True, "admitted (no selective caching)")
+
+
 def admit(store: CacheStore, task: CachedTask, s_base: int, k: int, success: bool) -> Admission:
     """Put a solved task into the global table if it is worth reusing, and recompute the cache table."""
     if not success:

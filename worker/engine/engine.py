@@ -16,7 +16,8 @@ from sim.runner import Cell
 from sim.task import TaskSpec
 from sim.twin import Snapshot
 from sim.validate import validate_plan
-from worker.engine.caching import Admission, admit, record_hit
+from worker.engine.ablations import ABLATIONS, nearest_reference
+from worker.engine.caching import Admission, admit, admit_every, record_hit
 from worker.engine.continuous import continue_plan
 from worker.engine.ranking import Ranking, rank
 from worker.engine.search_record import Attempt, record, why_missed
@@ -28,6 +29,7 @@ from worker.llm.client import BudgetedChat
 from worker.llm.loop import LoopResult, plan_with_llm
 from worker.llm.planner import Chat
 from worker.llm.planners import PLANNERS
+from worker.llm.prompts import example_block
 
 
 def _same_task(a: TaskSpec, b: TaskSpec) -> bool:
@@ -139,6 +141,7 @@ class Engine:
         """The cache table's candidates, looked up by the task's context key, ranked by similarity (the cell
         holds `spec`); a miss explains itself."""
         family = cell.family
+        self._keyed(store, family)
         table = store.cache_ids(family.name)
         # Low overlap: few entries share a layout, so the index finds them; high overlap: most share the
         # objects, so only the cache table's are asked for.
@@ -152,18 +155,21 @@ class Engine:
         return ranking
 
     def solve(self, store: CacheStore, spec: TaskSpec, memoize: bool = True, planner: str | None = None,
-              seed: int = 0, search_cache: bool = True, admit_result: bool = True) -> Solution:
+              seed: int = 0, search_cache: bool = True, admit_result: bool = True,
+              ablation: str | None = None) -> Solution:  # noqa: C901 (one request's whole data flow, in order)
         """Plan and execute one task. memoize=False is plain LLM planning; search_cache=False plans with the
         LLM but still offers the result to the cache (how a cache is warmed); admit_result=False uses the cache
         but changes nothing in it, neither an entry nor a frequency (how a benchmark keeps its warm cache as
-        it was)."""
+        it was); `ablation` (one of ABLATIONS) leaves one MeCo mechanism out (worker/engine/ablations.py)."""
+        if ablation is not None and ablation not in ABLATIONS:
+            raise ValueError(f"unknown ablation {ablation!r}; valid: {', '.join(ABLATIONS)}")
         t0 = time.perf_counter()
         cell = self.cell(spec.family)
         family = cell.family
         k = self.k_of(family.name)
         m = Metrics()
         searching = memoize and search_cache
-        if searching:
+        if searching and ablation != "no-splanner":  # an identical task's plan is served by the S-Planner's path
             same = self.identical(store, family, spec)
             m.search_time_s = time.perf_counter() - t0
             if same is not None:  # served before the twin is even reset
@@ -184,17 +190,34 @@ class Engine:
         ranking = Ranking()
         if searching:
             ts = time.perf_counter()
-            ranking = self.rank_cache(store, cell, spec)
+            ranking = (nearest_reference(store, self.decoded, cell, spec) if ablation == "no-similarity"
+                       else self.rank_cache(store, cell, spec))
             m.search_time_s += time.perf_counter() - ts
         match, attempts, failure = None, [], None
-        if ranking.matches:
+        if ranking.matches and ablation == "no-splanner":
+            match = ranking.best
+            if admit_result:
+                record_hit(store, match.task, k)
+            source = "llm"
+            loop = plan_with_llm(cell, llm_planner, client, seed, max_steps=family.max_steps,
+                                 example=example_block(match.task.plan.steps))
+            steps = list(loop.steps)
+            m.add_llm(loop)
+        elif ranking.matches:
+            start = cell.twin.snapshot() if ablation == "no-continuous" else None
             match, run, attempts = self._adapt(cell, spec, ranking, seed, m)
             if admit_result:
                 record_hit(store, match.task, k)
             steps = list(run.steps)
             failure = run.failure
             source = "s_planner"
-            if not family.success(cell.twin.state()):
+            if not family.success(cell.twin.state()) and start is not None:
+                cell.twin.restore(start)  # the S-Planner's steps are thrown away: the LLM starts over
+                source = "llm"
+                loop = plan_with_llm(cell, llm_planner, client, seed, max_steps=family.max_steps)
+                steps = list(loop.steps)
+                m.add_llm(loop)
+            elif not family.success(cell.twin.state()):
                 source = "s_planner+llm"
                 loop = continue_plan(cell, llm_planner, client, seed, steps, failure)
                 steps += loop.steps
@@ -217,7 +240,9 @@ class Engine:
         m.planning_time_s = time.perf_counter() - t0 - m.sim_time_s + m.modelled_llm_time_s
         admission = None
         if memoize and admit_result:
-            admission = admit(store, CachedTask.solved(family, spec, plan), family.s_base(spec), k, success)
+            solved = CachedTask.solved(family, spec, plan)
+            admission = (admit_every(store, solved, k, success) if ablation == "no-selective"
+                         else admit(store, solved, family.s_base(spec), k, success))
         return Solution(success, source, plan, m, match.task.id if match else None,
                         round(match.similarity.score, 4) if match else None, error, admission, failure,
                         settled=settling.moved, missed=searching and match is None,

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 from functools import lru_cache
 
 import redis
-from sqlalchemy import select, update
+from sqlalchemy import delete, select, update
 from sqlalchemy.orm import Session, sessionmaker
 
 from sim.errors import MecoError
@@ -50,6 +50,7 @@ class JobEffects(CacheStore):
         self.base = base
         self.hits: list[str] = []
         self.added: list[CachedTask] = []
+        self.removed: list[str] = []  # entries FIFO eviction drops (the ablation without selective caching)
 
     def add(self, task: CachedTask) -> None:
         self.added.append(task)
@@ -58,10 +59,10 @@ class JobEffects(CacheStore):
         return self.base.get(task_id)
 
     def remove(self, task_id: str) -> None:
-        raise MecoError("a job does not remove cache entries")
+        self.removed.append(task_id)
 
     def global_table(self, family: str) -> list[CachedTask]:
-        return self.base.global_table(family)
+        return [t for t in self.base.global_table(family) if t.id not in self.removed]
 
     def cache_ids(self, family: str) -> list[str]:
         return self.base.cache_ids(family)
@@ -156,6 +157,7 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
             metrics=asdict(m), planning_time_s=m.planning_time_s, llm_calls=m.llm_calls,
             prompt_tokens=m.prompt_tokens, completion_tokens=m.completion_tokens,
             admitted=bool(sol.admission and sol.admission.admitted), error=sol.error, settled=sol.settled,
+            result={"admission": sol.admission.reason} if sol.admission else None,
             search=sol.search, finished_at=time.time(), lease_until=None))
         if done.rowcount != 1:
             s.rollback()
@@ -168,12 +170,16 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
         aged = count_hits(s, job.family, len(bumps), ctx.settings.lfu_aging_hits)
         for task in effects.added:
             insert_entry(s, task, plan_id, job_id=job.id)
+        if effects.removed:
+            s.execute(delete(CacheEntryRow).where(CacheEntryRow.id.in_(effects.removed)))
     for b in bumps:
         ctx.store.bumped(*b)
     if aged:
         ctx.store.aged(job.family)
     for task in effects.added:
         ctx.store.publish(task)
+    for task_id in effects.removed:
+        ctx.store.forget(job.family, task_id)
     return True
 
 
@@ -197,7 +203,8 @@ def _task(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     spec = _spec(job)
     effects = JobEffects(ctx.store)
     sol = ctx.engine.solve(effects, spec, memoize=job.memoize, planner=job.planner, seed=job.seed,
-                           search_cache=job.search_cache, admit_result=job.admit)
+                           search_cache=job.search_cache, admit_result=job.admit,
+                           ablation=(job.payload or {}).get("ablation"))
     if not commit(ctx, job, attempt, spec, sol, effects):
         return "skipped"
     if sol.missed and job.admit:  # a read-only run changes no frequency

@@ -14,7 +14,7 @@ class CentralPlanner(Planner):
         self.temperature = temperature
 
     def attempt(self, client: Chat, view: RoundView) -> Attempt:
-        prompt = central_prompt(view.family, view.state, view.history, view.feedback, view.failed_plan)
+        prompt = central_prompt(view.family, view.state, view.history, view.feedback, view.failed_plan, view.example)
         attempt = Attempt("", [])
         attempt.reply = self._ask(client, prompt, attempt, self.temperature)
         attempt.transcript.append(attempt.reply)

@@ -44,10 +44,11 @@ class LoopResult:
 
 def plan_with_llm(cell: Cell, planner: Planner, client: Chat, seed: int, *,
                   executed: Sequence[Step] = (), failure: str | None = None,
-                  max_steps: int = 10, max_attempts: int = 5) -> LoopResult:
+                  max_steps: int = 10, max_attempts: int = 5, example: str = "") -> LoopResult:
     """Plan and execute the rest of the task from the twin's current state (never reset here). `executed`
     are the task's steps so far (shown in [History], counted as rounds); `failure` says why the step tried
-    after them failed and opens the first round's feedback, so the LLM continues from there.
+    after them failed and opens the first round's feedback, so the LLM continues from there. `example` is a
+    similar task's plan every prompt shows (prompts.example_block).
 
     `seed` is the task's: attempt a of round r plans with the generators of Seeds(seed, LLM, r, a), so an extra
     attempt changes no later round's random choices."""
@@ -62,7 +63,7 @@ def plan_with_llm(cell: Cell, planner: Planner, client: Chat, seed: int, *,
         last_plan: tuple[str, ...] = ()
         for attempt_index in range(max_attempts):
             view = RoundView(family, cell.twin.state(), tuple(history), failed_plan, tuple(feedback), tuple(chat),
-                             attempt_index)
+                             attempt_index, example)
             attempt = planner.attempt(client, view)
             result.usage.add(attempt)
             chat += attempt.transcript

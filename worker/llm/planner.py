@@ -30,6 +30,7 @@ class RoundView:
     feedback: tuple[str, ...] = ()  # this round's feedback so far (S-Planner failure, parse, validation)
     previous_chat: tuple[str, ...] = ()  # this round's transcript of earlier attempts
     attempt: int = 0
+    example: str = ""  # a similar solved task's plan to go by (prompts.example_block), or nothing
 
 
 @dataclass

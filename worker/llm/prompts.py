@@ -39,6 +39,8 @@ DIALOG_RULES = (
     "everyone has proposed an action and agrees, output the final plan for every robot, starting with "
     "EXECUTE and following [Action Output Instruction] strictly.")
 NOTHING_EXECUTED = "None: no plan passed the checks in this round."
+EXAMPLE_HEADING = ("[Similar Task Plan]\nA plan that solved a similar task, round by round. Its scene differed from "
+                   "this one: use it as an example, not as the answer.")
 FAILED_EXECUTION = "Plans below failed to execute, improve them to avoid collision and smoothly reach the targets:"
 
 
@@ -77,6 +79,17 @@ def history_block(history: Sequence[RoundRecord], chat_heading: str) -> str:
     return "\n".join(out)
 
 
+def example_block(steps: Sequence[Step]) -> str:
+    """A similar solved task's plan, round by round, shown as an example (the ablation without the S-Planner:
+    a hit still goes to the LLM, with the reference plan to go by)."""
+    if not steps:
+        return ""
+    out = [EXAMPLE_HEADING]
+    for i, step in enumerate(steps, 1):
+        out += [f"Round#{i}:", *step.lines()]
+    return "\n".join(out)
+
+
 def failed_block(failed_plan: Sequence[str]) -> str:
     return "\n".join([FAILED_EXECUTION, *failed_plan]) if failed_plan else ""
 
@@ -106,9 +119,10 @@ def chat_message(agent: str, text: str) -> str:
 
 
 def central_prompt(family: Family, state: SceneState, history: Sequence[RoundRecord] = (),
-                   feedback: Sequence[str] = (), failed_plan: Sequence[str] = ()) -> str:
-    """One planner that sees everything: task, action space, history, scene, failed plans, feedback."""
-    parts = [family.texts.task_context, action_space(family), history_block(history, "[Response History]"),
+                   feedback: Sequence[str] = (), failed_plan: Sequence[str] = (), example: str = "") -> str:
+    """One planner that sees everything: task, action space, an example plan, history, scene, failed plans,
+    feedback."""
+    parts = [family.texts.task_context, action_space(family), example, history_block(history, "[Response History]"),
              family.describe(state), failed_block(failed_plan)]
     if feedback:
         parts.append("Previous Plans Require Improvement:\n" + "\n".join(feedback))
@@ -138,9 +152,10 @@ def user_line(agent: str, last_call: bool) -> str:
 
 def dialog_prompt(family: Family, state: SceneState, agent: str, *, history: Sequence[RoundRecord] = (),
                   failed_plan: Sequence[str] = (), previous_chat: Sequence[str] = (),
-                  feedback: Sequence[str] = (), current_chat: Sequence[str] = (), last_call: bool = False) -> str:
+                  feedback: Sequence[str] = (), current_chat: Sequence[str] = (), last_call: bool = False,
+                  example: str = "") -> str:
     """One agent's turn in the RoCo dialog: the whole prompt goes out as one system message."""
-    parts = [action_space(family), history_block(history, "[Chat History]"), failed_block(failed_plan),
+    parts = [action_space(family), example, history_block(history, "[Chat History]"), failed_block(failed_plan),
              agent_prompt(family, state, agent)]
     if previous_chat:
         parts.append("[Previous Chat]\n" + "\n".join(previous_chat))

@@ -24,7 +24,7 @@ class RoCoPlanner(Planner):
             prompt = dialog_prompt(view.family, view.state, agent, history=view.history,
                                    failed_plan=view.failed_plan, previous_chat=view.previous_chat,
                                    feedback=view.feedback, current_chat=attempt.transcript,
-                                   last_call=call == self.max_calls - 1)
+                                   last_call=call == self.max_calls - 1, example=view.example)
             text = self._ask(client, prompt, attempt, self.temperature)
             attempt.transcript.append(chat_message(agent, text))
             attempt.reply, attempt.speaker = text, agent

@@ -135,6 +135,10 @@ class SqlStore(CacheStore):
     def remove(self, task_id: str) -> None:
         self.delete(task_id)
 
+    def forget(self, family: str, task_id: str) -> None:
+        """Drop an entry a committed job deleted from the hot table."""
+        self._hot("remove", lambda h: h.remove(family, task_id))
+
     def delete(self, task_id: str) -> bool:
         with self.sessions.begin() as s:
             row = s.get(CacheEntryRow, task_id)
@@ -142,7 +146,7 @@ class SqlStore(CacheStore):
                 return False
             family = row.family
             s.execute(delete(CacheEntryRow).where(CacheEntryRow.id == task_id))
-        self._hot("remove", lambda h: h.remove(family, task_id))
+        self.forget(family, task_id)
         return True
 
     def global_table(self, family: str) -> list[CachedTask]:

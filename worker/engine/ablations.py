@@ -1,0 +1,36 @@
+"""The paper's ablations (section 5.3, Table 1, and the appendix) as switches of one solve: what MeCo does
+without one of its mechanisms, so that a benchmark measures what each one is worth.
+
+- `no-similarity`: no similarity testing; the reference is the cache-table task with the smallest average
+  positional change of objects (the paper's choice), whatever its alpha or Pi.
+- `no-splanner`: a hit still goes to the LLM, with the reference's plan shown as an example.
+- `no-continuous`: after an S-Planner failure, the LLM plans again from the initial scene.
+- `no-selective`: every successful task is admitted (no S <= S_base test, no de-duplication), FIFO at k."""
+
+from __future__ import annotations
+
+from sim.runner import Cell
+from sim.task import TaskSpec
+from worker.engine.ranking import Ranking, Tested
+from worker.engine.similarity import Match, Similarity, displacement, same_context
+from worker.engine.store import CacheStore, DecodedTasks
+
+ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective")
+
+
+def nearest_reference(store: CacheStore, decoded: DecodedTasks, cell: Cell, spec: TaskSpec) -> Ranking:
+    """The ablation without similarity testing: the cache-table task of the same context (objects, C,
+    obstacles) whose objects moved least on average, taken as similar untested; no next reference."""
+    family = cell.family
+    tasks = [t for i in store.cache_ids(family.name) if (t := decoded.get(store, i)) is not None
+             and same_context(family, t.spec, spec) is None]
+    out = Ranking(pool=[])
+    if not tasks:
+        return out
+    best = min(tasks, key=lambda t: (displacement(t.spec, spec), t.id))
+    d = displacement(best.spec, spec)
+    why = f"no similarity testing (ablation): the nearest cache-table task, objects moved {d:.3f} m on average"
+    out.matches.append(Match(best, Similarity(True, round(1.0 / (1.0 + d), 4), why)))
+    out.tested.append(Tested(best.id, round(1.0 / (1.0 + d), 4), True, why))
+    out.pool.append(best)
+    return out
