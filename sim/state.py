@@ -21,6 +21,7 @@ class SceneState:
     held: dict[str, str | None]  # agent -> the object its gripper holds
     ee: dict[str, tuple[np.ndarray, np.ndarray]]  # agent -> end-effector position and orientation
     obstacles: dict[str, ObjectState] = field(default_factory=dict)  # where the task's obstacles stand
+    constraints: tuple[str, ...] = ()  # the task's constraints C (Make Sandwich's recipe), for rules and success
 
     def holder(self, obj: str) -> str | None:
         """The first agent (in agent order) holding `obj`; see `holders` for an object two robots hold."""

@@ -333,7 +333,7 @@ class Twin:
             p, quat = (d.mocap_pos[h.mocap], d.mocap_quat[h.mocap]) if h.mocap >= 0 else (
                 d.qpos[h.qadr:h.qadr + 3], d.qpos[h.qadr + 3:h.qadr + 7])
             obstacles[name] = ObjectState(p.copy(), quat.copy(), frozenset())
-        return SceneState(objects, self.held, ee, obstacles)
+        return SceneState(objects, self.held, ee, obstacles, self.task.constraints if self.task else ())
 
     def entity_name(self, body: int) -> str:
         """The name a reason uses for a body: the agent for robot bodies, the movable body it is (part of),

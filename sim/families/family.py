@@ -214,3 +214,7 @@ class Family(ABC):
         """The baseline step count of a task (selective caching admits a plan only if S <= S_base): the
         number of rounds the expert policy needs for this scene, computed without physics."""
 
+    def describe_for(self, state: SceneState, agent: str) -> str:
+        """The [Scene description] one agent's dialog prompt shows: its partial view (facts 4.7); default: all."""
+        return self.describe(state)
+

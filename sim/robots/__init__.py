@@ -1,4 +1,5 @@
-"""Robot models of the MuJoCo twin: UR5e + two-finger gripper, UR5e + suction cup, Franka Panda + hand.
+"""Robot models of the MuJoCo twin: UR5e + two-finger gripper, UR5e + suction cup, Franka Panda + hand, and a
+humanoid's upper body with a 7-DoF right arm and a palm.
 
 Each robot lives in its own folder (``<key>/robot.xml``, ``<key>/scene.xml``, ``<key>/README.md``).
 ``robot.xml`` is a complete MJCF whose worldbody holds only the robot, rooted at a body ``mount`` that
@@ -118,6 +119,15 @@ PANDA_DH = DHTable(
 )
 """Franka's documented modified-DH (Craig) parameters of the Panda, with the flange frame F."""
 
+HUMANOID_ARM_DH = DHTable(
+    convention="standard",
+    a=(0.0,) * 7,
+    d=(0.0, 0.0, 0.40, 0.0, 0.40, 0.0, 0.06),
+    alpha=(-_PI / 2, _PI / 2, _PI / 2, -_PI / 2, -_PI / 2, _PI / 2, 0.0),
+)
+"""Our own S-R-S arm (no maker's): spherical shoulder, a 0.40 m upper arm, elbow, a 0.40 m forearm, spherical
+wrist, the wrist plate 0.06 m on (see humanoid_arm/README.md for why these lengths)."""
+
 _UR5E_JOINTS = ("rail", "shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 _UR5E_HOME = (0.0, -_PI / 2, -_PI / 2, _PI / 2, -_PI / 2, -_PI / 2, 0.0)
 # The rail is ours (no maker's axis is modelled): 1 m/s and 2 m/s^2, what linear 7th axes for cobots offer.
@@ -170,6 +180,23 @@ ROBOTS: dict[str, RobotModel] = {
         vmax=(_RAIL_V, 2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
         amax=(_RAIL_A, 15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
         controller_joints=(_RAIL_JOINT,) + tuple(f"panda_joint{i}" for i in range(1, 8)),
+    ),
+    "humanoid_arm": RobotModel(
+        key="humanoid_arm",
+        xml_path=_HERE / "humanoid_arm" / "robot.xml",
+        joint_names=("rail", "shoulder_yaw", "shoulder_pitch", "shoulder_roll", "elbow", "forearm_roll",
+                     "wrist_pitch", "wrist_roll"),
+        # Palm down 0.26 above the mount, 0.60 to its right and 0.32 in front, elbow out (README, "Home pose").
+        home=(0.0, -1.2946, -1.5356, 1.6227, -1.885, 1.5533, -1.631, 0.0366),
+        gripper_actuator=None,
+        ee_bodies=("hand", "tcp"),
+        dh=HUMANOID_ARM_DH,
+        tcp_offset=0.09,
+        # No maker's data sheet: humanlike arm speeds (about 115 deg/s) and accelerations, our choice.
+        vmax=(_RAIL_V,) + (2.0,) * 7,
+        amax=(_RAIL_A,) + (6.0,) * 7,
+        controller_joints=(_RAIL_JOINT,) + tuple(f"right_{j}_joint" for j in (
+            "shoulder_yaw", "shoulder_pitch", "shoulder_roll", "elbow", "forearm_roll", "wrist_pitch", "wrist_roll")),
     ),
 }
 """All robot models by key."""

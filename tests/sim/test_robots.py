@@ -10,7 +10,7 @@ from sim.robots import ROBOTS, DHTable, RobotModel, load_spec
 
 KEYS = sorted(ROBOTS)
 _G = mujoco.mjtGeom
-PRIMITIVES = {int(_G.mjGEOM_CAPSULE), int(_G.mjGEOM_CYLINDER), int(_G.mjGEOM_BOX)}
+PRIMITIVES = {int(_G.mjGEOM_CAPSULE), int(_G.mjGEOM_CYLINDER), int(_G.mjGEOM_BOX), int(_G.mjGEOM_SPHERE)}
 
 
 # ---------------------------------------------------------------------------------------------- helpers
@@ -142,7 +142,8 @@ def test_naming_contract(key: str) -> None:
 
 @pytest.mark.parametrize("key", KEYS)
 def test_home_ee_pose(key: str) -> None:
-    """At home the ee site is in front of (+x) and above the mount, its z-axis pointing up (tool down)."""
+    """At home the ee site is beside and above the mount (in front for the arms, to the right of the humanoid,
+    which faces -y), its z-axis pointing up (tool down)."""
     robot = ROBOTS[key]
     model = _model(robot, scene=True)
     data = mujoco.MjData(model)
@@ -153,6 +154,7 @@ def test_home_ee_pose(key: str) -> None:
         "ur5e_gripper": (0.492, 0.133, 0.338),
         "ur5e_suction": (0.492, 0.133, 0.338),
         "panda": (0.5545, 0.0, 0.521),
+        "humanoid_arm": (-0.60, -0.32, 0.26),
     }[key]
     np.testing.assert_allclose(offset, expected, atol=2e-3)
     # z up (tool pointing down); x = finger opening direction along world x (UR5e: -x, Panda: +x).
@@ -224,7 +226,8 @@ def test_tracks_slow_ramp_without_oscillation(key: str) -> None:
     adr = _qpos_adr(model, robot.joint_names)
     home = np.asarray(robot.home)
     delta = np.full(home.size, 0.4)  # joint4 of the Panda stays inside [-2.4, -0.0698]
-    delta[0] = 0.2  # rail, metres
+    rail_lo, rail_hi = model.jnt_range[model.joint("rail").id]
+    delta[0] = 0.2 if home[0] + 0.2 <= rail_hi else -0.2  # rail, metres, toward the inside of its range
     max_arm_err = max_rail_err = 0.0
     for step in range(2500):
         target = home + delta * min(step / 1000, 1.0)

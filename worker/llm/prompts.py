@@ -126,7 +126,7 @@ def agent_prompt(family: Family, state: SceneState, agent: str) -> str:
         lines.append(f"Your goal: {goal}.")
     if family.texts.agent_note:  # a family's rule RoCoBench's agent prompts repeat (facts 11.2)
         lines.append(family.texts.agent_note)
-    return "\n\n".join(["\n".join(lines), family.describe(state), DIALOG_RULES])
+    return "\n\n".join(["\n".join(lines), family.describe_for(state, agent), DIALOG_RULES])
 
 
 def user_line(agent: str, last_call: bool) -> str:
