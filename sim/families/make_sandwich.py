@@ -110,9 +110,10 @@ class MakeSandwich(Family):
     )
     objects = FOODS
     grammar = Grammar(verbs=("PICK", "PUT", WAIT), compound=None)
-    # 0.62: the paper's DeepSeek-V3 without the S-Planner on Make Sandwich (see docs/make_sandwich/readme.md).
+    # (0.9, 0.27) gives plain Central planning 0.617 over 60 fresh tasks (30 seeds, stand-in seeds 0 and 1); the
+    # paper's DeepSeek-V3 without the S-Planner on Sandwich: 0.62 (0.9, 0.2: 0.20 and 0.9, 0.3: 0.733 over 30).
     standin = StandinProfile(
-        errors=ErrorModel(0.9, 0.2), mistakes=("wrong_target", "unreachable_pick", "early_release", "missing_line"),
+        errors=ErrorModel(0.9, 0.27), mistakes=("wrong_target", "unreachable_pick", "early_release", "missing_line"),
         wrong_targets={f: tuple(t for t in (BOARD, *FOODS) if t != f) for f in FOODS},
         early_releases=dict.fromkeys(FOODS, ("PUT", BOARD)))
     support_bodies = (TABLE, BOARD)
