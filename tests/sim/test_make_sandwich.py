@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.families.make_sandwich import BOARD, FOODS, LEFT, PANELS, RECIPES, RIGHT, recipe_of
+from sim.families.make_sandwich.foods import BOARD, FOODS, LEFT, PANELS, RECIPES, RIGHT, recipe_of, side_of, table_spot
 from sim.plan import WAIT, Action, Step
 from sim.runner import Cell
 from sim.seeds import Seeds
@@ -71,7 +71,7 @@ def test_a_stacked_food_cannot_be_picked_and_table_is_a_free_panel_on_the_robots
     msg = family.rule_violations(state, Step({"Chad": Action(WAIT), "Dave": Action("PICK", first)}))
     assert f"Dave can't PICK {first}, it is already stacked" in msg
     for agent, side in (("Dave", LEFT), ("Chad", RIGHT)):
-        x, y, _ = family._table_spot(state, agent)
+        x, y, _ = table_spot(state, agent)
         panel = next(p for p in side if PANELS[p] == (x, y))
         assert all(np.hypot(o.position[0] - x, o.position[1] - y) > 0.1 for o in state.objects.values()), panel
 
@@ -84,7 +84,7 @@ def test_each_agent_sees_only_its_side_and_the_standin_still_finds_the_step(cell
     assert all(f"{f} is" in central_prompt(family, state) for f in FOODS)  # Central sees every food
     for agent, hidden_side in (("Dave", "right"), ("Chad", "left")):
         view = family.describe_for(state, agent)
-        hidden = [f for f in FOODS if family._side(state, f) == hidden_side]
+        hidden = [f for f in FOODS if side_of(state, f) == hidden_side]
         assert hidden and not any(f"{f} is" in view for f in hidden)
         assert "on your side" in view and "recipe: " in view
         assert view in agent_prompt(family, state, agent)  # the dialog prompt shows the agent its own view

@@ -21,9 +21,7 @@ Model choices the facts do not make, measured on seeds 0-29:
 
 from __future__ import annotations
 
-import itertools
 import math
-import re
 
 import mujoco
 import numpy as np
@@ -31,74 +29,46 @@ import numpy as np
 from sim.families.common import add_free_object, hand_rules, top_grasp_quats
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
 from sim.families.grammar import Grammar
+from sim.families.make_sandwich import scene_text
+from sim.families.make_sandwich.foods import (
+    BOARD,
+    BOARD_CENTRE,
+    BOARD_HALF,
+    BOARD_SITE,
+    BOARD_SUPPORT_RADIUS,
+    BOARD_TOP,
+    COLOUR,
+    DISCS,
+    DROP,
+    FOODS,
+    GRASP_LIFT,
+    HALF,
+    HOVER_PICK,
+    HOVER_PUT,
+    JITTER,
+    LEFT,
+    MASS,
+    PANELS,
+    RECIPES,
+    RIGHT,
+    SIDE,
+    SYMMETRY,
+    TABLE,
+    is_stacked,
+    recipe_of,
+    recipe_options,
+    recipe_text,
+    side_of,
+    stacked_count,
+    table_spot,
+    top_of,
+)
 from sim.families.profile import ErrorModel, StandinProfile
 from sim.geometry import yaw_from_quat
 from sim.plan import WAIT, Action, Point, Step
 from sim.scene import TABLE_TOP_Z
-from sim.state import ObjectState, SceneState
+from sim.state import SceneState
 from sim.task import ObjectPose, TaskSpec
-
-FOODS = ("bread_slice1", "bread_slice2", "bacon", "cheese", "tomato", "cucumber", "ham", "beef_patty")
-HALF = {"bread_slice1": (0.07, 0.07, 0.015), "bread_slice2": (0.07, 0.07, 0.015), "bacon": (0.06, 0.035, 0.005),
-        "cheese": (0.07, 0.07, 0.005), "tomato": (0.06, 0.06, 0.005), "cucumber": (0.06, 0.06, 0.005),
-        "ham": (0.06, 0.06, 0.005), "beef_patty": (0.06, 0.06, 0.005)}  # collider half-extents [m] (facts 4.3)
-MASS = {"bread_slice1": 0.294, "bread_slice2": 0.294, "bacon": 0.084, "cheese": 0.196}  # others 0.144 [kg]
-SYMMETRY = {food: 2 if food == "bacon" else 4 for food in FOODS}
-PANELS = {"panel1": (-0.8, 0.6), "panel2": (-0.8, 0.4), "panel3": (-0.6, 0.6), "panel4": (-0.6, 0.4),
-          "panel5": (-0.4, 0.6), "panel6": (-0.4, 0.4), "panel7": (0.4, 0.6), "panel8": (0.4, 0.4),
-          "panel9": (0.6, 0.6), "panel10": (0.6, 0.4), "panel11": (0.8, 0.6), "panel12": (0.8, 0.4),
-          "panel13": (1.0, 0.6), "panel14": (1.0, 0.4)}
-LEFT, RIGHT = tuple(PANELS)[:6], tuple(PANELS)[6:]
-JITTER = 0.025  # [m] a food's position within its panel, in x and y (facts 4.4)
-BOARD = "cutting_board"
-BOARD_CENTRE = (0.0, 0.5, 0.16)
-BOARD_HALF = (0.17, 0.25, 0.02)
-BOARD_TOP = BOARD_CENTRE[2] + BOARD_HALF[2]
-BOARD_SITE = (0.0, 0.55)  # where the first item is put (facts 4.2: the board's site)
-BOARD_SUPPORT_RADIUS = 0.4  # [m] a support food must lie this near the board (facts 4.5)
-TABLE = "table"
-TABLE_FREE = 0.10  # [m] a "table" panel's centre is further than this from every food
-RECIPES = {"bacon": ("bread_slice1", "bacon", "cheese", "tomato", "bread_slice2"),
-           "vegetarian": ("bread_slice1", "cheese", "tomato", "cucumber", "bread_slice2"),
-           "beef_patty": ("bread_slice1", "beef_patty", "cheese", "tomato", "bread_slice2"),
-           "ham": ("bread_slice1", "ham", "cheese", "tomato", "cucumber", "bread_slice2")}
-SIDE = {"Dave": "left", "Chad": "right"}  # facts 4.1: Dave reaches x < 0, Chad x > 0
-HOVER_PICK, HOVER_PUT = 0.10, 0.15  # [m] above the grasp / put point (facts 4.5)
-GRASP_LIFT = 0.001  # [m] the palm or disk above a food's top face when it grasps
-DROP = 0.004  # [m] a put food's bottom above its support's top when let go
-COLOUR = {"bread_slice1": (0.87, 0.68, 0.38, 1), "bread_slice2": (0.87, 0.68, 0.38, 1),
-          "bacon": (0.78, 0.30, 0.25, 1), "cheese": (0.98, 0.82, 0.20, 1), "tomato": (0.85, 0.12, 0.10, 1),
-          "cucumber": (0.35, 0.65, 0.25, 1), "ham": (0.95, 0.62, 0.65, 1), "beef_patty": (0.40, 0.22, 0.12, 1)}
-# Visual discs of the round foods (facts 4.3): (radius, half-height, offsets of the discs) [m].
-DISCS = {"beef_patty": (0.06, 0.006, ((0, 0, 0),)), "tomato": (0.06, 0.004, ((0, 0, 0),)),
-         "cucumber": (0.03, 0.002, ((-0.02, -0.01, 0), (0.0, -0.01, 0.002), (0.02, 0.01, 0))),
-         "ham": (0.05, 0.002, ((-0.01, 0, 0), (0.01, 0, 0.002)))}
-
-
-def recipe_text(name: str, items: tuple[str, ...]) -> str:
-    return f"{name}_sandwich: {', '.join(items)}"
-
-
-def _options() -> tuple[str, ...]:
-    """Every recipe constraint a task may name: the four recipes with their middles in any order."""
-    out = []
-    for name, items in RECIPES.items():
-        for middle in itertools.permutations(items[1:-1]):
-            out.append(recipe_text(name, (items[0], *middle, items[-1])))
-    return tuple(out)
-
-
-def recipe_of(constraints: tuple[str, ...]) -> tuple[str, ...]:
-    """The recipe's items, bottom first, from a task's constraints (the first recipe if it names none)."""
-    for c in constraints:
-        name, _, items = c.partition(":")
-        if name.endswith("_sandwich") and items:
-            return tuple(i.strip() for i in items.split(","))
-    return RECIPES["bacon"]
-
-
-def _top(o: ObjectState, food: str) -> float:
-    return float(o.position[2]) + HALF[food][2]
 
 
 class MakeSandwich(Family):
@@ -118,7 +88,7 @@ class MakeSandwich(Family):
         early_releases=dict.fromkeys(FOODS, ("PUT", BOARD)))
     support_bodies = (TABLE, BOARD)
     memo = MemoDefaults(k=700)
-    constraint_options = _options()
+    constraint_options = recipe_options()
     texts = PromptTexts(
         task_context=(
             "[Task Description]\nTwo robots, Chad and Dave, make a sandwich together on a cutting_board in the "
@@ -187,48 +157,9 @@ class MakeSandwich(Family):
             return BOARD if z < BOARD_TOP + 0.02 else "stack"
         return min(PANELS, key=lambda p: (PANELS[p][0] - x) ** 2 + (PANELS[p][1] - y) ** 2)
 
-    def _below(self, state: SceneState, food: str) -> str | None:
-        """What a resting food lies on: the board, the food it touches below it, or None (the table, or held)."""
-        o = state.objects[food]
-        if state.holder(food) is not None:
-            return None
-        if BOARD in o.touching:
-            return BOARD
-        under = [f for f in o.touching if f in state.objects and f != food
-                 and state.objects[f].position[2] < o.position[2] - 0.002]
-        return max(under, key=lambda f: state.objects[f].position[2]) if under else None
-
-    def _placed(self, state: SceneState) -> int:
-        """How many items of the recipe already stand in order on the board (facts 4.6's contact chain)."""
-        recipe = recipe_of(state.constraints)
-        n = 0
-        for i, food in enumerate(recipe):
-            if self._below(state, food) != (BOARD if i == 0 else recipe[i - 1]):
-                break
-            n += 1
-        return n
-
-    def _side(self, state: SceneState, food: str) -> str | None:
-        """"left" or "right" for a food lying on the table, None on the board, a food or a hand."""
-        if state.holder(food) is not None or self._below(state, food) is not None:
-            return None
-        return "left" if state.objects[food].position[0] < 0 else "right"
-
-    def _stacked(self, state: SceneState, food: str) -> bool:
-        return self._below(state, food) is not None
-
     def grasp_point(self, state: SceneState, agent: str, obj: str) -> Point:
         o = state.objects[obj]
-        return (float(o.position[0]), float(o.position[1]), _top(o, obj) + GRASP_LIFT)
-
-    def _table_spot(self, state: SceneState, agent: str) -> Point:
-        panels = LEFT if SIDE[agent] == "left" else RIGHT
-        for p in panels:
-            x, y = PANELS[p]
-            if all(math.hypot(o.position[0] - x, o.position[1] - y) > TABLE_FREE for o in state.objects.values()):
-                return (x, y, TABLE_TOP_Z)
-        x, y = PANELS[panels[0]]
-        return (x, y, TABLE_TOP_Z)
+        return (float(o.position[0]), float(o.position[1]), top_of(o, obj) + GRASP_LIFT)
 
     def expand(self, state: SceneState, agent: str, action: Action) -> list[Phase]:
         cur = state.ee[agent][1]
@@ -242,11 +173,11 @@ class MakeSandwich(Family):
             if action.target == BOARD:
                 x, y, top, yaw = BOARD_SITE[0], BOARD_SITE[1], BOARD_TOP, 0.0
             elif action.target == TABLE:
-                x, y, top = self._table_spot(state, agent)
+                x, y, top = table_spot(state, agent)
                 yaw = 0.0
             else:
                 o = state.objects[action.target]
-                x, y, top, yaw = float(o.position[0]), float(o.position[1]), _top(o, action.target), \
+                x, y, top, yaw = float(o.position[0]), float(o.position[1]), top_of(o, action.target), \
                     yaw_from_quat(o.quat)
             quats = top_grasp_quats(yaw, SYMMETRY[action.obj], cur)
             z = top + 2 * HALF[action.obj][2] + GRASP_LIFT + DROP
@@ -262,7 +193,7 @@ class MakeSandwich(Family):
         for agent, act in step.actions.items():
             if act.verb not in ("PICK", "PUT", WAIT):
                 out.append(f"{agent}'s ACTION is not valid, only PICK, PUT and WAIT are allowed")
-            elif act.verb == "PICK" and act.obj in FOODS and self._stacked(state, act.obj):
+            elif act.verb == "PICK" and act.obj in FOODS and is_stacked(state, act.obj):
                 out.append(f"{agent} can't PICK {act.obj}, it is already stacked")
             elif act.verb == "PUT":
                 out += self._put_violations(state, agent, act, recipe)
@@ -295,7 +226,7 @@ class MakeSandwich(Family):
 
     def success(self, state: SceneState) -> bool:
         """Facts 4.6: every recipe item rests on the one before it, the first on the board, none held."""
-        return self._placed(state) == len(recipe_of(state.constraints))
+        return stacked_count(state) == len(recipe_of(state.constraints))
 
     # ------------------------------------------------------------------------------------------------ the expert
 
@@ -303,7 +234,7 @@ class MakeSandwich(Family):
         """The next item goes on the stack by whoever holds it; every other robot with an empty hand picks the
         earliest item still to stack that lies on its side (so it is ready when its turn comes)."""
         recipe = recipe_of(state.constraints)
-        done = self._placed(state)
+        done = stacked_count(state)
         if done == len(recipe):
             return None
         actions = {}
@@ -318,7 +249,7 @@ class MakeSandwich(Family):
                 continue
             held = state.held.get(a.name)
             if held is None:
-                todo = [f for f in recipe[done:] if self._side(state, f) == SIDE[a.name]]
+                todo = [f for f in recipe[done:] if side_of(state, f) == SIDE[a.name]]
                 actions[a.name] = Action("PICK", todo[0]) if todo else Action(WAIT)
             elif held not in recipe[done:] and not putting:
                 actions[a.name] = Action("PUT", held, TABLE)
@@ -353,99 +284,14 @@ class MakeSandwich(Family):
 
     # --------------------------------------------------------------------------------------------- scene text
 
-    def _food_line(self, state: SceneState, food: str, viewer: str | None) -> str | None:
-        holder = state.holder(food)
-        if holder is not None:
-            return f"{food} is held by {holder}"
-        below = self._below(state, food)
-        if below == BOARD:
-            return f"{food} is on {BOARD}"
-        if below is not None:
-            return f"{food} is atop {below}"
-        side = self._side(state, food)
-        if viewer is None:
-            return f"{food} is on {side} side"
-        return f"{food} is on your side" if side == SIDE[viewer] else None
-
-    def _scene(self, state: SceneState, viewer: str | None) -> str:
-        recipe = recipe_of(state.constraints)
-        name = next((c.split(":")[0] for c in state.constraints if ":" in c), "bacon_sandwich")
-        lines = ["[Scene description]", f"recipe: {recipe_text(name.removesuffix('_sandwich'), recipe)}"]
-        if viewer is not None:
-            lines.append(f"{viewer}'s side is the {SIDE[viewer]} side; foods on the other side are not shown")
-        for food in FOODS:
-            line = self._food_line(state, food, viewer)
-            if line:
-                lines.append(line)
-        for a in self.agents:
-            held = state.held.get(a.name)
-            lines.append(f"{a.name}'s gripper is {'holding ' + held if held else 'empty'}")
-        return "\n".join(lines)
-
     def describe(self, state: SceneState) -> str:
-        return self._scene(state, None)
+        return scene_text.describe(state, tuple(a.name for a in self.agents), None)
 
     def describe_for(self, state: SceneState, agent: str) -> str:
         """Facts 4.7: an agent sees only the foods on its side, on the board or the stack, and in the hands."""
-        return self._scene(state, agent)
+        return scene_text.describe(state, tuple(a.name for a in self.agents), agent)
 
     def parse_description(self, text: str) -> SceneState:
         """Foods back at their side's middle, on the board (or stack, each atop the one it names) or in a hand;
         a partial view's unseen foods lie on the other side. End effectors come back at the origin."""
-        constraints: tuple[str, ...] = ()
-        viewer = None
-        where: dict[str, tuple[str, str]] = {}
-        held: dict[str, str | None] = {}
-        names = {a.name for a in self.agents}
-        for line in text.splitlines():
-            line = line.strip()
-            if line.startswith("recipe: "):
-                constraints = (line.removeprefix("recipe: "),)
-            elif m := re.match(r"^(\w+)'s side is the (left|right) side", line):
-                viewer = m.group(1)
-            elif m := re.match(r"^(\w+) is (held by|on|atop) (\w+)(?: side)?$", line):
-                if m.group(1) in FOODS:
-                    where[m.group(1)] = (m.group(2), m.group(3))
-            elif m := re.match(r"^(\w+)'s gripper is (empty|holding (\w+))$", line):
-                if m.group(1) in names:
-                    held[m.group(1)] = m.group(3)
-        if not constraints or any(a not in held for a in names):
-            raise ValueError(f"scene description of {self.name} lacks the recipe or a robot's gripper")
-        other = {"left": "right", "right": "left"}
-        for food in FOODS:
-            if food not in where:
-                if viewer is None:
-                    raise ValueError(f"scene description of {self.name} lacks {food}")
-                where[food] = ("on", other[SIDE[viewer]])
-            elif where[food] == ("on", "your"):
-                where[food] = ("on", SIDE[viewer] if viewer else "left")
-        objects = self._rebuild(where)
-        ee = {a: (np.zeros(3), np.array([1.0, 0, 0, 0])) for a in names}
-        return SceneState(objects, {a.name: held[a.name] for a in self.agents}, ee, constraints=constraints)
-
-    def _rebuild(self, where: dict[str, tuple[str, str]]) -> dict[str, ObjectState]:
-        """Object states from the scene text's relations: the board and stack at the board's site, each side's
-        foods spread over its panels, held foods above the table."""
-        identity = np.array([1.0, 0, 0, 0])
-        out: dict[str, ObjectState] = {}
-        spots = {"left": iter(LEFT), "right": iter(RIGHT)}
-        pending = dict(where)
-        while pending:
-            blocked = all(rel == "atop" and what in pending for rel, what in pending.values())
-            for food, (rel, what) in list(pending.items()):
-                if rel == "atop" and what in pending and not blocked:
-                    continue
-                if rel == "held by":
-                    out[food] = ObjectState(np.array([0.0, 0.5, 0.6]), identity, frozenset())
-                elif rel == "on" and what == BOARD:
-                    out[food] = ObjectState(np.array([*BOARD_SITE, BOARD_TOP + HALF[food][2]]), identity,
-                                            frozenset({BOARD}))
-                elif rel == "atop" and what in out and not blocked:
-                    z = float(out[what].position[2]) + HALF[what][2] + HALF[food][2]
-                    out[food] = ObjectState(np.array([*BOARD_SITE, z]), identity, frozenset({what}))
-                else:
-                    x, y = PANELS[next(spots.get(what, spots["left"]))]
-                    out[food] = ObjectState(np.array([x, y, TABLE_TOP_Z + HALF[food][2]]), identity,
-                                            frozenset({TABLE}))
-                del pending[food]
-        return {f: out[f] for f in FOODS}
+        return scene_text.parse(text, self.name, tuple(a.name for a in self.agents))
