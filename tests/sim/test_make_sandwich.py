@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from sim.families.make_sandwich.foods import BOARD, FOODS, LEFT, PANELS, RECIPES, RIGHT, recipe_of, side_of, table_spot
+from sim.geometry import quat_from_yaw
+from sim.ik import solve_ik
 from sim.plan import WAIT, Action, Step
 from sim.runner import Cell
 from sim.seeds import Seeds
@@ -123,3 +125,22 @@ def test_the_sandwich_stacks_in_physics_and_stays_stacked(cell: Cell) -> None:
     for f in recipe:
         assert np.linalg.norm(after.objects[f].position - before.objects[f].position) < 0.003
         assert np.hypot(*(after.objects[f].position[:2] - np.array([0.0, 0.55]))) < 0.03
+
+
+def test_each_robot_reaches_its_panels_and_the_stack_palm_down(cell: Cell) -> None:
+    """The humanoid arm's lengths were chosen for this: every jitter corner of Dave's panels at grasp and hover
+    height, and the board's stack up to a PUT's hover, collision-free with the tool pointing down; Chad likewise."""
+    family = cell.family
+    cell.reset(family.sample(0))
+    checker = cell.checker
+    checker.sync()
+    q = cell.twin.q()
+    rng = np.random.default_rng(0)
+    quats = [quat_from_yaw(k * np.pi / 2) for k in range(4)]
+    board = [(0.0, 0.55, z) for z in (0.19, 0.31, 0.43)]
+    for agent, panels in (("Dave", LEFT), ("Chad", RIGHT)):
+        allowed = checker.allowed(grasping={agent: set(FOODS)})  # the foods lying there: as if grasping them
+        points = [(PANELS[p][0] + dx, PANELS[p][1] + dy, z) for p in panels for dx in (-0.025, 0.025)
+                  for dy in (-0.025, 0.025) for z in (0.161, 0.281)] + board
+        missed = [p for p in points if not solve_ik(checker, agent, np.array(p), quats, q, allowed, rng)]
+        assert missed == [], (agent, missed)
