@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "moved a little); commas")
     mbench.add_argument("--tasks", type=int, default=30, help="scenario tasks per family and scenario")
     mbench.add_argument("--warm", type=int, default=10, help="random tasks the LLM solves into the cache first")
-    mbench.add_argument("--planner", default="central", choices=["central", "roco"])
+    mbench.add_argument("--planner", default="central", choices=["central", "roco", "hmas2", "react"])
     mbench.add_argument("--concurrency", type=int, default=2, help="submissions in flight")
     mbench.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
     mbench.add_argument("--ablations", default="",
@@ -62,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--k", default="1,5,10,20,40", help="cache bounds, commas")
     sweep.add_argument("--tasks", type=int, default=10, help="scenario tasks per k")
     sweep.add_argument("--scenario", default="random", choices=["random", "similar", "dissimilar", "near"])
-    sweep.add_argument("--planner", default="central", choices=["central", "roco"])
+    sweep.add_argument("--planner", default="central", choices=["central", "roco", "hmas2", "react"])
     sweep.add_argument("--concurrency", type=int, default=2)
     sweep.add_argument("--seed", type=int, default=0)
     sweep.add_argument("--llm-latency", choices=LATENCY_MODES, default="model")

@@ -13,7 +13,7 @@ from service.families import families
 from service.public import Pose
 
 FamilyName = Literal[tuple(sorted(families()))]  # type: ignore[valid-type]
-PlannerName = Literal["central", "roco"]
+PlannerName = Literal["central", "roco", "hmas2", "react"]
 Name = Annotated[str, Field(min_length=1, max_length=64)]
 MAX_OBJECTS = 32
 MAX_STEPS = 64

@@ -130,6 +130,39 @@ def central_prompt(family: Family, state: SceneState, history: Sequence[RoundRec
     return "\n\n".join(p for p in parts if p)
 
 
+CHECK_HEADING = "[Assignment Check]"
+AGENT_FEEDBACK = "[Agent Feedback]:"
+CHECK_RULES = (
+    "Check only your own action against the task rules, your reach and the scene. If it is right, reply with "
+    "the single word AGREE. If it is wrong or missing, reply DISAGREE and say in one sentence what is wrong and "
+    "which action you should take instead.")
+REACT_GUIDE = (
+    "[ReAct]\nAnswer in two parts. First 'Thought:' and your reasoning about the scene, the rules and any "
+    "Observation below. Then 'Action:' and the plan, starting with EXECUTE and following [Action Output "
+    "Instruction] strictly. After each Action you will see an Observation: the environment's feedback.")
+
+
+def check_prompt(family: Family, state: SceneState, agent: str, assigned: str) -> str:
+    """HMAS-2: a robot's own agent checks the action the central planner gave it (its line, or none)."""
+    return "\n\n".join([agent_prompt(family, state, agent).rsplit("\n\n", 1)[0], CHECK_HEADING,
+                         f"The central planner assigned you, {agent}: {assigned or 'no action'}", CHECK_RULES,
+                         f"You are {agent}. Your check is:"])
+
+
+def react_prompt(family: Family, state: SceneState, history: Sequence[RoundRecord] = (),
+                 feedback: Sequence[str] = (), failed_plan: Sequence[str] = (), previous: Sequence[str] = (),
+                 example: str = "") -> str:
+    """ReAct: one agent's Thought and Action, with this round's earlier Actions and their Observations."""
+    parts = [family.texts.task_context, action_space(family), example, history_block(history, "[Response History]"),
+             family.describe(state), failed_block(failed_plan), REACT_GUIDE]
+    for i, said in enumerate(previous):
+        parts.append(said.strip())
+        if i < len(feedback):
+            parts.append("Observation: " + feedback[i])
+    parts.append("Thought:")
+    return "\n\n".join(p for p in parts if p)
+
+
 def agent_prompt(family: Family, state: SceneState, agent: str) -> str:
     """The second-person part of a dialog prompt: who the agent is, its goal, the scene, how to talk."""
     others = [a.name for a in family.agents if a.name != agent]

@@ -9,11 +9,13 @@ from functools import cache
 
 from sim.families import ALL, Family, load
 from sim.state import SceneState
+from worker.llm.prompts import AGENT_FEEDBACK, CHECK_HEADING, REACT_GUIDE
 
 SCENE_HEADING = "[Scene description]"
 CURRENT_ROUND = "== Current Round =="
 FEEDBACK_MARKERS = ("[Environment Feedback]:\n", "failed to parse!", "Parsing failed!",
-                    "Plans below failed to execute")
+                    "Plans below failed to execute", AGENT_FEEDBACK)
+_ASSIGNED = re.compile(r"The central planner assigned you, (\w+): (.*)")
 _SPEAKER = re.compile(r"You are (\w+)[,.] ")
 
 
@@ -25,6 +27,8 @@ class PromptView:
     feedback: bool  # the current round carries feedback of an earlier attempt (or a failed step)
     replan: bool  # dialog: an attempt after a failed one
     last_call: bool
+    check: str | None = None  # HMAS-2: the action the agent is asked to check ("" for none)
+    react: bool = False  # a ReAct prompt: the answer is a Thought, then an Action
 
 
 @cache
@@ -55,5 +59,9 @@ def read_prompt(prompt: str) -> PromptView:
     names = {a.name for a in family.agents}
     speakers = [m for m in _SPEAKER.findall(current) if m in names]
     feedback = any(m in current for m in FEEDBACK_MARKERS)
+    check = None
+    if CHECK_HEADING in prompt and (m := _ASSIGNED.search(prompt)) is not None:
+        check = "" if m.group(2).strip() == "no action" else m.group(2).strip()
     return PromptView(family, state, speakers[-1] if speakers else None, feedback,
-                      feedback or "[Previous Chat]" in current, "This is the last call" in current)
+                      feedback or "[Previous Chat]" in current, "This is the last call" in current, check,
+                      REACT_GUIDE.split("\n", 1)[0] in prompt)

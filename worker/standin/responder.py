@@ -36,13 +36,27 @@ def respond(prompt: str, config: StandinConfig) -> Answer:
     rng = prompt_rng(config.seed, prompt)
     step = family.expert_step(view.state) or Step({a.name: family.idle_action(view.state, a.name)
                                                    for a in family.agents})
+    errors = config.errors(family)
+    if view.check is not None and view.agent is not None:
+        return Answer(_check(view.agent, view.check, step, errors.fix_rate, rng), family.name, view.agent, None,
+                      False)
     final = view.agent is None or view.replan or view.last_call or view.agent == family.agents[-1].name
     if not final:
         return Answer(proposal(view.agent, step), family.name, view.agent, None, False)
-    errors = config.errors(family)
     wrong = rng.random() < (1.0 - errors.fix_rate if view.feedback else errors.error_rate)
     mistake = make_mistake(family, view.state, step, rng) if wrong else None
     plan, omit = (mistake.step, mistake.omit) if mistake else (step, None)
     text = central_answer(plan, omit, view.feedback) if view.agent is None else final_turn(view.agent, plan, omit)
+    if view.react:
+        text = "Thought: " + text.replace("\nEXECUTE\n", "\nAction:\nEXECUTE\n", 1)
     return Answer(text, family.name, view.agent, mistake.kind if mistake else None, True)
+
+
+def _check(agent: str, assigned: str, step: Step, catch: float, rng: random.Random) -> str:
+    """HMAS-2's check of an agent's own action: a right one is agreed to; a wrong or missing one is caught
+    with the chance an answer to feedback is right (the family's fix rate), and then named."""
+    right = step.actions[agent].text()
+    if assigned == right or rng.random() >= catch:
+        return "AGREE"
+    return f"DISAGREE: {agent} should {right} instead of {assigned or 'doing nothing'}."
 
