@@ -87,8 +87,9 @@ class PackGrocery(Family):
     objects = tuple(ITEMS)
     grammar = Grammar(verbs=("PICK", "PLACE", WAIT), path_verbs=("PICK", "PLACE", WAIT), path_points=4)
     # 0.16 gave plain Central planning 0.267 over 90 fresh tasks (the paper's DeepSeek-V3: 0.24).
-    standin = StandinProfile(errors=ErrorModel(0.9, 0.16), walls=WALL_MISTAKE_BOX,
-                             mistakes=("wall_collision", "robot_collision", "too_high", "missing_line"))
+    standin = StandinProfile(errors=ErrorModel(0.9, 0.16, 0.1), walls=WALL_MISTAKE_BOX,
+                             mistakes=("wall_collision", "robot_collision", "too_high", "missing_line"),
+                             poor=("idle_round",))
     evenness_threshold = 0.19
     support_bodies = ("table", "bin")
     # eta: key points every tenth of the reference path keep an S-Planner PATH as even as the validator wants.

@@ -11,8 +11,14 @@ from sim.plan import Point
 
 @dataclass(frozen=True)
 class ErrorModel:
-    error_rate: float  # chance that a plan without feedback in its prompt has a mistake
-    fix_rate: float  # chance that a plan answering feedback is the correct one
+    """The stand-in's error model, the same for every prompt (fresh, feedback, continuation): a round's first
+    attempt is wrong with `error_rate`; a later one is right with `fix_rate` if the feedback it answers names a
+    robot and a reason, else wrong with `error_rate` again ("not complete" tells nothing). A right first answer
+    is instead a poor but valid one (a needless step) with `poor_rate`."""
+
+    error_rate: float
+    fix_rate: float
+    poor_rate: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -28,3 +34,7 @@ class StandinProfile:
     walls: Mapping[str, tuple[Point, Point]] = field(default_factory=dict)
     # early_release: object -> (verb, target) of the release an LLM may issue before the object is held
     early_releases: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+    # Poor but valid plans (makers that pass validation but add a step, so admission matters), used at poor_rate
+    poor: tuple[str, ...] = ()
+    # detour: object -> targets a needless but allowed move may take it to (Sort Cubes: the hand-over panels)
+    detours: Mapping[str, tuple[str, ...]] = field(default_factory=dict)

@@ -77,8 +77,9 @@ class SortCubes(Family):
     grammar = Grammar(verbs=("PICK", "PLACE", WAIT))
     # 0.135 gave plain Central planning 0.513 over 150 fresh tasks (the paper's DeepSeek-V3: 0.51).
     standin = StandinProfile(
-        errors=ErrorModel(0.9, 0.135), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
-        wrong_targets={cube: tuple(sorted(p for c, p in GOAL.items() if c != cube)) for cube in GOAL})
+        errors=ErrorModel(0.9, 0.135, 0.1), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
+        wrong_targets={cube: tuple(sorted(p for c, p in GOAL.items() if c != cube)) for cube in GOAL},
+        poor=("detour",), detours=dict.fromkeys(GOAL, ("panel3", "panel5")))
     support_bodies = ("table", "panel2", "panel4", "panel6")
     memo = MemoDefaults(k=50, eps=0.05)
     texts = PromptTexts(

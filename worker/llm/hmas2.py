@@ -34,7 +34,7 @@ class HMAS2Planner(Planner):
             if "DISAGREE" in said or "AGREE" not in said:
                 objections.append(f"{agent}: {said.strip()}")
         if objections:
-            feedback = (*view.feedback, "\n".join([AGENT_FEEDBACK, "- Previous Plan:", *step.lines(), *objections]))
+            feedback = (*view.feedback, "\n".join([AGENT_FEEDBACK, "Proposed plan:", *step.lines(), *objections]))
             attempt.reply = self._ask(client, central_prompt(*ask, feedback, view.failed_plan, view.example),
                                       attempt, self.temperature)
             attempt.transcript.append(attempt.reply)

@@ -40,6 +40,7 @@ class StandinConfig:
     error_rate: float | None = None  # None: the family's default
     fix_rate: float | None = None
     latency: str = "off"  # one of LATENCY_MODES
+    poor_rate: float | None = None  # None: the family's (or 0 when error_rate or fix_rate is overridden)
     latency_fixed_s: float = LATENCY_FIXED_S  # per call [s]
     latency_per_token_s: float = LATENCY_PER_TOKEN_S  # per completion token [s]
 
@@ -50,6 +51,10 @@ class StandinConfig:
         return self.latency_fixed_s + self.latency_per_token_s * completion_tokens
 
     def errors(self, family: Family) -> ErrorModel:
+        """The family's error model with the overrides; an overridden error model makes no poor plans unless
+        poor_rate is given too (a stand-in that never errs is one that plans like the expert)."""
         base = family.standin.errors
+        overridden = self.error_rate is not None or self.fix_rate is not None
+        poor = self.poor_rate if self.poor_rate is not None else 0.0 if overridden else base.poor_rate
         return ErrorModel(base.error_rate if self.error_rate is None else self.error_rate,
-                          base.fix_rate if self.fix_rate is None else self.fix_rate)
+                          base.fix_rate if self.fix_rate is None else self.fix_rate, poor)

@@ -132,9 +132,32 @@ def early_release(family: Family, state: SceneState, step: Step, rng: random.Ran
     return Mistake("early_release", _with(step, **{agent: Action(verb, act.obj, target, act.path)}))
 
 
+def idle_round(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """Poor but valid: every robot waits a round (where the family's rules allow it), one step more."""
+    idle = Step({a.name: family.idle_action(state, a.name) for a in family.agents})
+    return None if family.rule_violations(state, idle) else Mistake("idle_round", idle)
+
+
+def detour(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """Poor but valid: an object taken to an allowed place on the way (an extra hand-over) instead of its
+    target, so that it needs another step; only where the family's rules accept the step."""
+    moves = family.standin.detours
+    agents = _acting(step, lambda a: a.obj in moves and a.target is not None)
+    rng.shuffle(agents)
+    for agent in agents:
+        act = step.actions[agent]
+        for target in rng.sample(moves[act.obj], len(moves[act.obj])):
+            if target == act.target:
+                continue
+            poor = _with(step, **{agent: Action(act.verb, act.obj, target, act.path)})
+            if not family.rule_violations(state, poor):
+                return Mistake("detour", poor)
+    return None
+
+
 MAKERS: dict[str, Maker] = {maker.__name__: maker for maker in (
     missing_line, wrong_target, unreachable_pick, too_high, wall_collision, robot_collision, lone_actor,
-    early_release)}
+    early_release, idle_round, detour)}
 
 
 def makers_of(family: Family) -> list[Maker]:
@@ -143,6 +166,16 @@ def makers_of(family: Family) -> list[Maker]:
         return [MAKERS[kind] for kind in family.standin.mistakes]
     except KeyError as e:
         raise UnknownName("mistake", e.args[0], list(MAKERS)) from None
+
+
+def make_poor(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """A poor but valid plan of a kind the family's profile names (poor), or None where none applies."""
+    try:
+        makers = [MAKERS[kind] for kind in family.standin.poor]
+    except KeyError as e:
+        raise UnknownName("mistake", e.args[0], list(MAKERS)) from None
+    rng.shuffle(makers)
+    return next((m for maker in makers if (m := maker(family, state, step, rng)) is not None), None)
 
 
 def make_mistake(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake:

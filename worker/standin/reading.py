@@ -15,6 +15,9 @@ SCENE_HEADING = "[Scene description]"
 CURRENT_ROUND = "== Current Round =="
 FEEDBACK_MARKERS = ("[Environment Feedback]:\n", "failed to parse!", "Parsing failed!",
                     "Plans below failed to execute", AGENT_FEEDBACK)
+# What an earlier attempt of the same round leaves in the prompt: a rejected plan, a parse failure, the agents'
+# objections (HMAS-2). A continuation's opening feedback (why a step planned elsewhere failed) is none of them.
+ATTEMPT_MARKERS = ("- Previous Plan:", "Parsing failed!", "failed to parse!", AGENT_FEEDBACK)
 _ASSIGNED = re.compile(r"The central planner assigned you, (\w+): (.*)")
 _SPEAKER = re.compile(r"You are (\w+)[,.] ")
 
@@ -29,6 +32,8 @@ class PromptView:
     last_call: bool
     check: str | None = None  # HMAS-2: the action the agent is asked to check ("" for none)
     react: bool = False  # a ReAct prompt: the answer is a Thought, then an Action
+    attempt: int = 0  # earlier attempts of this round the prompt shows
+    specific: bool = False  # the latest feedback names a robot (and so what failed), not only "not complete"
 
 
 @cache
@@ -62,6 +67,10 @@ def read_prompt(prompt: str) -> PromptView:
     check = None
     if CHECK_HEADING in prompt and (m := _ASSIGNED.search(prompt)) is not None:
         check = "" if m.group(2).strip() == "no action" else m.group(2).strip()
+    attempt = sum(current.count(m) for m in ATTEMPT_MARKERS)
+    last = max((current.rfind(m) for m in FEEDBACK_MARKERS), default=-1)
+    latest = current[last:] if last >= 0 else ""
+    specific = last >= 0 and any(f"{n}'s" in latest or f"{n}:" in latest or f" {n} " in latest for n in names)
     return PromptView(family, state, speakers[-1] if speakers else None, feedback,
                       feedback or "[Previous Chat]" in current, "This is the last call" in current, check,
-                      REACT_GUIDE.split("\n", 1)[0] in prompt)
+                      REACT_GUIDE.split("\n", 1)[0] in prompt, attempt, specific)

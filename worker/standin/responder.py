@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 from sim.plan import Step
 from worker.standin.answers import central_answer, final_turn, proposal
-from worker.standin.config import StandinConfig
-from worker.standin.mistakes import make_mistake
+from worker.standin.config import ErrorModel, StandinConfig
+from worker.standin.mistakes import make_mistake, make_poor
 from worker.standin.reading import read_prompt
 
 
@@ -43,13 +43,23 @@ def respond(prompt: str, config: StandinConfig) -> Answer:
     final = view.agent is None or view.replan or view.last_call or view.agent == family.agents[-1].name
     if not final:
         return Answer(proposal(view.agent, step), family.name, view.agent, None, False)
-    wrong = rng.random() < (1.0 - errors.fix_rate if view.feedback else errors.error_rate)
+    wrong = rng.random() < wrong_chance(errors, view.attempt, view.specific)
     mistake = make_mistake(family, view.state, step, rng) if wrong else None
+    if not wrong and view.attempt == 0 and rng.random() < errors.poor_rate:
+        mistake = make_poor(family, view.state, step, rng)
     plan, omit = (mistake.step, mistake.omit) if mistake else (step, None)
     text = central_answer(plan, omit, view.feedback) if view.agent is None else final_turn(view.agent, plan, omit)
     if view.react:
         text = "Thought: " + text.replace("\nEXECUTE\n", "\nAction:\nEXECUTE\n", 1)
     return Answer(text, family.name, view.agent, mistake.kind if mistake else None, True)
+
+
+def wrong_chance(errors: ErrorModel, attempt: int, specific: bool) -> float:
+    """The chance an answer is wrong, the same for every kind of prompt: by the attempt within the round and
+    whether the feedback it answers says which robot failed and why."""
+    if attempt > 0 and specific:
+        return 1.0 - errors.fix_rate
+    return errors.error_rate
 
 
 def _check(agent: str, assigned: str, step: Step, catch: float, rng: random.Random) -> str:
