@@ -171,6 +171,10 @@ class CollisionChecker:
             e = self.object_entity[h.obj]
             allowed[e, objs] = allowed[objs, e] = False
             allowed[e, self._supports] = allowed[self._supports, e] = False
+        for h in held.values():
+            for o in self.twin.family.tool_contacts.get(h.obj, ()):
+                e, other = self.object_entity[h.obj], self.object_entity[o]
+                allowed[e, other] = allowed[other, e] = True
         pairs = {a: {h.obj} for a, h in held.items()}
         for a, objs in (grasping or {}).items():
             pairs.setdefault(a, set()).update(objs)

@@ -56,6 +56,12 @@ class _Watch:
         self.pushes[robot_bodies] = True
         self.pushes[[twin.objects[o].body for o in handled]] = True
         self.pusher = np.full(len(self.bodies), -1)  # per unhandled object: the first pushing body it touched
+        # A held tool moves the objects the family lets it touch (Family.tool_contacts) without shoving them.
+        self.tool_touch = np.zeros((len(self.bodies), m.nbody), dtype=bool)
+        for tool, objs in twin.family.tool_contacts.items():
+            if tool in twin.held.values():
+                rows = [i for i, n in enumerate(self.names) if n in objs]
+                self.tool_touch[rows, twin.objects[tool].body] = True
 
     def _touches(self) -> None:
         d = self.twin.data
@@ -63,7 +69,9 @@ class _Watch:
             return
         body = self.twin.model.geom_bodyid[d.contact.geom[:d.ncon]]  # (ncon, 2)
         for a, b in ((0, 1), (1, 0)):
-            hit = (self.index[body[:, a]] >= 0) & self.pushes[body[:, b]]
+            i = self.index[body[:, a]]
+            hit = (i >= 0) & self.pushes[body[:, b]]
+            hit[hit] &= ~self.tool_touch[i[hit], body[hit, b]]
             for i, pusher in zip(self.index[body[hit, a]], body[hit, b], strict=True):
                 if self.pusher[i] < 0:
                     self.pusher[i] = pusher

@@ -7,6 +7,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from sim.families.bodies import Welded
 from sim.families.family import Family
 from sim.geometry import mat_to_quat
 from sim.robots import load_spec
@@ -97,9 +98,12 @@ def build_model(family: Family) -> mujoco.MjModel:
         if not agent.rail:
             _exclude_fixed_base(spec, mount)
     family.build(spec)
+    solref = {b.name: b.solref for b in family.bodies if isinstance(b, Welded) and b.solref is not None}
     for obj in family.movable:
         for agent in family.agents:
-            spec.add_equality(name=weld_name(obj, agent.name), type=mujoco.mjtEq.mjEQ_WELD,
-                              objtype=mujoco.mjtObj.mjOBJ_BODY, name1=obj, name2=agent.prefix + "tcp",
-                              active=False)
+            weld = spec.add_equality(name=weld_name(obj, agent.name), type=mujoco.mjtEq.mjEQ_WELD,
+                                     objtype=mujoco.mjtObj.mjOBJ_BODY, name1=obj, name2=agent.prefix + "tcp",
+                                     active=False)
+            if obj in solref:
+                weld.solref = list(solref[obj])
     return spec.compile()

@@ -26,6 +26,7 @@ class Welded:
     agent: str
     p_tcp: tuple[float, float, float] = (0.0, 0.0, 0.0)
     quat_tcp: Quat = (1.0, 0.0, 0.0, 0.0)
+    solref: tuple[float, float] | None = None  # the weld's MuJoCo solref (time constant [s], damping ratio); None: 0.02, 1
 
 
 @dataclass(frozen=True)

@@ -117,6 +117,9 @@ class Family(ABC):
     # Fixed bodies or obstacles the robots' hands keep further from than the planning margin [m] (facts 3.2: 0.1
     # between Move Rope's wall and the grippers), in planning and in every check of a path.
     hand_clearance: ClassVar[Mapping[str, float]] = {}
+    # Movable bodies a held tool may touch in planning, and move in physics without shoving them (facts 6.5: the
+    # broom pushes cubes, the dustpan carries them): tool -> bodies.
+    tool_contacts: ClassVar[Mapping[str, tuple[str, ...]]] = {}
 
     @property
     def verbs(self) -> tuple[str, ...]:
