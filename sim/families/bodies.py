@@ -26,7 +26,7 @@ class Welded:
     agent: str
     p_tcp: tuple[float, float, float] = (0.0, 0.0, 0.0)
     quat_tcp: Quat = (1.0, 0.0, 0.0, 0.0)
-    solref: tuple[float, float] | None = None  # the weld's MuJoCo solref (time constant [s], damping ratio); None: 0.02, 1
+    solref: tuple[float, float] | None = None  # the weld's solref (time constant [s], damping ratio); None: MuJoCo's
 
 
 @dataclass(frozen=True)

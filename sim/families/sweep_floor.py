@@ -9,7 +9,7 @@ Model choices the facts do not make (measured over sim check seeds 0-29, see the
 - The dustpan's floor hovers 0.5 mm over the table at MOVE and ends at its mouth in a wedge (7 degrees, friction
   0.5) a pushed cube climbs; the floor keeps the facts' friction 2, so cubes ride along when Alice moves.
 - The broom's bottom sweeps 15 mm above the table: it pushes a cube below its centre, which slides and never
-  tips. SWEEP lifts the broom out of the dustpan before going back (the facts drag it back at sweeping height).
+  tips. SWEEP goes back along its push, then up to where it began.
 - MOVE for Bob hovers the broom behind the cube 0.26 above the table (the facts put it down 0.3 behind): SWEEP
   then sets it down 5 cm behind the cube, so a cube further back is never in its way. The expert sweeps cubes
   nearest to Alice first, so the dustpan is never set down on a cube still on the table.
@@ -59,7 +59,7 @@ PAN_RIM = (PAN_FLOOR_HALF[0], 0.0, 0.0)  # the tool's reference site: the floor'
 PAN_HOVER = 0.001  # [m] the floor's underside above the table at MOVE
 WELD_SOLREF = (0.005, 1.0)  # the tools' welds: 0.3 mm sag of the dustpan at home (MuJoCo's default 0.02: 2.5 mm)
 # Broom, in its own frame: origin at the grasp (Bob's tcp), z up, head across y.
-BROOM_BOTTOM = 0.43  # below the grasp
+BROOM_BOTTOM = 0.30  # below the grasp (facts: 0.43 below the handle, which puts the rim beyond the Panda's reach)
 BROOM_HEAD_HALF = (0.032, 0.07, 0.08)
 SWEEP_CLEARANCE = 0.015  # [m] the broom's bottom above the table while sweeping
 HOVER_CLEARANCE = 0.11  # [m] ... and while hovering (MOVE)
@@ -181,7 +181,7 @@ class SweepFloor(Family):
         broom = spec.worldbody.add_body(name="broom", pos=[0.9, -0.6, 1.0])
         broom.add_freejoint(name="broom")
         wood = [0.76, 0.6, 0.42, 1]
-        broom.add_geom(type=box, size=[0.013, 0.013, 0.215], pos=[0, 0, -0.185], density=800, rgba=wood,
+        broom.add_geom(type=box, size=[0.013, 0.013, 0.2], pos=[0, 0, 0.1 - 0.2], density=800, rgba=wood,
                        friction=[0.95, 0.6, 0.1], **solid)
         broom.add_geom(type=box, size=list(BROOM_HEAD_HALF), pos=[0, 0, -BROOM_BOTTOM + BROOM_HEAD_HALF[2]],
                        density=800, rgba=[0.55, 0.4, 0.25, 1], friction=[0.95, 0.6, 0.1], **solid)
@@ -195,8 +195,8 @@ class SweepFloor(Family):
         spec.add_mesh(name="dustpan_wedge", uservert=verts)
         pan = spec.worldbody.add_body(name="dustpan", pos=[0.6, -0.6, 1.0])
         pan.add_freejoint(name="dustpan")
-        pan.add_geom(type=box, size=list(PAN_FLOOR_HALF), pos=[0, 0, -fz], density=1000, friction=[PAN_FRICTION, 0.6, 0.1],
-                     rgba=orange, **solid)
+        pan.add_geom(type=box, size=list(PAN_FLOOR_HALF), pos=[0, 0, -fz], density=1000,
+                     friction=[PAN_FRICTION, 0.6, 0.1], rgba=orange, **solid)
         pan.add_geom(type=mesh, meshname="dustpan_wedge", density=1000, friction=[0.5, 0.005, 0.0001], rgba=orange,
                      **solid)
         wall = dict(density=800, friction=[0.95, 0.6, 0.1], rgba=[0.7, 0.4, 0.0, 1], **solid)
@@ -277,10 +277,10 @@ class SweepFloor(Family):
             rim = state_rim(state)
             down = _pt((x, y + BEHIND, SWEEP_Z))
             end = _pt((rim[0], rim[1], SWEEP_Z))
-            up = _pt((rim[0], rim[1], HOVER_Z))
             back = _pt((x, y + BEHIND, HOVER_Z))
             q = (BOB_QUAT,)
-            return [Phase(Target(down, q)), Phase(Target(end, q), _line(down, end)), Phase(Target(back, q), (up,))]
+            return [Phase(Target(down, q)), Phase(Target(end, q), _line(down, end)),
+                    Phase(Target(back, q), (*_line(end, down), down))]
         if action.verb == "DUMP" and agent == "Alice":
             rim = np.array(DUMP_RIM)
             level = _pt(rim - _rot(_tilted(0.0), tuple(PAN_RIM_TCP)))
@@ -308,7 +308,7 @@ class SweepFloor(Family):
                 out.append(f"{agent} can't SWEEP {act.obj}, it is not on the table")
             elif act.verb == "DUMP" and state.held.get(agent) != "dustpan":
                 out.append(f"{agent} can't DUMP, only the robot holding the dustpan can DUMP")
-        sweepers = [a for a, act in acts.items() if act.verb == "SWEEP"]
+        sweepers = [a for a, act in acts.items() if act.verb == "SWEEP" and state.held.get(a) == "broom"]
         for sweeper in sweepers:
             for other, act in acts.items():
                 if other != sweeper and act.verb != WAIT:

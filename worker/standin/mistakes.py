@@ -132,9 +132,19 @@ def early_release(family: Family, state: SceneState, step: Step, rng: random.Ran
     return Mistake("early_release", _with(step, **{agent: Action(verb, act.obj, target, act.path)}))
 
 
+def copied_action(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """A robot that should WAIT given the acting robot's action as well (Sweep Floor: Alice told to SWEEP with
+    Bob, where she must WAIT), as an LLM does that assigns the round's one action to every robot."""
+    acting = _acting(step)
+    idle = [a for a, act in step.actions.items() if act.verb == WAIT]
+    if len(acting) != 1 or not idle:
+        return None
+    return Mistake("copied_action", _with(step, **{rng.choice(idle): step.actions[acting[0]]}))
+
+
 MAKERS: dict[str, Maker] = {maker.__name__: maker for maker in (
     missing_line, wrong_target, unreachable_pick, too_high, wall_collision, robot_collision, lone_actor,
-    early_release)}
+    early_release, copied_action)}
 
 
 def makers_of(family: Family) -> list[Maker]:
