@@ -335,7 +335,9 @@ class SweepFloor(Family):
         where = {c: self.where(state, c) for c in CUBES}
         if "lost" in where.values():
             return None
-        table = sorted((c for c in CUBES if where[c] == "table"), key=lambda c: state.objects[c].position[1])
+        # By y as the scene text gives it, so the stand-in reading the text picks the same cube.
+        table = sorted((c for c in CUBES if where[c] == "table"),
+                       key=lambda c: (float(f"{state.objects[c].position[1]:.2f}"), CUBES.index(c)))
         if not table:
             return Step({"Alice": Action("DUMP"), "Bob": Action(WAIT)})
         cube = table[0]

@@ -81,13 +81,13 @@ def test_the_task_checks_reject_with_roco_messages_before_anything_moves(run, ce
     sweep = run[1][0]
     cube = sweep.actions["Bob"].obj
     q = cell.twin.q()
-    cases = {
-        Step({"Alice": Action("MOVE", cube), "Bob": Action("SWEEP", cube)}): "Alice must WAIT while Bob SWEEPs",
-        Step({"Alice": Action("MOVE", "trash_bin"), "Bob": Action(WAIT)}): "MOVE target must be a cube",
-        Step({"Alice": Action(WAIT), "Bob": Action("DUMP")}): "only the robot holding the dustpan can DUMP",
-        copied_action(family, state, sweep, random.Random(0)).step: "Alice must WAIT while Bob SWEEPs",
-    }
-    for step, message in cases.items():
+    cases = [
+        (Step({"Alice": Action("MOVE", cube), "Bob": Action("SWEEP", cube)}), "Alice must WAIT while Bob SWEEPs"),
+        (Step({"Alice": Action("MOVE", "trash_bin"), "Bob": Action(WAIT)}), "MOVE target must be a cube"),
+        (Step({"Alice": Action(WAIT), "Bob": Action("DUMP")}), "only the robot holding the dustpan can DUMP"),
+        (copied_action(family, state, sweep, random.Random(0)).step, "Alice must WAIT while Bob SWEEPs"),
+    ]
+    for step, message in cases:
         plan = plan_step(cell.twin, cell.checker, step, np.random.default_rng(0))
         assert not plan.ok and any(message in r.message for r in plan.reasons), (step.lines(), plan.reasons)
     np.testing.assert_array_equal(cell.twin.q(), q)
