@@ -132,7 +132,10 @@ class SweepFloor(Family):
     bodies = (Welded("dustpan", "Alice", tuple(PAN_ORIGIN_TCP), PAN_IN_TCP, WELD_SOLREF),
               Welded("broom", "Bob", (0.0, 0.0, 0.0), BROOM_IN_TCP, WELD_SOLREF))
     grammar = Grammar(verbs=("MOVE", "SWEEP", "DUMP", WAIT), compound=None)
-    standin = StandinProfile(errors=ErrorModel(0.5, 0.5), mistakes=("copied_action", "missing_line"))
+    # Calibrated against the paper's DeepSeek-V3 without the S-Planner on Sweep Floor, 0.52: (0.9, 0.21) gave plain
+    # Central planning 0.533 over 60 fresh tasks (30 seeds, stand-in seeds 0 and 1). An LLM here gives the round's
+    # one action to both robots (Alice SWEEPs with Bob, Bob DUMPs with Alice) or leaves a robot out.
+    standin = StandinProfile(errors=ErrorModel(0.9, 0.21), mistakes=("copied_action", "missing_line"))
     support_bodies = ("table", "trash_bin")
     memo = MemoDefaults(k=9, eps=0.05)
     texts = PromptTexts(
