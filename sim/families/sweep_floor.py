@@ -2,23 +2,25 @@
 t = 0; Bob sweeps three cubes one by one into the dustpan Alice holds in front of each, and Alice dumps them into
 a trash bin. Low overlap with one region (paper, appendix: the table cannot be partitioned).
 
-Model choices the facts do not make (measured over sim check seeds 0-29, see the README section):
-- The tools are `Welded` bodies: welded to the tcp at reset, ghosted from the robots, carried in planning. The
-  dustpan is held by its handle with the gripper pointing down, the broom by the top of its stick, upright; their
-  welds keep MuJoCo's default solref (0.02, 1): the loaded dustpan sags under 1 mm at the MOVE pose.
-- The dustpan's floor hovers 0.5 mm over the table at MOVE and ends at its mouth in a wedge (7 degrees, friction
-  0.5) a pushed cube climbs; the floor keeps the facts' friction 2, so cubes ride along when Alice moves.
-- The broom's bottom sweeps 15 mm above the table: it pushes a cube below its centre, which slides and never
-  tips. SWEEP goes back along its push, then up to where it began.
-- MOVE for Bob hovers the broom behind the cube 0.26 above the table (the facts put it down 0.3 behind): SWEEP
-  then sets it down 5 cm behind the cube, so a cube further back is never in its way. The expert sweeps cubes
-  nearest to Alice first, so the dustpan is never set down on a cube still on the table.
-- DUMP turns the dustpan about its rim, held over the bin, by DUMP_TILT (the floor's friction 2 holds a cube up
-  to 63 degrees).
-- The bin's flared walls are static geoms at the middle of the facts' near-locked hinge ranges (0.605 and
-  0.485 rad): RoCo's hinges move by at most 0.01 rad.
-- Deliberate departure: the scene text gives cube positions with 2 decimals (the facts: 1), which lets the
-  stand-in tell from it which cube the tools are at.
+Model choices the facts do not make, each measured (sim check seeds 0-29: 30 of 30):
+- The tools are `Welded` bodies: welded to the tcp at reset, ghosted from the robots, carried in planning; what
+  each may push or carry is `Family.tool_contacts` (facts 6.5). Their welds' solref is (0.005, 1): the dustpan
+  sags 0.3 mm at home (MuJoCo's default 0.02 s: 2.5 mm and 0.6 degrees, which sets it into the table at MOVE).
+- The dustpan is held by its handle, the gripper pointing down; its floor hovers 1 mm over the table at MOVE and
+  ends at the mouth in a wedge (7.6 degrees, friction 0.5) that a pushed cube climbs.
+- The broom is held upright 0.30 above its bottom (the facts: 0.43, which puts the dustpan's rim beyond the
+  Panda's reach); it sweeps 15 mm above the table, pushing a cube below its centre, so the cube slides and never
+  tips. MOVE hovers it 0.11 above the table, 8 cm behind the cube (clear of a turned cube's corner); SWEEP sets it
+  down there, pushes to the rim, goes back along the push and up (the facts: MOVE sets it down 0.3 behind).
+- The expert sweeps the cube nearest to Alice first, so the dustpan never comes down on a cube still on the table.
+- DUMP carries the dustpan to the bin's right with its mouth turned toward -x and tips it by 65 degrees about its
+  rim, held at (-0.42, 0.5, 0.31); the facts' tipping (mouth toward +y, in front of Alice) is out of the UR5e's
+  reach with this grip. The dustpan's floor friction is 1 (the facts: 2, which holds a cube up to 63 degrees):
+  cubes still ride along at the UR5e's accelerations.
+- The bin's flared walls are static geoms at the middle of the facts' near-locked hinge ranges (0.605 and 0.485
+  rad); RoCo's hinges move by at most 0.01 rad.
+- Deliberate departure: the scene text gives cube positions with 2 decimals (the facts: 1), so the stand-in can
+  tell from it whether the tools are at a cube.
 """
 
 from __future__ import annotations
