@@ -54,7 +54,7 @@ BIN_FLOOR_HALF = (0.12, 0.18, 0.04)
 SUCCESS_RADIUS = 0.2
 # Dustpan, in its own frame: x toward the mouth, origin at the floor's top centre.
 PAN_FLOOR_HALF = (0.115, 0.115, 0.003)
-PAN_WALL_H = 0.025  # half height
+PAN_WALL_H = 0.025  # [m] the walls' half height
 PAN_WEDGE = 0.045  # [m] length of the mouth's wedge, from the floor's top edge down to its underside
 PAN_GRASP = (-0.16, 0.0, 0.05)  # the handle point held in Alice's tcp
 PAN_RIM = (PAN_FLOOR_HALF[0], 0.0, 0.0)  # the tool's reference site: the floor's front edge
@@ -131,12 +131,13 @@ class SweepFloor(Family):
         AgentSpec("Bob", "panda", (0.6, 1.02, 0.10), (-1.3, 0.0, 0.0), (1.6, 1.5, 1.0)),
     )
     objects = CUBES
-    bodies = (Welded("dustpan", "Alice", tuple(PAN_ORIGIN_TCP), PAN_IN_TCP, WELD_SOLREF),
+    bodies = (Welded("dustpan", "Alice", _pt(PAN_ORIGIN_TCP), PAN_IN_TCP, WELD_SOLREF),
               Welded("broom", "Bob", (0.0, 0.0, 0.0), BROOM_IN_TCP, WELD_SOLREF))
     grammar = Grammar(verbs=("MOVE", "SWEEP", "DUMP", WAIT), compound=None)
     # Calibrated against the paper's DeepSeek-V3 without the S-Planner on Sweep Floor, 0.52: (0.9, 0.21) gave plain
-    # Central planning 0.533 over 60 fresh tasks (30 seeds, stand-in seeds 0 and 1). An LLM here gives the round's
-    # one action to both robots (Alice SWEEPs with Bob, Bob DUMPs with Alice) or leaves a robot out.
+    # Central planning 0.492 over 120 fresh tasks (30 seeds, stand-in seeds 0 to 3; seeds 0 and 1: 0.533). An LLM
+    # here gives the round's one action to both robots (Alice SWEEPs with Bob, Bob DUMPs with Alice) or leaves a
+    # robot out.
     standin = StandinProfile(errors=ErrorModel(0.9, 0.21), mistakes=("copied_action", "missing_line"))
     support_bodies = ("table", "trash_bin")
     memo = MemoDefaults(k=9, eps=0.05)
@@ -210,10 +211,11 @@ class SweepFloor(Family):
         for side in (-1, 1):
             pan.add_geom(type=box, size=[fx, 0.005, PAN_WALL_H], pos=[0, side * (fy + 0.005), PAN_WALL_H - 2 * fz],
                          **wall)
+        # The handle: from 1 cm inside the back wall to 1 cm past the point Alice's tcp holds.
         gx, _, gz = PAN_GRASP
-        handle_len = abs(gx) - fx - 0.01 + 0.03
-        pan.add_geom(type=box, size=[handle_len / 2, 0.012, 0.008], pos=[-fx - 0.01 - handle_len / 2 + 0.02, 0, gz],
-                     density=800, rgba=[0.25, 0.25, 0.25, 1], **solid)
+        start, end = -fx + 0.01, gx - 0.01
+        pan.add_geom(type=box, size=[(start - end) / 2, 0.012, 0.008], pos=[(start + end) / 2, 0, gz], density=800,
+                     rgba=[0.25, 0.25, 0.25, 1], **solid)
 
     def sample(self, seed: int) -> TaskSpec:
         """Facts 6.4: three of the four rectangles without replacement, then per cube x, y and yaw."""
