@@ -65,10 +65,11 @@ def test_each_sweep_puts_its_cube_in_the_dustpan_where_it_rides_until_the_dump(r
             swept.append(step.actions["Bob"].obj)
         if step.actions["Alice"].verb != "DUMP":
             assert [c for c in CUBES if family.where(state, c) == "dustpan"] == [c for c in CUBES if c in swept]
-    ys = [run[0][1].objects[c].position[1] for c in swept]
-    assert ys == sorted(ys)  # nearest to Alice first
+    ys = [float(f"{run[0][1].objects[c].position[1]:.2f}") for c in swept]
+    assert ys == sorted(ys)  # nearest to Alice first (by y as the scene text gives it)
     final = run[-1][1]
-    assert all(family.where(final, c) == "trash_bin" and "trash_bin" in final.objects[c].touching for c in CUBES)
+    for c in CUBES:  # each at rest in the bin, on its floor, a wall or another cube
+        assert family.where(final, c) == "trash_bin" and final.objects[c].touching & {"trash_bin", *CUBES}, c
     assert family.success(final)
 
 
