@@ -117,9 +117,6 @@ class Family(ABC):
     # Fixed bodies or obstacles the robots' hands keep further from than the planning margin [m] (facts 3.2: 0.1
     # between Move Rope's wall and the grippers), in planning and in every check of a path.
     hand_clearance: ClassVar[Mapping[str, float]] = {}
-    # Movable bodies a held tool may touch in planning, and move in physics without shoving them (facts 6.5: the
-    # broom pushes cubes, the dustpan carries them): tool -> bodies.
-    tool_contacts: ClassVar[Mapping[str, tuple[str, ...]]] = {}
 
     @property
     def verbs(self) -> tuple[str, ...]:
@@ -217,3 +214,6 @@ class Family(ABC):
         """The baseline step count of a task (selective caching admits a plan only if S <= S_base): the
         number of rounds the expert policy needs for this scene, computed without physics."""
 
+    # Movable bodies a held tool may touch in planning, and move in physics without shoving them (facts 6.5: the
+    # broom pushes cubes, the dustpan carries them): tool -> bodies.
+    tool_contacts: ClassVar[Mapping[str, tuple[str, ...]]] = {}

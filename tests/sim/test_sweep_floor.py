@@ -16,7 +16,11 @@ from sim.plan import WAIT, Action, Step
 from sim.seeds import EXPERT, Seeds
 from sim.state import SceneState
 from sim.step_planning import plan_step
+from worker.llm.parser import ParseFailure, parse_reply
+from worker.llm.prompts import central_prompt
+from worker.standin.config import StandinConfig
 from worker.standin.mistakes import copied_action
+from worker.standin.responder import respond
 
 FAMILY = "sweep_floor"
 SEED = 5
@@ -109,3 +113,24 @@ def test_scene_text_says_which_cube_the_tools_are_in_front_of_and_reads_back(run
         assert family.where(back, c) == family.where(state, c)
     assert back.held == {"Alice": "dustpan", "Bob": "broom"}
     assert family.at_cube(back, "Alice", cube) and family.at_cube(back, "Bob", cube)
+
+
+def test_the_standin_plans_from_the_prompt_and_its_mistakes_are_rejected(run, cell_of) -> None:
+    """From the SWEEP round's prompt: a correct reply is the expert's step; every wrong one is a mistake of the
+    profile that parsing or the task checks reject."""
+    cell = cell_of(FAMILY)
+    family = cell.family
+    cell.reset(family.sample(SEED))
+    cell.run_step(run[0][0], Seeds(SEED, EXPERT, 0))
+    state = cell.twin.state()
+    prompt = central_prompt(family, state)
+    right = parse_reply(family, respond(prompt, StandinConfig(0, 0.0, 1.0)).text)
+    assert right.lines() == run[1][0].lines()
+    kinds = set()
+    for seed in range(12):
+        answer = respond(prompt, StandinConfig(seed, 1.0, 0.0))
+        kinds.add(answer.mistake)
+        parsed = parse_reply(family, answer.text)
+        if not isinstance(parsed, ParseFailure):
+            assert not plan_step(cell.twin, cell.checker, parsed, np.random.default_rng(0)).ok, answer.text
+    assert kinds == set(family.standin.mistakes)
