@@ -94,8 +94,8 @@ def test_the_toy_profile_makes_its_mistakes_and_they_are_fixed_from_feedback(toy
     assert kinds == {"wrong_target", "missing_line"}
     wrong = parse_reply(family, respond(central_prompt(family, state), StandinConfig(1, 1.0, 1.0)).text)
     assert isinstance(wrong, ParseFailure) or wrong.actions["Alice"] == Action("STACK", "block_a", "cap")
-    fixed = respond(central_prompt(family, state, feedback=["[Environment Feedback]:\n- wrong"]),
-                    StandinConfig(1, 1.0, 1.0))
+    feedback = "[Environment Feedback]:\n- Previous Plan:\nNAME Alice ACTION STACK block_a cap\nAlice's ACTION is wrong"
+    fixed = respond(central_prompt(family, state, feedback=[feedback]), StandinConfig(1, 1.0, 1.0))
     assert fixed.mistake is None and parse_reply(family, fixed.text) == STACK
 
 

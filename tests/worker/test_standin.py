@@ -7,12 +7,14 @@ import httpx
 import numpy as np
 import pytest
 
+from sim.families.profile import ErrorModel
 from sim.plan import Step
 from sim.step_planning import plan_step
 from worker.llm.parser import ParseFailure, parse_reply
-from worker.llm.prompts import central_prompt, dialog_prompt, failure_feedback
+from worker.llm.prompts import central_prompt, dialog_prompt, failure_feedback, validation_feedback
 from worker.standin.config import StandinConfig
-from worker.standin.responder import respond
+from worker.standin.reading import read_prompt
+from worker.standin.responder import respond, wrong_chance
 from worker.standin.server import start_in_thread
 
 ALWAYS_WRONG_THEN_FIXED = StandinConfig(seed=0, error_rate=1.0, fix_rate=1.0)
@@ -86,7 +88,7 @@ def test_wrong_plan_first_then_the_correct_one_from_feedback(name: str, seed: in
     else:
         result = plan_step(cell.twin, cell.checker, parsed, np.random.default_rng(0))
         assert not result.ok
-        feedback = "[Environment Feedback]:\n" + "\n".join(r.text() for r in result.reasons)
+        feedback = validation_feedback(parsed, result.reasons)
     second = respond(central_prompt(family, state, feedback=[feedback]), ALWAYS_WRONG_THEN_FIXED)
     assert second.mistake is None
     assert same_actions(parse_reply(family, second.text), family.expert_step(state))
@@ -133,3 +135,30 @@ def test_dialog_turns_propose_then_the_last_speaker_executes(cell_of) -> None:
     assert replan.plan and replan.speaker == "Alice"
     last = respond(dialog_prompt(family, state, "Bob", last_call=True), config)
     assert last.plan and last.speaker == "Bob"
+
+
+def test_fresh_continuation_and_feedback_prompts_share_one_error_model(cell_of) -> None:
+    """Who built the prompt does not matter: a continuation's opening feedback (why the S-Planner's step
+    failed) is attempt 0, like a fresh prompt; a later attempt is fixed at fix_rate only if its feedback names
+    a robot and a reason; "not complete" is answered like a fresh prompt."""
+    cell = _cell(cell_of, "sort_cubes", 0)
+    family, state = cell.family, cell.twin.state()
+    expert = family.expert_step(state)
+    agent = next(iter(expert.actions))
+    reason = f"{agent}'s ACTION is not valid, the cube can only be placed on its own panel"
+    prompts = {"fresh": central_prompt(family, state),
+               "continuation": central_prompt(family, state, feedback=[failure_feedback(reason)]),
+               "vague": central_prompt(family, state, feedback=[
+                   validation_feedback(expert, []) + "\nThe task is not complete."]),
+               "specific": central_prompt(family, state, feedback=[validation_feedback(expert, []) + "\n" + reason])}
+    views = {k: read_prompt(p) for k, p in prompts.items()}
+    assert (views["fresh"].attempt, views["continuation"].attempt) == (0, 0)
+    assert views["specific"].attempt == views["vague"].attempt == 1
+    assert views["specific"].specific and not views["vague"].specific
+    errors = ErrorModel(0.4, 0.9)
+    chances = {k: wrong_chance(errors, v.attempt, v.specific) for k, v in views.items()}
+    assert chances == {"fresh": 0.4, "continuation": 0.4, "vague": 0.4, "specific": pytest.approx(0.1)}
+    config = StandinConfig(0, 0.4, 0.9)  # measured: the same share of mistakes, fresh or continued
+    rates = {k: sum(respond(prompts[k] + f"\n(seed {s})", config).mistake is not None for s in range(300)) / 300
+             for k in ("fresh", "continuation")}
+    assert abs(rates["fresh"] - 0.4) < 0.08 and abs(rates["continuation"] - 0.4) < 0.08, rates

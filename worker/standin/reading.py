@@ -57,6 +57,20 @@ def scene_text(prompt: str) -> str:
     return prompt[start:end if end >= 0 else len(prompt)]
 
 
+def _latest_feedback(current: str) -> str:
+    """The last feedback block of the round, up to the next blank line, without the plan lines it quotes."""
+    last = max((current.rfind(m) for m in FEEDBACK_MARKERS), default=-1)
+    if last < 0:
+        return ""
+    end = current.find("\n\n", last)
+    block = current[last:end if end >= 0 else len(current)]
+    return "\n".join(line for line in block.splitlines() if not line.lstrip().startswith("NAME "))
+
+
+def _names_a_robot(text: str, names: set[str]) -> bool:
+    return any(re.search(rf"\b{re.escape(n)}\b", text) for n in names)
+
+
 def read_prompt(prompt: str) -> PromptView:
     family = find_family(prompt)
     state = family.parse_description(scene_text(prompt))
@@ -68,9 +82,7 @@ def read_prompt(prompt: str) -> PromptView:
     if CHECK_HEADING in prompt and (m := _ASSIGNED.search(prompt)) is not None:
         check = "" if m.group(2).strip() == "no action" else m.group(2).strip()
     attempt = sum(current.count(m) for m in ATTEMPT_MARKERS)
-    last = max((current.rfind(m) for m in FEEDBACK_MARKERS), default=-1)
-    latest = current[last:] if last >= 0 else ""
-    specific = last >= 0 and any(f"{n}'s" in latest or f"{n}:" in latest or f" {n} " in latest for n in names)
+    specific = _names_a_robot(_latest_feedback(current), names)
     return PromptView(family, state, speakers[-1] if speakers else None, feedback,
                       feedback or "[Previous Chat]" in current, "This is the last call" in current, check,
                       REACT_GUIDE.split("\n", 1)[0] in prompt, attempt, specific)
