@@ -9,7 +9,7 @@ import numpy as np
 
 from sim.families.family import Family
 from sim.geometry import mat_to_quat
-from sim.robots import load_spec
+from sim.robots import load_spec, robot_model
 
 TABLE_TOP_Z = 0.15
 TABLE_CENTRE = (0.0, 0.5, 0.10)
@@ -96,6 +96,10 @@ def build_model(family: Family) -> mujoco.MjModel:
         mount = frame.attach_body(robot.body("mount"), agent.prefix, "")
         if not agent.rail:
             _exclude_fixed_base(spec, mount)
+        elif agent.rail_range is not None:
+            rail = agent.prefix + robot_model(agent.robot).rail
+            spec.joint(rail).range = list(agent.rail_range)
+            spec.actuator(rail).ctrlrange = list(agent.rail_range)
     family.build(spec)
     for obj in family.movable:
         for agent in family.agents:

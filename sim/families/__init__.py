@@ -19,7 +19,8 @@ ENTRY_POINT_GROUP = "meco.families"
 # Named like entry points and loaded on first use, like them: importing the registry (or any family's facts
 # module) loads no family module and no MuJoCo.
 BUILT_IN = {"sort_cubes": "sim.families.sort_cubes:SortCubes", "pack_grocery": "sim.families.pack_grocery:PackGrocery",
-            "move_rope": "sim.families.move_rope:MoveRope"}
+            "move_rope": "sim.families.move_rope:MoveRope",
+            "arrange_cabinet": "sim.families.arrange_cabinet:ArrangeCabinet"}
 
 
 class FamilyRegistrationError(MecoError):

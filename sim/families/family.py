@@ -26,7 +26,7 @@ if TYPE_CHECKING:  # only `build` meets MuJoCo: the registry and a family's fact
 @dataclass(frozen=True)
 class AgentSpec:
     """One robot of a family's cell: the agent's name, its robot model (on its rail, or without it: a fixed
-    base), where its mount sits, its reach box."""
+    base), where its mount sits, its reach box, and the rail's travel where a cell widens it (facts 13)."""
 
     name: str
     robot: str
@@ -34,6 +34,7 @@ class AgentSpec:
     reach_lo: tuple[float, float, float]
     reach_hi: tuple[float, float, float]
     rail: bool = True
+    rail_range: tuple[float, float] | None = None  # [m] the rail's travel in this cell, if not the robot's own
 
     @property
     def prefix(self) -> str:
