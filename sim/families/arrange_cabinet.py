@@ -85,7 +85,8 @@ CHAD_RAIL = (-0.7, 1.3)  # [m] see the module's docstring
 # open right door's edge or falls short of a high mug, over seeds 0-7), by this yaw [rad].
 APPROACH_YAW = {("Chad", "mug"): math.radians(25), ("Chad", "cup"): math.radians(10)}
 DOOR_AGENTS = {DOORS[0]: "Alice", DOORS[1]: "Bob"}
-NO_DOORS = ("Chad",)  # facts 7.1: "Chad cannot reach door"
+# Facts 7.1 (quirk 5, reproduced): Chad is told he can reach the right handle, but "Chad cannot reach door".
+NO_DOORS = ("Chad",)
 INSIDE = 0.35  # [m] facts 7.7: an item this near the cabinet origin is inside it
 # The two regions of Pi (paper, appendix): inside the cabinet, wherever the sampler puts it, or on the table.
 INSIDE_BOX = ((-0.95, 0.22, 0.15), (-0.45, 0.78, 1.05))
@@ -141,8 +142,9 @@ class ArrangeCabinet(Family):
     objects = ITEMS
     bodies = (Hinged(DOORS[0], 0.0), Hinged(DOORS[1], 0.0))
     grammar = Grammar(verbs=("PICK", "PLACE", "OPEN", WAIT))
-    standin = StandinProfile(errors=ErrorModel(0.9, 0.3), mistakes=("missing_line", "early_release"),
-                             early_releases={d: ("OPEN", None) for d in DOORS})
+    standin = StandinProfile(errors=ErrorModel(0.9, 0.3),
+                             mistakes=("forbidden_actor", "early_release", "missing_line"),
+                             early_releases=dict.fromkeys(DOORS, ("OPEN", None)), forbidden={"Chad": (DOORS[1],)})
     support_bodies = ("table", "cabinet", "mug_coaster", "cup_coaster")
     obstacle_names = ("cabinet",)
     # The paper: every two cabinet tasks are similar; the cabinet's pose is the S-Planner's to adapt to.
@@ -154,7 +156,7 @@ class ArrangeCabinet(Family):
             "left side. The cabinet has two doors; the mug is on its upper shelf and the cup on its lower shelf. "
             "Both doors must be opened and held open while the mug goes onto mug_coaster and the cup onto "
             "cup_coaster. Alice can reach left_door_handle, mug and cup; Bob can reach right_door_handle; Chad "
-            "can reach mug and cup."),
+            "can reach right_door_handle, mug and cup."),
         action_options=(
             "[Action Options]\n1) PICK <left_door_handle or right_door_handle>: grasp a door's handle, only "
             "when your gripper is empty.\n2) OPEN <left_door_handle or right_door_handle>: swing open the door "
@@ -191,8 +193,8 @@ class ArrangeCabinet(Family):
             body.add_geom(type=cyl, size=[0.015, 0.25, 0], pos=[-s * hx, hy, 0.0], mass=0.1,
                           rgba=[0.35, 0.35, 0.38, 1])
             for z in (-0.08, 0.08):
-                body.add_geom(type=cyl, size=[0.013, 0.0225, 0], pos=[-s * hx, STANDOFF_Y, z], quat=[math.cos(math.pi / 4), math.sin(math.pi / 4), 0, 0], mass=0.02,
-                              rgba=[0.35, 0.35, 0.38, 1])
+                body.add_geom(type=cyl, size=[0.013, 0.0225, 0], pos=[-s * hx, STANDOFF_Y, z], quat=list(Q_SIDE),
+                              mass=0.02, rgba=[0.35, 0.35, 0.38, 1])
         for name, (x, y) in COASTERS.items():
             coaster = spec.worldbody.add_body(name=name, pos=[x, y, TABLE_TOP_Z + COASTER_HALF[2]])
             rgba = [0.1, 0.35, 0.85, 1] if name == "mug_coaster" else [0.9, 0.8, 0.1, 1]

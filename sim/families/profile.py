@@ -18,7 +18,8 @@ class ErrorModel:
 @dataclass(frozen=True)
 class StandinProfile:
     """The mistakes are kinds the stand-in's library makes (worker/standin/mistakes.py), tried in a seeded
-    random order; `wrong_targets` and `walls` are the family's data some of them need."""
+    random order; `wrong_targets`, `walls`, `early_releases` and `forbidden` are the family's data some of them
+    need."""
 
     errors: ErrorModel = ErrorModel(0.5, 0.5)
     mistakes: tuple[str, ...] = ("missing_line",)
@@ -27,4 +28,6 @@ class StandinProfile:
     # wall_collision: agent -> the box (lowest, highest corner) [m, world] a PATH point is moved into
     walls: Mapping[str, tuple[Point, Point]] = field(default_factory=dict)
     # early_release: object -> (verb, target) of the release an LLM may issue before the object is held
-    early_releases: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+    early_releases: Mapping[str, tuple[str, str | None]] = field(default_factory=dict)
+    # forbidden_actor: agent -> objects its prompt says it can reach but the rules forbid it (facts 7.1, quirk 5)
+    forbidden: Mapping[str, tuple[str, ...]] = field(default_factory=dict)

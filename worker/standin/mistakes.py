@@ -132,9 +132,22 @@ def early_release(family: Family, state: SceneState, step: Step, rng: random.Ran
     return Mistake("early_release", _with(step, **{agent: Action(verb, act.obj, target, act.path)}))
 
 
+def forbidden_actor(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """An object's action handed to a robot the rules forbid it, though its prompt says it can reach it (Arrange
+    Cabinet: Chad told to take a door handle); the robot that had the action waits."""
+    forbidden = family.standin.forbidden
+    moves = [(agent, other) for agent in _acting(step) for other, objs in forbidden.items()
+             if other != agent and step.actions[agent].obj in objs]
+    if not moves:
+        return None
+    agent, other = rng.choice(moves)
+    idle = family.idle_action(state, agent)
+    return Mistake("forbidden_actor", _with(step, **{other: step.actions[agent], agent: idle}))
+
+
 MAKERS: dict[str, Maker] = {maker.__name__: maker for maker in (
     missing_line, wrong_target, unreachable_pick, too_high, wall_collision, robot_collision, lone_actor,
-    early_release)}
+    early_release, forbidden_actor)}
 
 
 def makers_of(family: Family) -> list[Maker]:
