@@ -4,16 +4,17 @@ and hold them open while Chad takes the mug and the cup out to their coasters. L
 Model choices the facts leave open, measured here:
 - The cabinet is the task's obstacle `cabinet`, a mocap body (static in physics) that the sampler places at a
   random height and yaw (facts 7.4); its doors are hinged child bodies named like the handles the LLM names
-  (`left_door_handle`, `right_door_handle`), each a leaf, a vertical bar and two standoffs.
-- Hinge damping 2 N m s/rad, not the facts' 100 (a deliberate departure): the twin's arms follow time-optimal
-  trajectories, and against 100 the weld dragging a door at those speeds needs several hundred newtons at the
-  handle, beyond the UR5e's wrist torques (±28 N m); with 2 the weld lags the gripper by under a millimetre.
+  (`left_door_handle`, `right_door_handle`), each a leaf, a vertical bar and two standoffs; the leaves are drawn
+  as frosted glass so that renders show the mug and cup behind closed doors.
+- Hinge damping 100 N m s/rad, the facts' value: the weld drags a door along at the planned speeds with the arm's
+  tracking error under 0.01 rad (measured on seeds 0 and 5: the gripper ends 1.5 to 4 mm from the handle's site).
 - The facts' object_sim meshes do not exist here: the mug is a cylinder (radius 0.05, 0.13 tall, 0.379 kg)
   with a visual box handle on its +y side, the cup a cylinder (radius 0.05, 0.12 tall, 0.263 kg); both are placed
   at the facts' x, y offsets from the cabinet, resting on the middle shelf and the bottom panel.
 - Chad's rail travels [-0.7, 1.3] (the robot's own: [-0.5, 1.3]; facts 13: MeCo widens it to -1.5). Measured on
   seeds 0-7: from -0.5 Chad cannot reach a mug on a high shelf; below -0.85 his shoulder meets the lower edge of
-  the open right door. Side grasps come from +x as the facts' do, except Chad's, turned toward his side.
+  the open right door. Side grasps come from +x as the facts' do (7.3), except Chad's, turned 25 degrees (mug)
+  and 10 (cup) toward his side: from +x his arm meets the open right door's edge or falls short of a high mug.
 - OPEN is planned as OPEN_PHASES phases along the door's arc: each turns the gripper's pose about the hinge
   axis by an equal part of the way to OPEN_ANGLE (2.5 rad, inside the hinge's 2.6 limit; the facts' "open" is
   beyond 2), so a straight joint-space motion per phase keeps the gripper within about 2 mm of the arc and the
@@ -21,7 +22,8 @@ Model choices the facts leave open, measured here:
 - A departure from the facts on purpose: RoCo whitelists every robot-cabinet contact in planning, so a closed
   door only blocks a PICK in physics. Here the doors are movable bodies the planner may not touch unless it
   grasps them, so a PICK of the mug behind a closed door fails validation (collision with the door).
-- Side grasps approach along world -x (facts 7.3); the tool's x axis (finger opening) stays horizontal.
+- Side grasps keep the tool's x axis (finger opening) horizontal; the mug and cup are released 1 cm above their
+  coasters, then the arm goes home (facts 8.2).
 """
 
 from __future__ import annotations
@@ -63,7 +65,7 @@ GRIP = {DOORS[0]: (0.23, -0.09, 0.0), DOORS[1]: (-0.23, -0.10, 0.0)}  # handle g
 HINGE_RANGE = {DOORS[0]: (-2.6, 0.0), DOORS[1]: (0.0, 2.6)}
 OPEN_ANGLE = {DOORS[0]: -2.5, DOORS[1]: 2.5}
 OPEN_BEYOND = 2.0  # [rad] facts 7.7: a door is open past this
-DOOR_DAMPING = 2.0
+DOOR_DAMPING = 100.0  # [N m s/rad] facts 7.2
 OPEN_PHASES = 10
 PRE_GRASP = 0.08  # [m] a gripper comes in along its approach axis from this far out
 ITEMS = ("mug", "cup")
@@ -188,7 +190,7 @@ class ArrangeCabinet(Family):
             body.add_joint(name=door, type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1],
                            range=[math.degrees(lo), math.degrees(hi)], damping=DOOR_DAMPING)
             (lx, ly, lz), half = LEAF
-            body.add_geom(type=box, size=list(half), pos=[-s * lx, ly, lz], mass=3.0, rgba=[0.86, 0.83, 0.76, 1])
+            body.add_geom(type=box, size=list(half), pos=[-s * lx, ly, lz], mass=3.0, rgba=[0.80, 0.86, 0.90, 0.45])
             hx, hy, _ = HANDLE
             body.add_geom(type=cyl, size=[0.015, 0.25, 0], pos=[-s * hx, hy, 0.0], mass=0.1,
                           rgba=[0.35, 0.35, 0.38, 1])
@@ -388,7 +390,7 @@ class ArrangeCabinet(Family):
                 else:
                     p = np.array([float(m.group(k)) for k in (3, 4, 5)])
                 objects[item] = ObjectState(p, identity, frozenset())
-            elif (m := GRIPPER_LINE.match(line)) is not None and m.group(1) in DOOR_AGENTS.values() | set(NO_DOORS):
+            elif (m := GRIPPER_LINE.match(line)) is not None and m.group(1) in {a.name for a in self.agents}:
                 ee[m.group(1)] = (np.array([float(m.group(k)) for k in (2, 3, 4)]), identity)
                 held[m.group(1)] = None if m.group(5) == "nothing" else m.group(5)
         missing = [o for o in self.movable if o not in objects] + [a.name for a in self.agents if a.name not in held]
