@@ -17,8 +17,9 @@ Model choices the facts leave open, measured here:
   and 10 (cup) toward his side: from +x his arm meets the open right door's edge or falls short of a high mug.
 - OPEN is planned as OPEN_PHASES phases along the door's arc: each turns the gripper's pose about the hinge
   axis by an equal part of the way to OPEN_ANGLE (2.5 rad, inside the hinge's 2.6 limit; the facts' "open" is
-  beyond 2), so a straight joint-space motion per phase keeps the gripper within about 2 mm of the arc and the
-  collision checker turns the held door with it (sim/collision.py hinge_angle).
+  beyond 2), so a straight joint-space motion per phase keeps the gripper near the arc (measured: at most 2.6 to
+  4.4 mm off its radius on seeds 0, 5, 9) and the collision checker turns the held door with it
+  (sim/collision.py hinge_angle).
 - A departure from the facts on purpose: RoCo whitelists every robot-cabinet contact in planning, so a closed
   door only blocks a PICK in physics. Here the doors are movable bodies the planner may not touch unless it
   grasps them, so a PICK of the mug behind a closed door fails validation (collision with the door).

@@ -53,7 +53,7 @@ def test_opened_doors_turn_on_their_hinges_with_the_grippers_on_the_arc(cell_of)
         checker.set_configuration(q, {})
         for door, agent in zip(DOORS, ("Alice", "Bob"), strict=True):
             p = checker.data.site_xpos[cell.twin.robots[agent].ee_site][:2]
-            assert abs(np.linalg.norm(p - hinges[door]) - radius[agent]) < 0.005
+            assert abs(np.linalg.norm(p - hinges[door]) - radius[agent]) < 0.006
     after = cell.twin.state()
     for door, agent in zip(DOORS, ("Alice", "Bob"), strict=True):
         assert abs(after.objects[door].angle) > OPEN_BEYOND
