@@ -145,7 +145,7 @@ class ArrangeCabinet(Family):
     objects = ITEMS
     bodies = (Hinged(DOORS[0], 0.0), Hinged(DOORS[1], 0.0))
     grammar = Grammar(verbs=("PICK", "PLACE", "OPEN", WAIT))
-    standin = StandinProfile(errors=ErrorModel(0.9, 0.3),
+    standin = StandinProfile(errors=ErrorModel(0.9, 0.11),
                              mistakes=("forbidden_actor", "early_release", "missing_line"),
                              early_releases=dict.fromkeys(DOORS, ("OPEN", None)), forbidden={"Chad": (DOORS[1],)})
     support_bodies = ("table", "cabinet", "mug_coaster", "cup_coaster")
