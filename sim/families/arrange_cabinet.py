@@ -150,6 +150,8 @@ class ArrangeCabinet(Family):
                              early_releases=dict.fromkeys(DOORS, ("OPEN", None)), forbidden={"Chad": (DOORS[1],)})
     support_bodies = ("table", "cabinet", "mug_coaster", "cup_coaster")
     obstacle_names = ("cabinet",)
+    # A mug on the middle shelf of a cabinet at the sampler's highest (0.70) stands at z 0.78.
+    workspace = ((-1.6, 0.1, 0.15), (1.6, 0.9, 0.80))
     # The paper: every two cabinet tasks are similar; the cabinet's pose is the S-Planner's to adapt to.
     obstacle_tolerance = math.inf
     memo = MemoDefaults(k=9, eps=0.05)
