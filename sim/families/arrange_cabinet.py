@@ -11,10 +11,11 @@ Model choices the facts leave open, measured here:
 - The facts' object_sim meshes do not exist here: the mug is a cylinder (radius 0.05, 0.13 tall, 0.379 kg)
   with a visual box handle on its +y side, the cup a cylinder (radius 0.05, 0.12 tall, 0.263 kg); both are placed
   at the facts' x, y offsets from the cabinet, resting on the middle shelf and the bottom panel.
-- Chad's rail travels [-0.7, 1.3] (the robot's own: [-0.5, 1.3]; facts 13: MeCo widens it to -1.5). Measured on
-  seeds 0-7: from -0.5 Chad cannot reach a mug on a high shelf; below -0.85 his shoulder meets the lower edge of
-  the open right door. Side grasps come from +x as the facts' do (7.3), except Chad's, turned 25 degrees (mug)
-  and 10 (cup) toward his side: from +x his arm meets the open right door's edge or falls short of a high mug.
+- Chad's rail travels [-0.7, 1.3] (the robot's own: [-0.5, 1.3]; facts 13: MeCo widens it to -1.5). Measured:
+  from -0.5 Chad cannot reach seed 0's mug (IK fails at its pre-grasp, z 0.70); down to -0.85 his shoulder meets
+  the open right door's lower edge at seed 2's cup. Side grasps come from +x as the facts' do (7.3), except Chad's,
+  turned 25 degrees (mug) and 10 (cup) toward his side: from +x his arm met the open right door's edge (the cup)
+  or fell short (a high mug) on seeds 0-7.
 - OPEN is planned as OPEN_PHASES phases along the door's arc: each turns the gripper's pose about the hinge
   axis by an equal part of the way to OPEN_ANGLE (2.5 rad, inside the hinge's 2.6 limit; the facts' "open" is
   beyond 2), so a straight joint-space motion per phase keeps the gripper near the arc (measured: at most 2.6 to
@@ -84,8 +85,7 @@ GRASP_DEPTH = {"ur5e_gripper": 0.03, "panda": 0.03, "ur5e_suction": -0.002}  # t
 LIFT = 0.02  # [m] an item is lifted off its shelf before it leaves the cabinet
 DROP = 0.01  # [m] an item is released this far above its coaster
 CHAD_RAIL = (-0.7, 1.3)  # [m] see the module's docstring
-# Side grasps come from +x (facts 7.3), turned toward Chad's side for Chad (measured: from +x his arm meets the
-# open right door's edge or falls short of a high mug, over seeds 0-7), by this yaw [rad].
+# Side grasps come from +x (facts 7.3), turned toward Chad's side for Chad by this yaw [rad] (module docstring).
 APPROACH_YAW = {("Chad", "mug"): math.radians(25), ("Chad", "cup"): math.radians(10)}
 DOOR_AGENTS = {DOORS[0]: "Alice", DOORS[1]: "Bob"}
 # Facts 7.1 (quirk 5, reproduced): Chad is told he can reach the right handle, but "Chad cannot reach door".
