@@ -26,9 +26,8 @@ def test_a_pick_of_the_mug_behind_the_closed_doors_fails_and_names_a_door(cell_o
     step = _step(Chad=Action("PICK", "mug", "mug_coaster"))
     assert cell.family.rule_violations(cell.twin.state(), step) == []
     plan = plan_step(cell.twin, cell.checker, step, np.random.default_rng(0))
-    assert not plan.ok and plan.reasons[0].kind in ("collision", "ik", "motion"), plan.reasons
-    if plan.reasons[0].kind != "ik":
-        assert any(d in plan.reasons[0].message for d in DOORS), plan.reasons[0].message
+    assert not plan.ok and plan.reasons[0].kind == "collision", plan.reasons
+    assert f"Chad-{DOORS[1]}" in plan.reasons[0].message
 
 
 def test_opened_doors_turn_on_their_hinges_with_the_grippers_on_the_arc(cell_of) -> None:
