@@ -10,7 +10,7 @@ import numpy as np
 from sim.families.bodies import Welded
 from sim.families.family import Family
 from sim.geometry import mat_to_quat
-from sim.robots import load_spec
+from sim.robots import load_spec, robot_model
 
 TABLE_TOP_Z = 0.15
 TABLE_CENTRE = (0.0, 0.5, 0.10)
@@ -97,6 +97,10 @@ def build_model(family: Family) -> mujoco.MjModel:
         mount = frame.attach_body(robot.body("mount"), agent.prefix, "")
         if not agent.rail:
             _exclude_fixed_base(spec, mount)
+        elif agent.rail_range is not None:
+            rail = agent.prefix + robot_model(agent.robot).rail
+            spec.joint(rail).range = list(agent.rail_range)
+            spec.actuator(rail).ctrlrange = list(agent.rail_range)
     family.build(spec)
     solref = {b.name: b.solref for b in family.bodies if isinstance(b, Welded) and b.solref is not None}
     for obj in family.movable:

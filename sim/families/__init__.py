@@ -20,7 +20,8 @@ ENTRY_POINT_GROUP = "meco.families"
 # module) loads no family module and no MuJoCo.
 BUILT_IN = {"sort_cubes": "sim.families.sort_cubes:SortCubes", "pack_grocery": "sim.families.pack_grocery:PackGrocery",
             "move_rope": "sim.families.move_rope:MoveRope", "make_sandwich": "sim.families.make_sandwich:MakeSandwich",
-            "sweep_floor": "sim.families.sweep_floor:SweepFloor"}
+            "sweep_floor": "sim.families.sweep_floor:SweepFloor",
+            "arrange_cabinet": "sim.families.arrange_cabinet:ArrangeCabinet"}
 
 
 class FamilyRegistrationError(MecoError):
