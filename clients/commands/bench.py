@@ -7,12 +7,15 @@ import contextlib
 import json
 import sys
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from clients.bench import format_table, run_bench
 from clients.embedded import serve_embedded
+from clients.paper import PAPER, run_paper
+from clients.paper import markdown as paper_markdown
 from clients.physics_bench import format_table as format_physics
 from clients.physics_bench import run_physics_bench
 from clients.report import header, write
@@ -33,7 +36,8 @@ from worker.storage.settings import get_settings
 
 
 def bench(args: argparse.Namespace) -> int:
-    sub = {"sweep": sweep, "physics": physics, "search": search, "shift": shift, "wait": wait, "stats": stats}
+    sub = {"sweep": sweep, "physics": physics, "search": search, "shift": shift, "wait": wait, "stats": stats,
+           "paper": paper}
     if getattr(args, "bench_command", None) in sub:
         return sub[args.bench_command](args)
     ablations = tuple(a for a in (args.ablations or "").split(",") if a)
@@ -75,6 +79,35 @@ def sweep(args: argparse.Namespace) -> int:
         for path in write_sweep(Path(args.out), out):
             print(path, file=sys.stderr)
     print(json.dumps(out) if args.json else markdown(out))
+    return 0
+
+
+def paper(args: argparse.Namespace) -> int:
+    if args.url:
+        print("meco bench paper starts an embedded service per planner; drop --url", file=sys.stderr)
+        return 2
+
+    def service() -> contextlib.AbstractContextManager[MeCoClient]:
+        args.data_dir = tempfile.mkdtemp(prefix="meco-paper-")
+        return _service(args, None, standin_latency=args.llm_latency)
+
+    families = args.families.split(",") if args.families else sorted(ALL)
+    t0 = time.monotonic()
+    out = run_paper(service, families, args.tasks, args.warm, args.planners.split(","), args.concurrency)
+    with service() as client:
+        meta = header(client.info(), client.url)
+    out.update(meta=meta, wall_s=round(time.monotonic() - t0, 1))
+    head = [f"- LLM backend: **{meta['llm_backend']}**", f"- machine: {meta['machine']['host']}, "
+            f"{meta['machine']['cpus']} CPUs; date {meta['date']}; wall time {out['wall_s']} s",
+            f"- {args.tasks} tasks per family and scenario, a warm cache of {args.warm}; planners "
+            f"{args.planners}; the paper: {PAPER['source']}"]
+    text = paper_markdown(out, head)
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        (Path(args.out) / "paper.json").write_text(json.dumps(out, indent=1))
+        (Path(args.out) / "paper.md").write_text(text)
+        print(Path(args.out) / "paper.md", file=sys.stderr)
+    print(json.dumps(out) if args.json else text)
     return 0
 
 

@@ -1,0 +1,99 @@
+"""`meco bench paper`: the paper's evaluation side by side with ours. Per planner, an embedded service of its own
+runs every family x {S1, S2, S3} x {MeCo, plain} and the four ablations (clients/bench.py), and the report puts
+the paper's published numbers (clients/data/paper_numbers.json, each with the section it comes from) beside
+ours, with the ratio ours / paper."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from contextlib import AbstractContextManager
+from pathlib import Path
+from typing import Any
+
+from clients.bench import ABLATIONS, run_bench
+from clients.report import METHOD_LABEL
+from clients.sdk import MeCoClient
+
+PAPER = json.loads((Path(__file__).parent / "data" / "paper_numbers.json").read_text())
+SCENARIOS = ("S1", "S2", "S3")
+COLUMNS = ("success_rate", "planning_time_s", "tokens")
+
+
+def run_paper(service: Callable[[], AbstractContextManager[MeCoClient]], families: list[str], tasks: int,
+              warm: int, planners: list[str], concurrency: int = 2,
+              progress: bool | None = None) -> dict[str, Any]:
+    """One bench per planner, each with every ablation, on a fresh service of its own (`service()`)."""
+    runs = {}
+    for planner in planners:
+        with service() as client:
+            runs[planner] = run_bench(client, families, list(SCENARIOS), tasks, warm, planner, concurrency,
+                                      progress, ABLATIONS, service)
+    return {"families": families, "tasks_per_scenario": tasks, "warm_per_family": warm, "planners": planners,
+            "runs": runs, "paper": PAPER}
+
+
+def _ours(run: dict[str, Any], family: str, scenario: str, method: str) -> list[float] | None:
+    row = next((r for r in run["results"] if (r["family"], r["scenario"], r["method"]) == (family, scenario,
+                                                                                        method)), None)
+    if row is None or not row["tasks"]:
+        return None
+    return [row["success_rate"], row["planning_time_s"]["mean"], row["tokens"]["mean"]]
+
+
+def _cell(ours: list[float] | None, paper: list[float] | None) -> str:
+    if ours is None:
+        return "not run"
+
+    def one(i: int) -> str:
+        fmt = "{:.2f}" if i == 0 else "{:.0f}"
+        text = fmt.format(ours[i])
+        if paper is None:
+            return text
+        ratio = f" ({ours[i] / paper[i]:.2f}x)" if paper[i] else ""
+        return f"{text} / {fmt.format(paper[i])}{ratio}"
+
+    return "<br>".join(one(i) for i in range(3))
+
+
+def table1(report: dict[str, Any]) -> list[str]:
+    """The paper's Table 1 layout (random scenario) for the planner it used, ours / paper (ratio) per cell."""
+    spec = report["paper"]["table1"]
+    planner = spec["planner"] if spec["planner"] in report["runs"] else report["planners"][0]
+    run = report["runs"][planner]
+    families = report["families"]
+    lines = [f"Table 1 layout ({spec['section']}); ours with the {planner} planner, scenario {spec['scenario']}. "
+             "Each cell: success rate, planning time [s], tokens per task, as ours / paper (ours / paper).", "",
+             "| method | " + " | ".join(families) + " |", "| --- |" + " --- |" * len(families)]
+    for method in ("no-similarity", "no-splanner", "no-continuous", "no-selective", "meco", "plain"):
+        paper = spec["rows"].get(method, {})
+        cells = [_cell(_ours(run, f, spec["scenario"], method), paper.get(f)) for f in families]
+        lines.append(f"| {METHOD_LABEL.get(method, method)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def reductions(report: dict[str, Any]) -> list[str]:
+    """MeCo's planning-time reduction against plain planning per scenario, beside the paper's (section 5.4)."""
+    paper = report["paper"]["planning_time_reduction"]
+    lines = [f"Planning time saved by MeCo against plain planning ({paper['section']}); ours / paper.", "",
+             "| planner | family | S1 random | S2 similar | S3 dissimilar |", "| --- | --- | --- | --- | --- |"]
+    for planner, run in report["runs"].items():
+        for family in report["families"]:
+            cells = []
+            for scenario in ("random", "similar", "dissimilar"):
+                meco, plain = _ours(run, family, scenario, "meco"), _ours(run, family, scenario, "plain")
+                ours = f"{1 - meco[1] / plain[1]:.2f}" if meco and plain and plain[1] else "-"
+                theirs = paper.get(scenario, {}).get(family, paper.get(scenario, {}).get("all"))
+                cells.append(ours + (f" / {theirs:.2f}" if theirs is not None else ""))
+            lines.append(f"| {planner} | {family} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def markdown(report: dict[str, Any], header: list[str]) -> str:
+    a2 = report["paper"]["appendix_a2"]
+    return "\n".join(["# MeCoBench beside the MeCo paper", "", *header, "", "## Ablations", "",
+                      *table1(report), "", "## Planning time saved", "", *reductions(report), "",
+                      f"The paper's selective-caching ablation ({a2['section']}) gives averages only: success "
+                      f"+{a2['success_gain']:.0%}, planning time -{a2['planning_time_reduction']:.0%}, tokens "
+                      f"-{a2['token_reduction']:.0%} with selective caching; ours are the 'w/o selective caching' "
+                      "rows beside MeCo's.", ""])

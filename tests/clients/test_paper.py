@@ -1,0 +1,36 @@
+"""`meco bench paper`'s report: our rows beside the paper's published numbers, with the ratio ours / paper."""
+
+from __future__ import annotations
+
+from clients.paper import PAPER, markdown, reductions, table1
+
+
+def _row(family: str, scenario: str, method: str, success: float, time_s: float, tokens: float) -> dict:
+    return {"family": family, "scenario": scenario, "method": method, "tasks": 5, "success_rate": success,
+            "planning_time_s": {"mean": time_s}, "tokens": {"mean": tokens}}
+
+
+def _report() -> dict:
+    rows = [_row("sort_cubes", s, m, 0.5 if m == "plain" else 0.8, 100.0 if m == "plain" else 30.0,
+                 50_000.0 if m == "plain" else 9_000.0)
+            for s in ("random", "similar", "dissimilar")
+            for m in ("meco", "plain", "no-similarity", "no-splanner", "no-continuous", "no-selective")]
+    return {"families": ["sort_cubes"], "planners": ["roco"], "runs": {"roco": {"results": rows}}, "paper": PAPER}
+
+
+def test_every_table1_row_puts_ours_beside_the_papers_with_the_ratio() -> None:
+    lines = table1(_report())
+    meco = next(line for line in lines if line.startswith("| MeCo |"))
+    paper = PAPER["table1"]["rows"]["meco"]["sort_cubes"]  # 0.95, 132.70 s, 19684 tokens
+    assert f"0.80 / {paper[0]:.2f} ({0.8 / paper[0]:.2f}x)" in meco
+    assert f"30 / {paper[1]:.0f} ({30 / paper[1]:.2f}x)" in meco
+    assert f"9000 / {paper[2]:.0f} ({9000 / paper[2]:.2f}x)" in meco
+    plain = next(line for line in lines if line.startswith("| plain |"))
+    assert "0.50" in plain and " / " not in plain  # the paper has no plain row in Table 1
+    assert any(line.startswith("| MeCo w/o selective caching |") for line in lines)
+
+
+def test_the_planning_time_saved_is_ours_beside_the_papers() -> None:
+    row = next(line for line in reductions(_report()) if line.startswith("| roco | sort_cubes |"))
+    assert "0.70 / 0.76" in row and "0.70 / 0.80" in row and "0.70 / -0.06" in row
+    assert "Table 1 layout" in markdown(_report(), ["- header"])
