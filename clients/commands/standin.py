@@ -9,6 +9,7 @@ from worker.standin.server import serve
 
 
 def standin_llm(args: argparse.Namespace) -> int:
-    serve(args.host, args.port, StandinConfig(args.seed, args.error_rate, args.fix_rate, args.latency,
-                                              args.latency_fixed_s, args.latency_per_token_s))
+    serve(args.host, args.port, StandinConfig(seed=args.seed, error_rate=args.error_rate, fix_rate=args.fix_rate,
+                                              latency=args.latency, latency_fixed_s=args.latency_fixed_s,
+                                              latency_per_token_s=args.latency_per_token_s))
     return 0

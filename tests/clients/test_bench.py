@@ -52,7 +52,7 @@ def test_report_numbers_are_the_tasks_own(report) -> None:
             assert t.memoize == (row["method"] == "meco") and (t.admit is False or not t.memoize)
     for t in rep["tasks"]:  # S2: sampled tasks Pi holds for, each naming the cache entry it holds against
         if t["scenario"] == "similar":
-            assert t["reference"] and t["score"] > 0 and t["verdict"] == "every object stays in its region", t
+            assert t["reference"] and t["score"] > 0 and t["verdict"] == "every object stays in its region", str(t)
             if t["method"] == "meco":
                 assert tasks[t["id"]].reference_task == t["reference"]
     similar_meco = rep["results"][2]

@@ -23,7 +23,8 @@ def main() -> None:
     args = parser.parse_args()
     if args.parent:
         exit_with_parent(args.parent)
-    serve(args.host, args.port, StandinConfig(args.seed, args.error_rate, args.fix_rate, args.latency),
+    serve(args.host, args.port, StandinConfig(seed=args.seed, error_rate=args.error_rate, fix_rate=args.fix_rate,
+                                              latency=args.latency),
           quiet=args.quiet)
 
 

@@ -40,9 +40,9 @@ class StandinConfig:
     error_rate: float | None = None  # None: the family's default
     fix_rate: float | None = None
     latency: str = "off"  # one of LATENCY_MODES
-    poor_rate: float | None = None  # None: the family's (or 0 when error_rate or fix_rate is overridden)
     latency_fixed_s: float = LATENCY_FIXED_S  # per call [s]
     latency_per_token_s: float = LATENCY_PER_TOKEN_S  # per completion token [s]
+    poor_rate: float | None = None  # None: the family's (or 0 when error_rate or fix_rate is overridden)
 
     def latency_s(self, completion_tokens: int) -> float:
         """The modelled latency of one call (0 when the latency model is off)."""
