@@ -1,14 +1,17 @@
-"""An engine and the store it solves against, as one object for the engine tests."""
+"""An engine and the store it solves against, as one object for the engine tests; a family's expert solution
+as the cached reference the reuse tests start from."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any
 
+from sim.families import load
 from sim.runner import Cell
 from sim.task import TaskSpec
 from worker.engine.engine import Engine, Solution
 from worker.engine.store import InMemoryStore
+from worker.engine.task_model import CachedTask
 
 
 @dataclass
@@ -25,3 +28,12 @@ class Rig:
 
     def solve(self, spec: TaskSpec, **options: Any) -> Solution:
         return self.engine.solve(self.store, spec, **options)
+
+
+def expert_reference(cells: dict[str, Cell], family: str, seed: int) -> CachedTask:
+    """The expert's plan of the family's scene `seed`, solved in physics, as a cached task with its keys."""
+    cell = cells.setdefault(family, Cell(load(family)))
+    spec = cell.family.sample(seed)
+    outcome = cell.run_expert(spec, seed)
+    assert outcome.success, outcome.reason
+    return CachedTask.solved(cell.family, spec, outcome.plan)

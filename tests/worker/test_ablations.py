@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 
 from sim.families import load
-from sim.plan import Action, Plan, Step
+from sim.plan import Plan
 from tests.worker.rig import Rig
-from tests.worker.test_engine import Recording, _expert_reference, _nudged
+from tests.worker.test_engine import Recording, _expert_reference, _nudged, broken_at_step_two
 from worker.engine.caching import admit_every
 from worker.engine.engine import Engine
 from worker.engine.similarity import point_mapping
@@ -62,12 +62,7 @@ def test_without_the_splanner_a_hit_goes_to_the_llm_with_the_reference_as_an_exa
 def test_without_continuous_planning_the_llm_starts_over_from_the_initial_scene(engine) -> None:
     ref = _expert_reference(engine, "sort_cubes", 1)
     steps = ref.plan.steps
-    second = steps[1]
-    agent = next(a for a, act in second.actions.items() if act.verb == "PICK")
-    bad = Action("PICK", second.actions[agent].obj, "panel6" if second.actions[agent].obj != "yellow_trapezoid"
-                 else "panel2")
-    broken = Plan([steps[0], Step({**second.actions, agent: bad}, trajectory=second.trajectory)] + steps[2:])
-    _cache(engine, CachedTask("sort_cubes", ref.spec, broken, ref.steps, ref.signature, id="broken2"))
+    _cache(engine, broken_at_step_two(ref))
     engine.client.prompts.clear()
     ablated = engine.solve(_nudged(ref.spec), seed=1, admit_result=False, ablation="no-continuous")
     assert ablated.source == "llm" and ablated.reference_task == "broken2"

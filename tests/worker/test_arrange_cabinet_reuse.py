@@ -9,8 +9,9 @@ import pytest
 
 from sim.families.arrange_cabinet import DOORS
 from sim.task import ObjectPose, TaskSpec
+from tests.worker.rig import expert_reference
 from worker.engine.similarity import point_mapping
-from worker.engine.task_model import CachedTask, signature
+from worker.engine.task_model import CachedTask
 from worker.standin.mistakes import early_release, forbidden_actor
 
 FAMILY = "arrange_cabinet"
@@ -18,14 +19,7 @@ FAMILY = "arrange_cabinet"
 
 @pytest.fixture(scope="module")
 def reference(cells) -> CachedTask:
-    from sim.families import load
-    from sim.runner import Cell
-
-    cell = cells.setdefault(FAMILY, Cell(load(FAMILY)))
-    spec = cell.family.sample(0)
-    outcome = cell.run_expert(spec, 0)
-    assert outcome.success, outcome.reason
-    return CachedTask(FAMILY, spec, outcome.plan, len(outcome.plan.steps), signature(cell.family, spec))
+    return expert_reference(cells, FAMILY, 0)
 
 
 def test_pi_holds_for_another_cabinet_pose_and_breaks_for_a_mug_on_the_table(cell_of, reference) -> None:

@@ -103,15 +103,21 @@ def test_a_broken_reference_is_never_served_as_a_success(engine) -> None:
     assert solution.success == cell.family.success(cell.twin.state())
 
 
-def test_continuous_planning_keeps_done_steps_and_prompts_from_the_failed_state(engine) -> None:
-    ref = _expert_reference(engine, "sort_cubes", 1)
+def broken_at_step_two(ref: CachedTask) -> CachedTask:
+    """A Sort reference whose second step puts a cube on another cube's panel, which a task rule forbids."""
     steps = ref.plan.steps
     second = steps[1]
     agent = next(a for a, act in second.actions.items() if act.verb == "PICK")
     bad = Action("PICK", second.actions[agent].obj, "panel6" if second.actions[agent].obj != "yellow_trapezoid"
                  else "panel2")
     broken = Plan([steps[0], Step({**second.actions, agent: bad}, trajectory=second.trajectory)] + steps[2:])
-    engine.store.add(CachedTask("sort_cubes", ref.spec, broken, ref.steps, ref.signature, id="broken2"))
+    return CachedTask("sort_cubes", ref.spec, broken, ref.steps, ref.signature, id="broken2")
+
+
+def test_continuous_planning_keeps_done_steps_and_prompts_from_the_failed_state(engine) -> None:
+    ref = _expert_reference(engine, "sort_cubes", 1)
+    steps = ref.plan.steps
+    engine.store.add(broken_at_step_two(ref))
     engine.store.set_cache_ids("sort_cubes", ["broken2"])
     engine.client.prompts.clear()
     solution = engine.solve(_nudged(ref.spec), seed=1)

@@ -7,8 +7,8 @@ from __future__ import annotations
 import pytest
 
 from sim.families import load
-from sim.runner import Cell
 from sim.task import ObjectPose, TaskSpec
+from tests.worker.rig import expert_reference
 from worker.engine.similarity import point_mapping
 from worker.engine.task_model import CachedTask, context_key, exact_key
 
@@ -33,11 +33,7 @@ def _nudged(spec: TaskSpec, d: float = 0.01) -> TaskSpec:
 
 @pytest.fixture(scope="module")
 def reference(cells) -> CachedTask:
-    cell = cells.setdefault(FAMILY, Cell(load(FAMILY)))
-    spec = cell.family.sample(0)
-    outcome = cell.run_expert(spec, 0)
-    assert outcome.success, outcome.reason
-    return CachedTask.solved(cell.family, spec, outcome.plan)
+    return expert_reference(cells, FAMILY, 0)
 
 
 def test_another_recipe_is_another_context_whatever_the_poses(reference) -> None:

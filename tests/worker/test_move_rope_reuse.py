@@ -10,8 +10,9 @@ import pytest
 
 from sim.step_planning import plan_step
 from sim.task import ObjectPose, TaskSpec
+from tests.worker.rig import expert_reference
 from worker.engine.similarity import reuse_ratio
-from worker.engine.task_model import CachedTask, signature
+from worker.engine.task_model import CachedTask
 from worker.standin.mistakes import early_release, lone_actor, wall_collision
 
 FAMILY = "move_rope"
@@ -26,14 +27,7 @@ def _wall_moved(spec: TaskSpec, dx: float = 0.0, z: float | None = None) -> Task
 
 @pytest.fixture(scope="module")
 def reference(cells) -> CachedTask:
-    from sim.families import load
-    from sim.runner import Cell
-
-    cell = cells.setdefault(FAMILY, Cell(load(FAMILY)))
-    spec = cell.family.sample(0)
-    outcome = cell.run_expert(spec, 0)
-    assert outcome.success, outcome.reason
-    return CachedTask(FAMILY, spec, outcome.plan, len(outcome.plan.steps), signature(cell.family, spec))
+    return expert_reference(cells, FAMILY, 0)
 
 
 def test_alpha_keeps_a_wall_moved_off_the_path_and_drops_for_one_moved_onto_it(rig, reference) -> None:

@@ -7,22 +7,16 @@ import pytest
 
 from sim.families.sweep_floor import BIN_BOTTOM, CUBE_HALF
 from sim.task import ObjectPose, TaskSpec
+from tests.worker.rig import expert_reference
 from worker.engine.similarity import point_mapping
-from worker.engine.task_model import CachedTask, signature
+from worker.engine.task_model import CachedTask
 
 FAMILY = "sweep_floor"
 
 
 @pytest.fixture(scope="module")
 def reference(cells) -> CachedTask:
-    from sim.families import load
-    from sim.runner import Cell
-
-    cell = cells.setdefault(FAMILY, Cell(load(FAMILY)))
-    spec = cell.family.sample(2)
-    outcome = cell.run_expert(spec, 2)
-    assert outcome.success, outcome.reason
-    return CachedTask(FAMILY, spec, outcome.plan, len(outcome.plan.steps), signature(cell.family, spec))
+    return expert_reference(cells, FAMILY, 2)
 
 
 def _in_bin(spec: TaskSpec, cube: str) -> TaskSpec:

@@ -13,10 +13,12 @@ class CentralPlanner(Planner):
         self.max_tokens = max_tokens
         self.temperature = temperature
 
+    def prompt(self, view: RoundView) -> str:
+        return central_prompt(view.family, view.state, view.history, view.feedback, view.failed_plan, view.example)
+
     def attempt(self, client: Chat, view: RoundView) -> Attempt:
-        prompt = central_prompt(view.family, view.state, view.history, view.feedback, view.failed_plan, view.example)
         attempt = Attempt("", [])
-        attempt.reply = self._ask(client, prompt, attempt, self.temperature)
+        attempt.reply = self._ask(client, self.prompt(view), attempt, self.temperature)
         attempt.transcript.append(attempt.reply)
         return attempt
 
