@@ -75,7 +75,8 @@ class SortCubes(Family):
     )
     objects = ("blue_square", "pink_polygon", "yellow_trapezoid")
     grammar = Grammar(verbs=("PICK", "PLACE", WAIT))
-    # 0.135 gave plain Central planning 0.513 over 150 fresh tasks (the paper's DeepSeek-V3: 0.51).
+    # Calibrated against the paper's "MeCo without S-Planner" row (DeepSeek-V3: 0.51): 0.135 gave plain Central
+    # planning 0.513 over 150 fresh tasks, and under the fair error model (poor plans at 0.1) 0.50 over 30.
     standin = StandinProfile(
         errors=ErrorModel(0.9, 0.135, 0.1), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
         wrong_targets={cube: tuple(sorted(p for c, p in GOAL.items() if c != cube)) for cube in GOAL},
