@@ -29,7 +29,8 @@ class HMAS2Planner(Planner):
         objections = []
         for agent in (a.name for a in view.family.agents):
             assigned = step.actions[agent].text() if agent in step.actions else ""
-            said = self._check(client, check_prompt(view.family, view.state, agent, assigned), attempt)
+            said = self._ask(client, check_prompt(view.family, view.state, agent, assigned), attempt,
+                             self.temperature, self.check_tokens)
             attempt.transcript.append(chat_message(agent, said))
             if "DISAGREE" in said or "AGREE" not in said:
                 objections.append(f"{agent}: {said.strip()}")
@@ -39,12 +40,6 @@ class HMAS2Planner(Planner):
                                       attempt, self.temperature)
             attempt.transcript.append(attempt.reply)
         return attempt
-
-    def _check(self, client: Chat, prompt: str, attempt: Attempt) -> str:
-        reply = client.chat([{"role": "system", "content": prompt}], self.check_tokens, self.temperature)
-        attempt.prompts.append(prompt)
-        attempt.calls.append(reply)
-        return reply.text
 
     def parse_feedback(self, attempt: Attempt, reason: str) -> str:
         return central_parse_feedback(reason, attempt.reply)

@@ -56,9 +56,10 @@ class Planner(ABC):
     def parse_feedback(self, attempt: Attempt, reason: str) -> str:
         """The feedback text that tells the LLM its last reply could not be parsed."""
 
-    def _ask(self, client: Chat, prompt: str, attempt: Attempt, temperature: float = 0.0) -> str:
-        """One call with the whole prompt as a single system message (facts 11.1)."""
-        reply = client.chat([{"role": "system", "content": prompt}], self.max_tokens, temperature)
+    def _ask(self, client: Chat, prompt: str, attempt: Attempt, temperature: float = 0.0,
+             max_tokens: int | None = None) -> str:
+        """One call with the whole prompt as a single system message (facts 11.1), recorded in the attempt."""
+        reply = client.chat([{"role": "system", "content": prompt}], max_tokens or self.max_tokens, temperature)
         attempt.prompts.append(prompt)
         attempt.calls.append(reply)
         return reply.text
