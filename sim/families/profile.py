@@ -13,8 +13,8 @@ from sim.plan import Point
 class ErrorModel:
     """The stand-in's error model, the same for every prompt (fresh, feedback, continuation): a round's first
     attempt is wrong with `error_rate`; a later one is right with `fix_rate` if the feedback it answers names a
-    robot and a reason, else wrong with `error_rate` again ("not complete" tells nothing). A right first answer
-    is instead a poor but valid one (a needless step) with `poor_rate`."""
+    robot and a reason, else wrong with `error_rate` again ("not complete" tells nothing). A right answer, at
+    any attempt, is instead a poor but valid one (a needless step) with `poor_rate`."""
 
     error_rate: float
     fix_rate: float

@@ -162,3 +162,34 @@ def test_fresh_continuation_and_feedback_prompts_share_one_error_model(cell_of) 
     rates = {k: sum(respond(prompts[k] + f"\n(seed {s})", config).mistake is not None for s in range(300)) / 300
              for k in ("fresh", "continuation")}
     assert abs(rates["fresh"] - 0.4) < 0.08 and abs(rates["continuation"] - 0.4) < 0.08, rates
+
+
+def test_a_poor_plan_is_a_detour_its_robots_can_carry_out(cell_of) -> None:
+    """Sort's poor plan takes a cube to a hand-over panel its robot reaches and no other cube or action uses, in
+    answer to a fresh prompt or to feedback alike; the twin plans the step, so it costs a step, not a failure.
+    Where no such panel exists (Alice's only move is to hand over on panel3), the answer stays the expert's."""
+    config = StandinConfig(seed=0, error_rate=0.0, fix_rate=1.0, poor_rate=1.0)
+    detours = 0
+    for seed in range(6):
+        cell = _cell(cell_of, "sort_cubes", seed)
+        family, state = cell.family, cell.twin.state()
+        expert = family.expert_step(state)
+        reason = f"{next(iter(expert.actions))}'s ACTION is not valid, the cube can only be placed on its own panel"
+        for feedback in ([], [validation_feedback(expert, []) + "\n" + reason]):
+            answer = respond(central_prompt(family, state, feedback=feedback), config)
+            step = parse_reply(family, answer.text)
+            if answer.mistake is None:
+                assert same_actions(step, expert)
+                continue
+            assert answer.mistake == "detour"
+            detours += 1
+            moved = [(a, act) for a, act in step.actions.items() if act.target != expert.actions[a].target]
+            assert len(moved) == 1
+            act = moved[0][1]
+            assert act.target in ("panel3", "panel5")
+            assert not family.rule_violations(state, step)
+            others = {family.region_of(o, s.position) for o, s in state.objects.items() if o != act.obj}
+            assert act.target not in others
+            planned = plan_step(cell.twin, cell.checker, step, np.random.default_rng(0))
+            assert planned.ok, planned.reasons
+    assert detours >= 4

@@ -26,6 +26,7 @@ class TaskRun:
     success: bool
     rounds: int
     steps: int
+    s_base: int
     calls: int
     prompt_tokens: int
     completion_tokens: int
@@ -41,9 +42,10 @@ def _init(family: str, planner: str, settings: dict[str, Any]) -> None:
 
 def _run(seed: int) -> TaskRun:
     cell = _SETUP["cell"]
-    cell.reset(cell.family.sample(seed))
+    spec = cell.family.sample(seed)
+    cell.reset(spec)
     r = plan_with_llm(cell, PLANNERS[_SETUP["planner"]](), _SETUP["client"], seed)
-    return TaskRun(seed, r.success, r.rounds, len(r.steps), r.usage.calls, r.usage.prompt_tokens,
+    return TaskRun(seed, r.success, r.rounds, len(r.steps), cell.family.s_base(spec), r.usage.calls, r.usage.prompt_tokens,
                    r.usage.completion_tokens)
 
 
@@ -65,6 +67,8 @@ def measure(family: str, planner: str = "central", seeds: range = range(30), wor
         "mean_prompt_tokens": round(statistics.mean(r.prompt_tokens for r in runs)),
         "mean_completion_tokens": round(statistics.mean(r.completion_tokens for r in runs)),
         "mean_rounds": round(statistics.mean(r.rounds for r in runs), 2),
+        # successes whose plan is longer than S_base: the ones MeCo's admission rule refuses to cache
+        "successes_over_s_base": sum(r.success and r.steps > r.s_base for r in runs),
         "runs": [asdict(r) for r in runs],
     }
 
@@ -77,10 +81,11 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--error-rate", type=float)
     parser.add_argument("--fix-rate", type=float)
+    parser.add_argument("--poor-rate", type=float, help="with --error-rate or --fix-rate: poor plans kept at this")
     parser.add_argument("--standin-seeds", type=int, default=1, help="stand-in seeds 0..N-1, each over all seeds")
     args = parser.parse_args()
     out = measure(args.family, args.planner, range(args.seeds), args.workers, tuple(range(args.standin_seeds)),
-                  error_rate=args.error_rate, fix_rate=args.fix_rate)
+                  error_rate=args.error_rate, fix_rate=args.fix_rate, poor_rate=args.poor_rate)
     out.pop("runs")
     print(json.dumps(out))
 

@@ -140,7 +140,9 @@ def idle_round(family: Family, state: SceneState, step: Step, rng: random.Random
 
 def detour(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
     """Poor but valid: an object taken to an allowed place on the way (an extra hand-over) instead of its
-    target, so that it needs another step; only where the family's rules accept the step."""
+    target, so that it needs another step; only a place the robot reaches, in a region no other object or
+    action of the step uses, where the family's rules accept the step (else it is one more mistake, not a
+    poor plan)."""
     moves = family.standin.detours
     agents = _acting(step, lambda a: a.obj in moves and a.target is not None)
     rng.shuffle(agents)
@@ -149,9 +151,45 @@ def detour(family: Family, state: SceneState, step: Step, rng: random.Random) ->
         for target in rng.sample(moves[act.obj], len(moves[act.obj])):
             if target == act.target:
                 continue
-            poor = _with(step, **{agent: Action(act.verb, act.obj, target, act.path)})
-            if not family.rule_violations(state, poor):
+            poor_act = Action(act.verb, act.obj, target, act.path)
+            poor = _with(step, **{agent: poor_act})
+            if _reached(family, state, agent, poor_act) and _free(family, state, step, agent, poor_act) \
+                    and not family.rule_violations(state, poor):
                 return Mistake("detour", poor)
+    return None
+
+
+def _reached(family: Family, state: SceneState, agent: str, act: Action) -> bool:
+    spec = family.agent(agent)
+    return all(spec.reaches(ph.target.position) for ph in family.expand(state, agent, act) if ph.target)
+
+
+def _free(family: Family, state: SceneState, step: Step, agent: str, act: Action) -> bool:
+    """The region a detour puts its object down in holds no other object and is no other action's target."""
+    place = [ph.target.position for ph in family.expand(state, agent, act) if ph.release and ph.target]
+    if not place:
+        return False
+    region = family.region_of(act.obj, place[-1])
+    if region is None:
+        return False
+    taken = {family.region_of(o, s.position) for o, s in state.objects.items() if o != act.obj}
+    taken |= {a.target for other, a in step.actions.items() if other != agent and a.target}
+    taken |= {family.region_of(a.obj, state.objects[a.obj].position) for other, a in step.actions.items()
+              if other != agent and a.obj in state.objects}
+    return region not in taken
+
+
+def postponed(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """Poor but valid: of two or more robots acting in a round, one waits and acts a round later (Arrange
+    Cabinet: Chad's PICK put off while the doors are held), one step more, where the rules accept it."""
+    acting = _acting(step)
+    if len(acting) < 2:
+        return None
+    rng.shuffle(acting)
+    for agent in acting:
+        poor = _with(step, **{agent: family.idle_action(state, agent)})
+        if not family.rule_violations(state, poor):
+            return Mistake("postponed", poor)
     return None
 
 
@@ -180,7 +218,7 @@ def forbidden_actor(family: Family, state: SceneState, step: Step, rng: random.R
 
 MAKERS: dict[str, Maker] = {maker.__name__: maker for maker in (
     missing_line, wrong_target, unreachable_pick, too_high, wall_collision, robot_collision, lone_actor,
-    early_release, idle_round, detour, copied_action, forbidden_actor)}
+    early_release, idle_round, detour, postponed, copied_action, forbidden_actor)}
 
 
 def makers_of(family: Family) -> list[Maker]:

@@ -45,7 +45,7 @@ def respond(prompt: str, config: StandinConfig) -> Answer:
         return Answer(proposal(view.agent, step), family.name, view.agent, None, False)
     wrong = rng.random() < wrong_chance(errors, view.attempt, view.specific)
     mistake = make_mistake(family, view.state, step, rng) if wrong else None
-    if not wrong and view.attempt == 0 and rng.random() < errors.poor_rate:
+    if not wrong and rng.random() < errors.poor_rate:
         mistake = make_poor(family, view.state, step, rng)
     plan, omit = (mistake.step, mistake.omit) if mistake else (step, None)
     text = central_answer(plan, omit, view.feedback) if view.agent is None else final_turn(view.agent, plan, omit)
