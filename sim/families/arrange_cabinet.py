@@ -145,11 +145,13 @@ class ArrangeCabinet(Family):
     objects = ITEMS
     bodies = (Hinged(DOORS[0], 0.0), Hinged(DOORS[1], 0.0))
     grammar = Grammar(verbs=("PICK", "PLACE", "OPEN", WAIT))
-    # (0.9, 0.11) gave plain Central planning 0.617 over 60 fresh tasks (30 seeds, stand-in seeds 0 and 1; (0.9, 0.10):
-    # 0.633 over 30); the paper's DeepSeek-V3 without the S-Planner: 0.66, within one standard error (0.063).
-    standin = StandinProfile(errors=ErrorModel(0.9, 0.11),
+    # Calibrated against the paper's DeepSeek-V3 without the S-Planner, 0.66: under the fair error model with poor
+    # plans (a postponed round) at 0.1, (0.9, 0.11) gave plain Central planning 0.60 over 30 fresh tasks, within one
+    # standard error (0.09); under the former rule it gave 0.617 over 60.
+    standin = StandinProfile(errors=ErrorModel(0.9, 0.11, 0.1),
                              mistakes=("forbidden_actor", "early_release", "missing_line"),
-                             early_releases=dict.fromkeys(DOORS, ("OPEN", None)), forbidden={"Chad": (DOORS[1],)})
+                             early_releases=dict.fromkeys(DOORS, ("OPEN", None)), forbidden={"Chad": (DOORS[1],)},
+                             poor=("postponed",))
     support_bodies = ("table", "cabinet", "mug_coaster", "cup_coaster")
     obstacle_names = ("cabinet",)
     # A mug on the middle shelf of a cabinet at the sampler's highest (0.70) stands at z 0.78.

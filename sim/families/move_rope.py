@@ -103,8 +103,9 @@ class MoveRope(Family):
     obstacle_tolerance = math.inf
     grammar = Grammar(verbs=("PICK", "PUT", WAIT), path_verbs=("PICK", "PUT", WAIT), path_points=PATH_POINTS,
                       compound=None)
-    # (0.95, 0.065) gives plain Central planning 0.767 over 60 fresh tasks (30 seeds, stand-in seeds 0 and 1); the
-    # paper's DeepSeek-V3 without the S-Planner: 0.78 (0.95, 0.06: 0.733 and 0.95, 0.07: 0.833 over 30).
+    # (0.95, 0.065) gives plain Central planning 0.80 over 30 fresh tasks under the fair error model (0.767 over 60
+    # under the former rule); the paper's DeepSeek-V3 without the S-Planner: 0.78. No poor plans: every round needs
+    # both robots acting, so neither an idle nor a postponed round passes the rules.
     standin = StandinProfile(errors=ErrorModel(0.95, 0.065), walls={"Alice": WALL_MISTAKE, "Bob": WALL_MISTAKE},
                              mistakes=("wall_collision", "lone_actor", "early_release", "missing_line"),
                              early_releases={ENDS[0]: ("PUT", "groove_left_end"), ENDS[1]: ("PUT", "groove_right_end")})

@@ -75,10 +75,11 @@ class SortCubes(Family):
     )
     objects = ("blue_square", "pink_polygon", "yellow_trapezoid")
     grammar = Grammar(verbs=("PICK", "PLACE", WAIT))
-    # Calibrated against the paper's "MeCo without S-Planner" row (DeepSeek-V3: 0.51): 0.135 gave plain Central
-    # planning 0.513 over 150 fresh tasks, and under the fair error model (poor plans at 0.1) 0.50 over 30.
+    # Calibrated against the paper's "MeCo without S-Planner" row (DeepSeek-V3: 0.51): under the fair error model,
+    # poor plans (reachable detours) at 0.1 of right answers, fix rate 0.14 gave plain Central planning 0.533 over
+    # 60 fresh tasks (30 seeds, stand-in seeds 0 and 1; 0.15: 0.617), 10 of its 32 successes longer than S_base.
     standin = StandinProfile(
-        errors=ErrorModel(0.9, 0.135, 0.1), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
+        errors=ErrorModel(0.9, 0.14, 0.1), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
         wrong_targets={cube: tuple(sorted(p for c, p in GOAL.items() if c != cube)) for cube in GOAL},
         poor=("detour",), detours=dict.fromkeys(GOAL, ("panel3", "panel5")))
     support_bodies = ("table", "panel2", "panel4", "panel6")

@@ -138,7 +138,8 @@ class SweepFloor(Family):
     # Central planning 0.492 over 120 fresh tasks (30 seeds, stand-in seeds 0 to 3; seeds 0 and 1: 0.533). An LLM
     # here gives the round's one action to both robots (Alice SWEEPs with Bob, Bob DUMPs with Alice) or leaves a
     # robot out.
-    standin = StandinProfile(errors=ErrorModel(0.9, 0.21), mistakes=("copied_action", "missing_line"))
+    standin = StandinProfile(errors=ErrorModel(0.9, 0.21, 0.1), mistakes=("copied_action", "missing_line"),
+                             poor=("idle_round",))
     support_bodies = ("table", "trash_bin")
     memo = MemoDefaults(k=9, eps=0.05)
     texts = PromptTexts(

@@ -80,12 +80,13 @@ class MakeSandwich(Family):
     )
     objects = FOODS
     grammar = Grammar(verbs=("PICK", "PUT", WAIT), compound=None)
-    # (0.9, 0.27) gives plain Central planning 0.617 over 60 fresh tasks (30 seeds, stand-in seeds 0 and 1); the
-    # paper's DeepSeek-V3 without the S-Planner on Sandwich: 0.62 (0.9, 0.2: 0.20 and 0.9, 0.3: 0.733 over 30).
+    # Calibrated against the paper's DeepSeek-V3 without the S-Planner on Sandwich, 0.62: under the fair error model
+    # with poor plans (an idle or a postponed round) at 0.1, fix rate 0.6 gave plain Central planning 0.60 over 30
+    # fresh tasks (0.45: 0.567; 0.27, the former rule's 0.617: 0.267).
     standin = StandinProfile(
-        errors=ErrorModel(0.9, 0.27), mistakes=("wrong_target", "unreachable_pick", "early_release", "missing_line"),
+        errors=ErrorModel(0.9, 0.6, 0.1), mistakes=("wrong_target", "unreachable_pick", "early_release", "missing_line"),
         wrong_targets={f: tuple(t for t in (BOARD, *FOODS) if t != f) for f in FOODS},
-        early_releases=dict.fromkeys(FOODS, ("PUT", BOARD)))
+        early_releases=dict.fromkeys(FOODS, ("PUT", BOARD)), poor=("idle_round", "postponed"))
     support_bodies = (TABLE, BOARD)
     memo = MemoDefaults(k=700)
     constraint_options = recipe_options()
