@@ -12,6 +12,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from clients.alpha_bench import format_table as format_alpha
+from clients.alpha_bench import plot as plot_alpha
+from clients.alpha_bench import run_alpha_bench
 from clients.bench import format_table, run_bench
 from clients.embedded import serve_embedded
 from clients.paper import PAPER, run_paper
@@ -37,7 +40,7 @@ from worker.storage.settings import get_settings
 
 def bench(args: argparse.Namespace) -> int:
     sub = {"sweep": sweep, "physics": physics, "search": search, "shift": shift, "wait": wait, "stats": stats,
-           "paper": paper}
+           "paper": paper, "alpha": alpha}
     if getattr(args, "bench_command", None) in sub:
         return sub[args.bench_command](args)
     ablations = tuple(a for a in (args.ablations or "").split(",") if a)
@@ -123,6 +126,16 @@ def search(args: argparse.Namespace) -> int:
     out = run_search_bench(families, [int(n) for n in args.entries.split(",")], args.queries,
                            get_settings().data_dir, args.workers)
     print(json.dumps(out) if args.json else format_search(out))
+    return 0
+
+
+def alpha(args: argparse.Namespace) -> int:
+    out = run_alpha_bench(args.family, args.pairs, args.references, get_settings().data_dir, args.workers)
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        (Path(args.out) / "alpha.json").write_text(json.dumps(out, indent=1))
+        print(plot_alpha(out, Path(args.out) / "alpha.png"), file=sys.stderr)
+    print(json.dumps(out) if args.json else format_alpha(out))
     return 0
 
 

@@ -45,8 +45,8 @@ def _run(seed: int) -> TaskRun:
     spec = cell.family.sample(seed)
     cell.reset(spec)
     r = plan_with_llm(cell, PLANNERS[_SETUP["planner"]](), _SETUP["client"], seed)
-    return TaskRun(seed, r.success, r.rounds, len(r.steps), cell.family.s_base(spec), r.usage.calls, r.usage.prompt_tokens,
-                   r.usage.completion_tokens)
+    return TaskRun(seed, r.success, r.rounds, len(r.steps), cell.family.s_base(spec), r.usage.calls,
+                   r.usage.prompt_tokens, r.usage.completion_tokens)
 
 
 def measure(family: str, planner: str = "central", seeds: range = range(30), workers: int = 2,

@@ -84,7 +84,8 @@ class MakeSandwich(Family):
     # with poor plans (an idle or a postponed round) at 0.1, fix rate 0.6 gave plain Central planning 0.60 over 30
     # fresh tasks (0.45: 0.567; 0.27, the former rule's 0.617: 0.267).
     standin = StandinProfile(
-        errors=ErrorModel(0.9, 0.6, 0.1), mistakes=("wrong_target", "unreachable_pick", "early_release", "missing_line"),
+        errors=ErrorModel(0.9, 0.6, 0.1),
+        mistakes=("wrong_target", "unreachable_pick", "early_release", "missing_line"),
         wrong_targets={f: tuple(t for t in (BOARD, *FOODS) if t != f) for f in FOODS},
         early_releases=dict.fromkeys(FOODS, ("PUT", BOARD)), poor=("idle_round", "postponed"))
     support_bodies = (TABLE, BOARD)
