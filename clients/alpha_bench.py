@@ -3,7 +3,8 @@ carry it. Each pair is an expert-solved reference scene and a fresh scene of the
 is made to reuse the reference whatever its alpha (no similarity test), step by step, in the twin. Every step it
 attempted gives each of its subtasks a record: alpha_i (the reference replayed in the fresh scene, as
 similarity testing computes it) and whether the step was planned and executed. Success rates by alpha interval,
-Pick and Place (or the family's verbs) apart."""
+Pick and Place (or the family's verbs) apart; and per pair, whether the S-Planner alone finished the task, by
+the task's alpha (the mean over its subtasks, what MeCo compares with tau)."""
 
 from __future__ import annotations
 
@@ -31,8 +32,10 @@ def _band(alpha: float) -> int:
     return min(BINS - 1, int(alpha * BINS))
 
 
-def pair_records(cell: Cell, ref: Any, fresh_seed: int, traces: TraceCache) -> list[dict[str, Any]] | None:
-    """The subtask records of one forced reuse, or None where the two scenes do not share a context."""
+def pair_records(cell: Cell, ref: Any, fresh_seed: int,
+                 traces: TraceCache) -> tuple[list[dict[str, Any]], dict[str, Any]] | None:
+    """The subtask records of one forced reuse and the task's outcome, or None where the two scenes do not
+    share a context."""
     family = cell.family
     cur = family.sample(fresh_seed)
     if same_context(family, ref.spec, cur):
@@ -45,8 +48,12 @@ def pair_records(cell: Cell, ref: Any, fresh_seed: int, traces: TraceCache) -> l
         return None
     run = run_splanner(cell, ref, fresh_seed)
     done = len(run.steps)
-    return [{"step": j, "verb": verb, "alpha": round(a, 4), "ok": j < done}
-            for (j, verb), a in zip(groups, sim.alphas, strict=True) if j <= done and (j < done or run.failed_at == j)]
+    records = [{"step": j, "verb": verb, "alpha": round(a, 4), "ok": j < done}
+               for (j, verb), a in zip(groups, sim.alphas, strict=True)
+               if j <= done and (j < done or run.failed_at == j)]
+    task = {"alpha": round(sim.score, 4), "success": family.success(cell.twin.state()), "steps_done": done,
+            "steps": len(ref.plan.steps)}
+    return records, task
 
 
 def run_alpha_bench(family_name: str, pairs: int, references: int, data_dir: Path, workers: int = 2,
@@ -57,13 +64,15 @@ def run_alpha_bench(family_name: str, pairs: int, references: int, data_dir: Pat
     cell = Cell(family)
     traces = TraceCache()
     records: list[dict[str, Any]] = []
+    tasks: list[dict[str, Any]] = []
     skipped = 0
     for i in tqdm(range(pairs), desc=f"forced reuse, {family_name}", disable=not show):
         got = pair_records(cell, refs[i % len(refs)], FRESH_SEED + i, traces)
         if got is None:
             skipped += 1
             continue
-        records += [{**r, "pair": i} for r in got]
+        records += [{**r, "pair": i} for r in got[0]]
+        tasks.append({**got[1], "pair": i})
     verbs = sorted({r["verb"] for r in records})
     bands = []
     for b in range(BINS):
@@ -71,13 +80,15 @@ def run_alpha_bench(family_name: str, pairs: int, references: int, data_dir: Pat
         for verb in verbs:
             inside = [r["ok"] for r in records if r["verb"] == verb and _band(r["alpha"]) == b]
             row[verb] = {"n": len(inside), "success": round(sum(inside) / len(inside), 3) if inside else None}
+        whole = [t["success"] for t in tasks if _band(t["alpha"]) == b]
+        row["task"] = {"n": len(whole), "success": round(sum(whole) / len(whole), 3) if whole else None}
         bands.append(row)
     return {"family": family_name, "pairs": pairs, "references": len(refs), "skipped_pairs": skipped,
-            "tau": family.memo.tau, "verbs": verbs, "bands": bands, "records": records}
+            "tau": family.memo.tau, "verbs": verbs, "bands": bands, "records": records, "tasks": tasks}
 
 
 def format_table(out: dict[str, Any]) -> str:
-    verbs = out["verbs"]
+    verbs = [*out["verbs"], "task"]
     lines = [f"{out['family']}: {out['pairs']} forced reuses of {out['references']} references, "
              f"{out['skipped_pairs']} pairs without a shared context; tau {out['tau']}",
              f"{'alpha_i':12s}" + "".join(f" {v + ' n':>9s} {v + ' ok':>9s}" for v in verbs)]
@@ -93,10 +104,11 @@ def format_table(out: dict[str, Any]) -> str:
 def plot(out: dict[str, Any], path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 3.4))
     mids = [(r["lo"] + r["hi"]) / 2 for r in out["bands"]]
-    for verb in out["verbs"]:
+    for verb in [*out["verbs"], "task"]:
         pts = [(m, r[verb]["success"]) for m, r in zip(mids, out["bands"], strict=True) if r[verb]["n"] >= 3]
         if pts:
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=f"{verb} subtasks")
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o",
+                    label="whole task, by its alpha" if verb == "task" else f"{verb} subtasks")
     if out["tau"]:
         ax.axvline(out["tau"], color="grey", linestyle="--", linewidth=1, label=f"tau {out['tau']}")
     ax.set_xlabel("alpha_i (intervals of 0.1; points with at least 3 subtasks)")
