@@ -113,14 +113,15 @@ class Segment:
     q: np.ndarray  # (N, n) reference configurations at even end-effector spacing
     ee: dict[str, np.ndarray]  # agent -> (N, 3) end-effector positions
     kept: dict[str, np.ndarray]  # agent -> indices surviving back checking, in order
-    first_collision: int | None  # index of the first colliding configuration
+    first_collision: dict[str, int | None]  # agent -> its first colliding configuration among `kept`
     goal_distance: dict[str, float] = field(default_factory=dict)  # agent -> delta x goal
     arc: dict[str, np.ndarray] = field(default_factory=dict)  # agent -> horizontal length travelled to each point
 
     def valid(self, agent: str) -> np.ndarray:
-        """The agent's reusable indices: back-checked, cut before the first collision."""
-        k = self.kept[agent]
-        return k if self.first_collision is None else k[k < self.first_collision]
+        """The agent's reusable indices: back-checked, cut before the first collision among them (paper, section
+        3.3: collision checking runs on the back-checked part R_b)."""
+        k, first = self.kept[agent], self.first_collision.get(agent)
+        return k if first is None else k[k < first]
 
     def alpha(self, agent: str) -> float:
         return path_alpha(self.ee[agent], self.valid(agent), self.goal_distance[agent], self.arc.get(agent))
@@ -220,20 +221,32 @@ def replay(checker: CollisionChecker, ref_step: Step, targets: dict[str, Subtask
            trace: Trace | None = None, stride: int = 1) -> Segment:
     """Replay the main phase of `ref_step` in the checker's current world, measuring each robot's subtask in
     `targets`. The path is resampled to even end-effector spacing, so that index steps are even steps in space.
-    stride > 1 checks collisions at every stride-th point only: its segment bounds the real one from above (a
-    collision only cuts valid points off, and the first one found among every stride-th point is no earlier
-    than the true first); bound_alphas leaves collisions out altogether."""
+    Each robot's path is back-checked, then collision-checked on what back checking kept, and cut before its
+    first collision there. stride > 1 checks every stride-th of those points only: its segment bounds the real
+    one from above (a collision only cuts valid points off, and the first one found among every stride-th point
+    is no earlier than the true first); bound_alphas leaves collisions out altogether."""
     trace = trace or trace_of(checker, ref_step)
     idx = trace.even(tuple(targets))
     q = trace.fine[idx]
     ee = trace.even_ee(tuple(targets))
     allowed = checker.allowed(held, grasping_of(targets))
-    first = next((i for i in range(0, len(q), stride) if not checker.is_free(q[i], allowed, 0.0, held)), None)
-    kept, goal = {}, {}
+    kept, goal, member = {}, {}, {}
     for a, t in targets.items():
         kept[a] = np.flatnonzero(back_check(ee[a][:, 0], t.x_c, t.reaching))
+        member[a] = np.zeros(len(q), dtype=bool)
+        member[a][kept[a]] = True
         start = ee[a][0, :2] if t.start_xy is None else t.start_xy
         goal[a] = float(np.linalg.norm(t.goal_xy - start))
+    first: dict[str, int | None] = dict.fromkeys(targets)
+    waiting = {a for a in targets if len(kept[a])}
+    union = np.unique(np.concatenate([kept[a] for a in waiting])) if waiting else np.zeros(0, dtype=int)
+    for i in union[::stride]:
+        if not checker.is_free(q[i], allowed, 0.0, held):
+            for a in [a for a in waiting if member[a][i]]:
+                first[a] = int(i)
+                waiting.discard(a)
+            if not waiting:
+                break
     return Segment(q, ee, kept, first, goal, trace.arcs(tuple(targets)))
 
 
