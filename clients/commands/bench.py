@@ -131,11 +131,16 @@ def search(args: argparse.Namespace) -> int:
 
 def alpha(args: argparse.Namespace) -> int:
     out = run_alpha_bench(args.family, args.pairs, args.references, get_settings().data_dir, args.workers)
+    return _finish(args, "alpha", out, plot_alpha, format_alpha)
+
+
+def _finish(args: argparse.Namespace, name: str, out: dict[str, Any], plot: Any, table: Any) -> int:
+    """A bench's end: `<name>.json` and `<name>.png` under --out, then its table (or its JSON) on stdout."""
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
-        (Path(args.out) / "alpha.json").write_text(json.dumps(out, indent=1))
-        print(plot_alpha(out, Path(args.out) / "alpha.png"), file=sys.stderr)
-    print(json.dumps(out) if args.json else format_alpha(out))
+        (Path(args.out) / f"{name}.json").write_text(json.dumps(out, indent=1))
+        print(plot(out, Path(args.out) / f"{name}.png"), file=sys.stderr)
+    print(json.dumps(out) if args.json else table(out))
     return 0
 
 
@@ -150,12 +155,7 @@ def shift(args: argparse.Namespace) -> int:
 
     out = run_shift_bench(service, args.family or sorted(ALL)[0], [int(a) for a in args.aging.split(",")],
                           args.tasks, args.scenes, args.window)
-    if args.out:
-        Path(args.out).mkdir(parents=True, exist_ok=True)
-        (Path(args.out) / "shift.json").write_text(json.dumps(out, indent=1))
-        print(plot_shift(out, Path(args.out) / "shift.png"), file=sys.stderr)
-    print(json.dumps(out) if args.json else format_shift(out))
-    return 0
+    return _finish(args, "shift", out, plot_shift, format_shift)
 
 
 def wait(args: argparse.Namespace) -> int:
