@@ -18,7 +18,8 @@ from clients.sdk import MeCoClient, ServerError
 from service.public import ScenarioPublic, TaskPublic
 
 WARM_SEED = 10_000  # warm-up tasks use other seeds than the scenarios
-WARM_TRIES = 3  # warm-up seeds tried per wanted cache entry
+WARM_TRIES = 6  # warm-up seeds tried per wanted cache entry: at the paper's rates (Pack 0.24 plain success) and with
+# S > S_base refused, three per entry often filled nothing
 TSTD_TAU = 5.0  # the paper's truncated std: drop values more than 5 std from the mean
 ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}
 MODES = ("random", "similar", "dissimilar", "near")
