@@ -95,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     srch.add_argument("--json", action="store_true")
     srch.set_defaults(run="clients.commands.bench:bench")
     alpha = bsub.add_parser("alpha", help="S-Planner success by a subtask's alpha_i, reuse forced (paper, Figure 2)")
-    alpha.add_argument("--family", default="pack_grocery", help="a high-overlap family (the paper: Pack, Rope)")
+    alpha.add_argument("--family", required=True, help="a family, best one of high overlap (the paper: Pack, Rope)")
     alpha.add_argument("--pairs", type=int, default=100, help="reference and fresh scene pairs")
     alpha.add_argument("--references", type=int, default=30, help="expert-solved reference scenes (kept under the "
                                                                    "data dir, shared with bench search)")
