@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
+from clients.report import save_png  # noqa: E402
 from clients.search_bench import solved_tasks  # noqa: E402
 from sim.families import load  # noqa: E402
 from sim.runner import Cell  # noqa: E402
@@ -115,7 +116,4 @@ def plot(out: dict[str, Any], path: Path) -> Path:
     ax.set_ylabel("S-Planner success"), ax.set_xlim(0, 1), ax.set_ylim(-0.05, 1.05)
     ax.set_title(f"{out['family']}: forced reuse by alpha_i ({out['pairs']} pairs)")
     ax.legend(loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)

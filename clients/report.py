@@ -124,6 +124,14 @@ def figure(results: list[dict[str, Any]], metrics: tuple = METRICS, title: str =
     return fig
 
 
+def save_png(fig: plt.Figure, path: Path) -> Path:
+    """Every benchmark picture is written the same way, and its figure closed (the bench draws many)."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def write(out: Path, report: dict[str, Any]) -> list[Path]:
     """All the files of one benchmark run; returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
@@ -132,9 +140,5 @@ def write(out: Path, report: dict[str, Any]) -> list[Path]:
     paths[1].write_text(markdown(report))
     title = f"MeCoBench, {report['planner']} planner; LLM: {report['meta']['llm_backend']}"
     for name, metrics in (("figure", METRICS), *((key, (m,)) for m in METRICS for key in [m[0]])):
-        fig = figure(report["results"], metrics, title)
-        path = out / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_png(figure(report["results"], metrics, title), out / f"{name}.png"))
     return paths

@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
+from clients.report import save_png  # noqa: E402
 from clients.sdk import MeCoClient  # noqa: E402
 
 JITTER = 0.003  # [m] largest move of an object in a near copy
@@ -72,10 +73,7 @@ def plot(out: dict[str, Any], path: Path) -> Path:
     ax.set_xlabel("task"), ax.set_ylabel(f"hit rate (windows of {w})"), ax.set_ylim(-0.05, 1.05)
     ax.set_title(f"{out['family']}: the distribution shifts at task {out['tasks_per_phase']}")
     ax.legend(loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
 def format_table(out: dict[str, Any]) -> str:

@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from clients.bench import Record, parallel, summary, warm_up  # noqa: E402
-from clients.report import header  # noqa: E402
+from clients.report import header, save_png  # noqa: E402
 from clients.sdk import MeCoClient  # noqa: E402
 
 Service = Callable[[int], AbstractContextManager[MeCoClient]]
@@ -99,7 +99,5 @@ def write(out: Path, sweep: dict[str, Any]) -> list[Path]:
     paths = [out / "sweep.json", out / "sweep.md", out / "sweep.png"]
     paths[0].write_text(json.dumps(sweep, indent=2))
     paths[1].write_text(markdown(sweep))
-    fig = plot(sweep)
-    fig.savefig(paths[2], dpi=110)
-    plt.close(fig)
+    save_png(plot(sweep), paths[2])
     return paths
