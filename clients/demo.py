@@ -12,7 +12,7 @@ from clients.sdk import MeCoClient, Timeout
 from service.public import TaskPublic
 from worker.storage.settings import get_settings
 
-NEW_TRIES = 5
+NEW_TRIES = 10  # Pack's calibrated stand-in succeeds about one time in four: ten tries fail together 7 % of the time
 
 
 def _line(kind: str, task: TaskPublic) -> str:
