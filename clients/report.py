@@ -120,7 +120,6 @@ def figure(results: list[dict[str, Any]], metrics: tuple = METRICS, title: str =
     axes[0][0].legend(loc="upper right", fontsize=8)
     if title:
         fig.suptitle(textwrap.fill(title, 34 * len(families) + 10), fontsize=9)
-    fig.tight_layout()
     return fig
 
 

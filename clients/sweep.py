@@ -90,7 +90,6 @@ def plot(sweep: dict[str, Any]) -> plt.Figure:
     axes[0].legend(fontsize=8)
     fig.suptitle(textwrap.fill(f"{sweep['family']}: MeCo against k ({sweep['scenario']} tasks); LLM: "
                                f"{sweep['meta']['llm_backend']}", 130), fontsize=9)
-    fig.tight_layout()
     return fig
 
 
