@@ -17,6 +17,9 @@ from sim.handles import BodyKind, ObjectHandle
 from sim.twin import Twin
 
 PLAN_MARGIN = 0.01  # [m] clearance the planner keeps from everything it may not touch
+# Contact classes of the checker's geoms (contype bits; conaffinity: the classes a geom meets)
+_ROBOT, _SUPPORT, _FIXED, _RESTING, _CARRIED = 1, 2, 4, 8, 16
+_ALL = 31
 REST_DEPTH = 0.001  # [m] a carried object may sit this deep in a support (resting on it as it is lifted or set),
 # or in an object it rested against when it was grasped (as it leaves it)
 
@@ -123,6 +126,7 @@ class CollisionChecker:
                 self._clearance_pairs += [(g, int(w), clearance - margin, self.ee_entity[a], e)
                                           for g in hand for w in np.flatnonzero(geom_entity == e)]
         self._supports = np.array(supports, dtype=int)
+        self._set_contact_classes(robot_geoms, supports)
         self._is_support = np.zeros(n, dtype=bool)
         self._is_support[self._supports] = True
         # What the held objects are (per entity) and what each may touch: masks, as np.isin costs more per
@@ -130,6 +134,30 @@ class CollisionChecker:
         self._is_carried = np.zeros(n, dtype=bool)
         self._may_touch = np.zeros((n, n), dtype=bool)
         self.held: dict[str, Held] = {}
+
+    def _set_contact_classes(self, robot_geoms: list[int], supports: list[int]) -> None:
+        """Contact bits of the checker's own model, so that MuJoCo computes no contact the rules always allow:
+        fixed bodies among themselves, an object at rest on a support (or on another object, where objects may
+        touch). Robots and carried objects meet everything; an object at rest meets robots, carried objects and
+        fixed bodies that are not supports."""
+        m = self.model
+        solid = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+        rest = _ROBOT | _FIXED | _CARRIED | (0 if self.twin.family.objects_may_touch else _RESTING)
+        meets = {_ROBOT: _ALL, _SUPPORT: _ROBOT | _CARRIED, _FIXED: _ROBOT | _RESTING | _CARRIED, _RESTING: rest}
+        is_object = np.isin(self.geom_entity, list(self.object_entity.values()))
+        kind = np.where(is_object, _RESTING, np.where(np.isin(self.geom_entity, supports), _SUPPORT, _FIXED))
+        kind[robot_geoms] = _ROBOT
+        for g in np.flatnonzero(solid):
+            m.geom_contype[g], m.geom_conaffinity[g] = int(kind[g]), meets[int(kind[g])]
+        self._resting_affinity = rest
+
+    def _mark(self, obj: str, carried: bool) -> None:
+        """An object's contact class: carried (meets everything, with the robots' clearance) or at rest."""
+        g = self._object_geoms[obj]
+        g = g[(self.model.geom_contype[g] != 0) | (self.model.geom_conaffinity[g] != 0)]
+        self.model.geom_margin[g] = self.margin if carried else 0.0
+        self.model.geom_contype[g] = _CARRIED if carried else _RESTING
+        self.model.geom_conaffinity[g] = _ALL if carried else self._resting_affinity
 
     def sync(self) -> None:
         """Take the physics state (object poses, held objects) as the starting point for checks."""
@@ -153,7 +181,9 @@ class CollisionChecker:
     def _touching(self, obj: str) -> frozenset[str]:
         """The objects `obj` touches in the current configuration."""
         d = self.data
+        self._mark(obj, True)  # at rest it would not meet the objects it touches
         mujoco.mj_collision(self.model, d)
+        self._mark(obj, obj in self._carried)
         e = self.geom_entity[d.contact.geom[:d.ncon]][d.contact.dist[:d.ncon] < 0]
         me = self.object_entity[obj]
         others = set(e[e[:, 0] == me, 1]) | set(e[e[:, 1] == me, 0])
@@ -193,9 +223,9 @@ class CollisionChecker:
         self._carry_key = key
         objs = frozenset(h.obj for h in held.values())
         for o in self._carried - objs:
-            self.model.geom_margin[self._object_geoms[o]] = 0.0
+            self._mark(o, False)
         for o in objs - self._carried:
-            self.model.geom_margin[self._object_geoms[o]] = self.margin
+            self._mark(o, True)
         self._carried = objs
         self._is_carried[:] = False
         self._is_carried[[self.object_entity[o] for o in objs]] = True
