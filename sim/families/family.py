@@ -14,7 +14,7 @@ from sim.errors import UnknownName
 from sim.families.bodies import Body
 from sim.families.grammar import Grammar
 from sim.families.profile import StandinProfile
-from sim.families.subtasks import Subtask, pick_place_held_after, pick_place_subtasks
+from sim.families.subtasks import Measure, Subtask, pick_place_held_after, pick_place_measures, subtasks_of
 from sim.plan import WAIT, Action, Point, Step
 from sim.state import SceneState
 from sim.task import ObjectPose, TaskSpec
@@ -198,9 +198,13 @@ class Family(ABC):
         """A family that compares obstacles by region says where one stands; None: by obstacle_tolerance."""
         return None
 
+    def measures(self, step: Step) -> dict[str, Measure]:
+        """What the reuse ratio alpha measures in a reference step, per robot, whatever the scene."""
+        return pick_place_measures(step)
+
     def subtasks(self, step: Step, state: SceneState) -> dict[str, Subtask]:
-        """What the reuse ratio alpha measures in a reference step, per robot, on the state it starts from."""
-        return pick_place_subtasks(step, state)
+        """The step's measures on the state it starts from (a family says its measures, not this)."""
+        return subtasks_of(self.measures(step), state)
 
     def held_after(self, step: Step, held: Mapping[str, str]) -> dict[str, str]:
         """Which robot holds which object after the step, from who held what before it."""

@@ -20,7 +20,7 @@ from sim.families.common import POINT, even_path, gripper_lines, hand_rules, rea
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
 from sim.families.grammar import Grammar
 from sim.families.profile import ErrorModel, StandinProfile
-from sim.families.subtasks import Subtask, phase_goals
+from sim.families.subtasks import Measure, phase_goals
 from sim.geometry import quat_from_yaw
 from sim.plan import WAIT, Action, Point, Step
 from sim.state import ObjectState, SceneState
@@ -306,18 +306,17 @@ class MoveRope(Family):
                                                                    carry, PATH_POINTS))
                      for a in ("Alice", "Bob")})
 
-    def subtasks(self, step: Step, state: SceneState) -> dict[str, Subtask]:
-        """PICK reaches an end; PUT carries it from where it lies to the phase goal (both robots, one end each)."""
+    def measures(self, step: Step) -> dict[str, Measure]:
+        """PICK reaches an end; PUT carries it to the phase goal (both robots, one end each)."""
         goals = phase_goals(step)
         out = {}
         for a, act in step.actions.items():
-            if act.obj not in ENDS or a not in goals or act.obj not in state.objects:
+            if act.obj not in ENDS or a not in goals:
                 continue
-            xy = state.objects[act.obj].position[:2]
             if act.verb == "PICK":
-                out[a] = Subtask("PICK", act.obj, float(xy[0]), xy, None, True, True)
+                out[a] = Measure("PICK", act.obj, True, True)
             elif act.verb == "PUT":
-                out[a] = Subtask("PUT", act.obj, float(xy[0]), np.array(goals[a][:2]), xy, False, False)
+                out[a] = Measure("PUT", act.obj, False, False, (float(goals[a][0]), float(goals[a][1])))
         return out
 
     def held_after(self, step: Step, held: dict[str, str]) -> dict[str, str]:

@@ -35,18 +35,40 @@ def phase_goals(step: Step) -> dict[str, tuple[float, ...]]:
     return traj.phases[0].goals if traj is not None and traj.phases else {}
 
 
-def pick_place_subtasks(step: Step, state: SceneState) -> dict[str, Subtask]:
-    """PICK reaches its object; PLACE carries it from where it lies to the phase goal."""
+@dataclass(frozen=True)
+class Measure:
+    """What alpha measures of one robot in a reference step, whatever the scene: the motion toward `obj`
+    (`reaching`, to where it lies) or carrying it from where it lies to `goal` (x, y). A worker keeps a cached
+    reference's measures, so that a search bounds alpha without asking the family again."""
+
+    verb: str
+    obj: str
+    reaching: bool
+    grasps: bool
+    goal: tuple[float, float] | None = None  # carrying: the phase goal
+
+
+def pick_place_measures(step: Step) -> dict[str, Measure]:
+    """PICK reaches its object; PLACE carries it to the phase goal."""
     goals = phase_goals(step)
     out = {}
     for a, act in step.actions.items():
-        if act.verb not in ("PICK", "PLACE") or act.obj not in state.objects or a not in goals:
+        if act.verb not in ("PICK", "PLACE") or not act.obj or a not in goals:
             continue
-        obj_xy = state.objects[act.obj].position[:2]
-        if act.verb == "PICK":
-            out[a] = Subtask("PICK", act.obj, float(obj_xy[0]), obj_xy, None, True, True)
-        else:
-            out[a] = Subtask("PLACE", act.obj, float(obj_xy[0]), np.array(goals[a][:2]), obj_xy, False, False)
+        out[a] = (Measure("PICK", act.obj, True, True) if act.verb == "PICK"
+                  else Measure("PLACE", act.obj, False, False, (float(goals[a][0]), float(goals[a][1]))))
+    return out
+
+
+def subtasks_of(measures: Mapping[str, Measure], state: SceneState) -> dict[str, Subtask]:
+    """A step's measures on the state it starts from (an object the scene lacks is not measured)."""
+    out = {}
+    for a, m in measures.items():
+        if m.obj not in state.objects:
+            continue
+        xy = state.objects[m.obj].position[:2]
+        out[a] = Subtask(m.verb, m.obj, float(xy[0]), xy if m.reaching else np.array(m.goal),
+                         None if m.reaching else xy, m.reaching, m.grasps)
     return out
 
 

@@ -16,7 +16,7 @@ from sim.families.common import hand_rules, top_grasp_quats
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
 from sim.families.grammar import Grammar
 from sim.families.profile import ErrorModel, StandinProfile
-from sim.families.subtasks import Subtask, phase_goals, pick_place_subtasks
+from sim.families.subtasks import Measure, phase_goals, pick_place_measures
 from sim.geometry import yaw_from_quat
 from sim.plan import WAIT, Action, Point, Step
 from sim.scene import TABLE_TOP_Z
@@ -169,14 +169,13 @@ class Toy(Family):
             return Step({"Alice": Action(WAIT), "Bob": Action("PLACE", "cap", "block_a")})
         return None
 
-    def subtasks(self, step: Step, state: SceneState) -> dict[str, Subtask]:
+    def measures(self, step: Step) -> dict[str, Measure]:
         """PLACE as the default has it (the cap carried from where Bob holds it); STACK reaches its block."""
-        out = pick_place_subtasks(step, state)
+        out = pick_place_measures(step)
         goals = phase_goals(step)
         for agent, act in step.actions.items():
-            if act.verb == "STACK" and act.obj in state.objects and agent in goals:
-                xy = state.objects[act.obj].position[:2]
-                out[agent] = Subtask("STACK", act.obj, float(xy[0]), xy, None, True, True)
+            if act.verb == "STACK" and act.obj and agent in goals:
+                out[agent] = Measure("STACK", act.obj, True, True)
         return out
 
     def describe(self, state: SceneState) -> str:
