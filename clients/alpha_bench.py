@@ -22,8 +22,9 @@ from clients.report import save_png  # noqa: E402
 from clients.search_bench import solved_tasks  # noqa: E402
 from sim.families import load  # noqa: E402
 from sim.runner import Cell  # noqa: E402
-from worker.engine.similarity import TraceCache, reuse_ratio, same_context  # noqa: E402
+from worker.engine.similarity import reuse_ratio, same_context  # noqa: E402
 from worker.engine.splanner import run_splanner  # noqa: E402
+from worker.engine.traces import TraceCache  # noqa: E402
 
 BINS = 10  # intervals of alpha_i: [0, 0.1), ..., [0.9, 1.0]
 FRESH_SEED = 3_000_000  # fresh scenes come from seeds the references (0, 1, ...) never use

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from clients.alpha_bench import FRESH_SEED, pair_records
 from tests.worker.rig import expert_reference
-from worker.engine.similarity import TraceCache
+from worker.engine.traces import TraceCache
 
 
 def test_a_forced_reuse_records_every_attempted_subtask_once(cells, cell_of) -> None:  # noqa: ANN001

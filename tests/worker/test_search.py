@@ -10,8 +10,9 @@ from sim.plan import Action, Plan, Step
 from sim.task import ObjectPose, TaskSpec
 from tests.worker.rig import Rig
 from worker.engine.ranking import rank
-from worker.engine.similarity import TraceCache, reuse_ratio
+from worker.engine.similarity import probe, reuse_ratio
 from worker.engine.task_model import CachedTask
+from worker.engine.traces import TraceCache
 
 
 def _moved(spec: TaskSpec, name: str, dx: float) -> TaskSpec:
@@ -122,15 +123,21 @@ def test_alpha_never_exceeds_its_bound_and_the_bounded_search_finds_the_true_bes
                                                                *p.position[1:]), p.yaw)
                                                 for n, p in r.spec.objects.items()}))
     traces = TraceCache()
-    hits = 0
+    hits = tightened = 0
     for query in queries:
         cell.reset(query)
         alphas = {r.id: reuse_ratio(cell, r, query, traces).score for r in refs}
+        state = cell.twin.state()
         for r in refs:
-            assert reuse_ratio(cell, r, query, traces, bound=True).score >= alphas[r.id] - 1e-12
+            bound = reuse_ratio(cell, r, query, traces, bound=True)
+            assert bound.score >= alphas[r.id] - 1e-12
+            tighter = probe(cell, r, traces, state, bound, 0.0).score
+            assert bound.score >= tighter >= alphas[r.id] - 1e-12
+            tightened += tighter < bound.score
         ranking = rank(cell, refs, query, 1, traces)
         similar = {i: a for i, a in alphas.items() if a >= family.memo.tau}
         best = ranking.best.task.id if ranking.best else None
         assert best == (max(similar, key=similar.get) if similar else None)
         hits += best is not None
     assert hits >= 2  # the near copies are found
+    assert tightened > 0  # a carried object that starts out in another one

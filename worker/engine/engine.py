@@ -21,10 +21,11 @@ from worker.engine.caching import Admission, admit, admit_every, record_hit
 from worker.engine.continuous import continue_plan
 from worker.engine.ranking import Ranking, rank
 from worker.engine.search_record import Attempt, record, why_missed
-from worker.engine.similarity import Match, TraceCache, displacement
+from worker.engine.similarity import Match, displacement
 from worker.engine.splanner import SPlannerRun, run_splanner
 from worker.engine.store import CacheStore, DecodedTasks
 from worker.engine.task_model import CachedTask, context_key, exact_key
+from worker.engine.traces import TraceCache
 from worker.llm.client import BudgetedChat
 from worker.llm.loop import LoopResult, plan_with_llm
 from worker.llm.planner import Chat

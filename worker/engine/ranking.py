@@ -1,6 +1,9 @@
 """The search for the best cached references (paper, section 3.2): every candidate tested, Pi for low-overlap
 families, alpha for high-overlap ones in the order of its upper bound, so that the whole cache table is searched
-without replaying candidates that cannot win; each verdict is kept for the task's search record."""
+without replaying candidates that cannot win. Each candidate meets ever tighter bounds, each dearer than the
+one before, until one rules it out: back checking alone (the whole table in one pass), one collision check per
+carried path (probe), a replay checking every COARSE-th point, then alpha itself. Each verdict is kept for the
+task's search record."""
 
 from __future__ import annotations
 
@@ -8,8 +11,9 @@ from dataclasses import dataclass, field
 
 from sim.runner import Cell
 from sim.task import TaskSpec
-from worker.engine.similarity import Match, TraceCache, point_mapping, reuse_ratio, same_context
+from worker.engine.similarity import Match, point_mapping, probe, reuse_ratio, same_context, upper_bounds
 from worker.engine.task_model import CachedTask
+from worker.engine.traces import TraceCache
 
 COARSE = 4  # a candidate is first replayed with collisions checked at every COARSE-th point (a tighter bound)
 
@@ -69,16 +73,17 @@ def rank(cell: Cell, candidates: list[CachedTask], cur: TaskSpec, want: int = 1,
     tau = family.memo.tau or 1.0
     state = cell.twin.state()
     cell.checker.sync()
-    bounded = []
+    fits = []
     for task in candidates:
         why = same_context(family, task.spec, cur)
         if why:
             out.tested.append(Tested(task.id, None, False, why))
         else:
-            ub = reuse_ratio(cell, task, cur, traces, bound=True, state=state)
-            bounded.append((ub.score, task, ub.alphas))
-    bounded.sort(key=lambda b: (-b[0], b[1].id))
-    for ub, task, ubs in bounded:
+            fits.append(task)
+    ubs = upper_bounds(cell, fits, traces, state)
+    bounded = sorted(zip(fits, ubs, strict=True), key=lambda b: (-b[1].score, b[0].id))
+    for task, bound in bounded:
+        ub = bound.score
         full = len(out.matches) == want
         beat = max(floor, out.matches[-1].similarity.score) if full else floor
         if ub < tau or (ub <= beat and (full or floor > 0.0)):
@@ -88,7 +93,12 @@ def rank(cell: Cell, candidates: list[CachedTask], cur: TaskSpec, want: int = 1,
                                      else f"alpha at most {ub:.3f}, cannot beat {beat:.3f}"))
             continue
         need = max(tau, beat)
-        coarse = reuse_ratio(cell, task, cur, traces, floor=need, bounds=ubs, state=state, stride=COARSE)
+        first = probe(cell, task, traces, state, bound, need)
+        if first.score < need:  # a path that starts in a collision rules it out at once
+            out.skipped += 1
+            out.tested.append(Tested(task.id, round(first.score, 4), False, first.reason))
+            continue
+        coarse = reuse_ratio(cell, task, cur, traces, floor=need, bounds=first.alphas, state=state, stride=COARSE)
         if coarse.score < need:  # the cheap replay already rules it out
             out.skipped += 1
             out.tested.append(Tested(task.id, round(coarse.score, 4), False, coarse.reason))

@@ -16,9 +16,10 @@ import numpy as np
 from sim.runner import Cell
 from sim.task import ObjectPose, TaskSpec
 from worker.engine.ranking import Ranking, rank
-from worker.engine.similarity import TraceCache, point_mapping, reuse_ratio
+from worker.engine.similarity import point_mapping, reuse_ratio
 from worker.engine.store import CacheStore, InMemoryStore
 from worker.engine.task_model import CachedTask, signature
+from worker.engine.traces import TraceCache
 
 MODES = ("random", "similar", "dissimilar", "near")
 ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}

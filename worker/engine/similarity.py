@@ -1,12 +1,12 @@
 """Similarity testing (paper, section 3.2): the point mapping Pi for low-overlap families, the reuse ratio
 alpha (back checking, then collision checking of the reference path replayed in the current twin) for
-high-overlap ones, with the traces of cached reference paths a worker keeps and alpha's upper bound
-(`ranking.py` searches the candidates with them)."""
+high-overlap ones, and alpha's upper bound, on the traces of reference paths a worker keeps (`traces.py`);
+`ranking.py` searches the candidates with them."""
 
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -15,16 +15,12 @@ from sim.collision import CollisionChecker, Held
 from sim.families.family import Family
 from sim.families.subtasks import Subtask
 from sim.geometry import quat_from_yaw, relative_pose
-from sim.motion import densify
 from sim.plan import Step
 from sim.runner import Cell
 from sim.state import SceneState
 from sim.task import ObjectPose, TaskSpec
 from worker.engine.task_model import CachedTask
-
-FINE_STEP = 0.01  # [rad] joint resolution at which a reference path is traced
-REPLAY_SPACING = 0.02  # [m] end-effector spacing of the replayed points
-TRACE_CACHE = 4096  # reference steps whose traces a worker keeps
+from worker.engine.traces import Measured, Trace, TraceCache, bound_alphas, trace_of
 
 
 @dataclass(frozen=True)
@@ -145,78 +141,6 @@ def grasping_of(targets: dict[str, Subtask]) -> dict[str, set[str]]:
     return {a: {t.obj} for a, t in targets.items() if t.grasps}
 
 
-@dataclass(frozen=True)
-class Trace:
-    """A reference step's main phase at fine joint resolution with every robot's end-effector path. It
-    depends on the reference alone, so a worker computes it once per cached step (see TraceCache)."""
-
-    fine: np.ndarray  # (M, n)
-    ee: dict[str, np.ndarray]  # agent -> (M, 3)
-    _even: dict[tuple[str, ...], np.ndarray] = field(default_factory=dict, compare=False)
-    _arcs: dict[tuple[str, ...], dict[str, np.ndarray]] = field(default_factory=dict, compare=False)
-    _even_ee: dict[tuple[str, ...], dict[str, np.ndarray]] = field(default_factory=dict, compare=False)
-
-    def arcs(self, agents: tuple[str, ...]) -> dict[str, np.ndarray]:
-        """Per agent, the horizontal length of its end-effector path up to each point of `even(agents)`."""
-        if agents not in self._arcs:
-            idx = self.even(agents)
-            self._arcs[agents] = {a: np.concatenate([[0.0], np.cumsum(np.linalg.norm(
-                np.diff(self.ee[a][idx, :2], axis=0), axis=1))]) for a in agents}
-        return self._arcs[agents]
-
-    def even_ee(self, agents: tuple[str, ...]) -> dict[str, np.ndarray]:
-        """Per agent, its end-effector positions at the points of `even(agents)`."""
-        if agents not in self._even_ee:
-            idx = self.even(agents)
-            self._even_ee[agents] = {a: self.ee[a][idx] for a in agents}
-        return self._even_ee[agents]
-
-    def even(self, agents: tuple[str, ...]) -> np.ndarray:
-        """Indices of the fine path at even spacing of the agents' summed end-effector travel."""
-        if agents not in self._even:
-            travel = np.zeros(len(self.fine))
-            for a in agents:
-                travel[1:] += np.linalg.norm(np.diff(self.ee[a], axis=0), axis=1)
-            arc = np.cumsum(travel)
-            samples = np.linspace(0.0, arc[-1], max(2, int(arc[-1] / REPLAY_SPACING) + 1))
-            self._even[agents] = np.unique(np.minimum(np.searchsorted(arc, samples), len(self.fine) - 1))
-        return self._even[agents]
-
-
-def trace_of(checker: CollisionChecker, ref_step: Step) -> Trace:
-    traj = ref_step.trajectory
-    fine = densify(traj.q[traj.phase_slices()[0]], FINE_STEP)
-    sites = {a: r.ee_site for a, r in checker.twin.robots.items()}
-    ee = {a: np.empty((len(fine), 3)) for a in sites}
-    for i, config in enumerate(fine):
-        checker.set_configuration(config, {})
-        for a, site in sites.items():
-            ee[a][i] = checker.data.site_xpos[site]
-    return Trace(fine, ee)
-
-
-class TraceCache:
-    """Traces of cached reference steps by (task id, step index), least recently used dropped first. An
-    entry's plan never changes, so a trace never goes stale."""
-
-    def __init__(self, size: int = TRACE_CACHE) -> None:
-        self.size = size
-        self._traces: OrderedDict[tuple, Trace] = OrderedDict()
-        self.computed = 0  # traces computed (each moved the checker's robots)
-
-    def get(self, checker: CollisionChecker, ref: CachedTask, j: int) -> Trace:
-        q = ref.plan.steps[j].trajectory.q
-        key = (ref.id, j, q.shape, float(q.sum()))  # an id reused for another plan (tests do) is another key
-        if key in self._traces:
-            self._traces.move_to_end(key)
-            return self._traces[key]
-        trace = self._traces[key] = trace_of(checker, ref.plan.steps[j])
-        self.computed += 1
-        if len(self._traces) > self.size:
-            self._traces.popitem(last=False)
-        return trace
-
-
 def replay(checker: CollisionChecker, ref_step: Step, targets: dict[str, Subtask], held: dict[str, Held],
            trace: Trace | None = None, stride: int = 1) -> Segment:
     """Replay the main phase of `ref_step` in the checker's current world, measuring each robot's subtask in
@@ -224,7 +148,7 @@ def replay(checker: CollisionChecker, ref_step: Step, targets: dict[str, Subtask
     Each robot's path is back-checked, then collision-checked on what back checking kept, and cut before its
     first collision there. stride > 1 checks every stride-th of those points only: its segment bounds the real
     one from above (a collision only cuts valid points off, and the first one found among every stride-th point
-    is no earlier than the true first); bound_alphas leaves collisions out altogether."""
+    is no earlier than the true first); probe checks each carried path's first point alone, bound_alphas none."""
     trace = trace or trace_of(checker, ref_step)
     idx = trace.even(tuple(targets))
     q = trace.fine[idx]
@@ -250,21 +174,6 @@ def replay(checker: CollisionChecker, ref_step: Step, targets: dict[str, Subtask
     return Segment(q, ee, kept, first, goal, trace.arcs(tuple(targets)))
 
 
-def bound_alphas(trace: Trace, targets: dict[str, Subtask]) -> list[float]:
-    """Each subtask's alpha with collisions left out (back checking alone, on the cached trace): what replay
-    would give without collisions, without building its segment, since a search bounds every candidate."""
-    agents = tuple(targets)
-    ee, arcs = trace.even_ee(agents), trace.arcs(agents)
-    out = []
-    for a, t in targets.items():
-        e = ee[a]
-        start = e[0, :2] if t.start_xy is None else t.start_xy
-        dx, dy = t.goal_xy[0] - start[0], t.goal_xy[1] - start[1]
-        kept = np.flatnonzero(back_check(e[:, 0], t.x_c, t.reaching))
-        out.append(path_alpha(e, kept, math.hypot(dx, dy), arcs[a]))
-    return out
-
-
 def _pick_pose_in_tcp(checker: CollisionChecker, agent: str, ref: CachedTask, step_index: int, obj: str) -> Held:
     """How the reference held `obj`: its initial pose in the tcp frame where the robot stood once it held it
     (the next step starts there, as physics left it; the PICK's planned end, for a last step) (a body no task
@@ -282,54 +191,117 @@ def _pick_pose_in_tcp(checker: CollisionChecker, agent: str, ref: CachedTask, st
     return Held(obj, p, q)
 
 
+def upper_bounds(cell: Cell, refs: list[CachedTask], traces: TraceCache, state: SceneState) -> list[Similarity]:
+    """alpha's upper bound for each reference (each in the context of the task the twin holds, in `state`):
+    collisions left out, the measured paths of every reference bounded in one pass (bound_alphas)."""
+    family, checker = cell.family, cell.checker
+    computed = traces.computed
+    names = tuple(sorted(state.objects))
+    tables = [traces.measured(checker, family, ref, names) for ref in refs]
+    if traces.computed != computed:  # a new trace moved the checker's robots
+        checker.sync()
+    xy = np.array([state.objects[o].position[:2] for o in names]).reshape(-1, 2)
+    flat = bound_alphas(Measured.join(tables), xy).tolist()
+    counts = [len(t.obj) for t in tables]
+    out, i = [], 0
+    for n in counts:
+        alphas, i = tuple(flat[i:i + n]), i + n
+        if not alphas:
+            out.append(Similarity(False, 0.0, "the reference has no subtask to reuse"))
+            continue
+        most = sum(alphas) / len(alphas)
+        out.append(Similarity(False, most, f"alpha at most {most:.3f} (collisions left out)", alphas))
+    return out
+
+
+def _walk(cell: Cell, ref: CachedTask, state: SceneState) -> Iterator[tuple[int, Step, dict[str, Subtask],
+                                                                          dict[str, Held]]]:
+    """The reference's measured steps in order, each with its subtasks on `state` and what the robots hold,
+    the checker's world advanced to it: objects the reference has already packed are taken out of the way,
+    objects it carries are carried as it held them. Who holds what after a step is the family's to say. The
+    caller syncs the checker before and after."""
+    family, checker = cell.family, cell.checker
+    held: dict[str, Held] = dict(checker.held)  # tools a robot holds from the start
+    for j, step in enumerate(ref.plan.steps):
+        targets = family.subtasks(step, state)
+        if not targets:
+            continue
+        yield j, step, targets, held
+        after = family.held_after(step, {a: h.obj for a, h in held.items()})
+        for a, t in targets.items():
+            obj = after.get(a)
+            if obj is None:
+                held.pop(a, None)
+                checker.park(t.obj)
+            elif a not in held or held[a].obj != obj:
+                held[a] = _pick_pose_in_tcp(checker, a, ref, j, obj)
+
+
+def probe(cell: Cell, ref: CachedTask, traces: TraceCache, state: SceneState, bound: Similarity,
+          floor: float) -> Similarity:
+    """alpha's upper bound `bound` tightened by one collision check per carried path, at its first
+    back-checked point: a carried object that starts out in another one leaves its subtask nothing to reuse.
+    It is what rules most candidates out, at a fraction of a replay, stopping as soon as alpha can no longer
+    reach `floor`."""
+    checker = cell.checker
+    alphas, n = list(bound.alphas), len(bound.alphas)
+    if n == 0:
+        return bound
+    i = 0
+    checker.sync()
+    try:
+        for j, _, targets, held in _walk(cell, ref, state):
+            carried = [(i + k, a, t) for k, (a, t) in enumerate(targets.items()) if not t.reaching]
+            i += len(targets)
+            if not carried:
+                continue
+            trace = traces.get(checker, ref, j)
+            agents = tuple(targets)
+            even, ee = trace.even(agents), trace.even_ee(agents)
+            allowed = checker.allowed(held, grasping_of(targets))
+            for k, a, t in carried:
+                kept = back_check(ee[a][:, 0], t.x_c, False)
+                if kept.any() and not checker.is_free(trace.fine[even[int(np.argmax(kept))]], allowed, 0.0, held):
+                    alphas[k] = 0.0
+            most = sum(alphas) / n
+            if most < floor:
+                return Similarity(False, most, f"alpha at most {most:.3f} after step {j + 1}, below {floor:.3f}")
+    finally:
+        checker.sync()
+    most = sum(alphas) / n
+    return Similarity(False, most, f"alpha at most {most:.3f} (collisions at each carried path's first point)",
+                      tuple(alphas))
+
+
 def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec, traces: TraceCache | None = None,
                 bound: bool = False, floor: float = 0.0, bounds: tuple[float, ...] = (),
                 state: SceneState | None = None, stride: int = 1) -> Similarity:
     """alpha = mean over the reference's subtasks of reusable horizontal length / goal distance, with the
-    reference's joint paths replayed in the current scene (the twin must hold `cur`). Objects the reference
-    has already packed are taken out of the way; objects it carries are carried as it held them. What a step's
-    subtasks are and who holds what after it is the family's to say. bound=True leaves collisions out: an
-    upper bound of alpha at the cost of back checking alone, once the reference's traces are cached. Given
-    the per-subtask `bounds`, the replay stops as soon as alpha can no longer reach `floor`; stride > 1
-    checks collisions at every stride-th point only, for a tighter bound at a fraction of the cost. `state` is
-    the twin's (a search of many candidates reads it once)."""
-    family = cell.family
-    why = same_context(family, ref.spec, cur)
+    reference's joint paths replayed in the current scene (the twin must hold `cur`), as _walk sets it out.
+    bound=True leaves collisions out: an upper bound of alpha at the cost of back checking alone, once the
+    reference's traces are cached. Given the per-subtask `bounds`, the replay stops as soon as alpha can no
+    longer reach `floor`; stride > 1 checks collisions at every stride-th point only, for a tighter bound at a
+    fraction of the cost. `state` is the twin's (a search of many candidates reads it once)."""
+    why = same_context(cell.family, ref.spec, cur)
     if why:
         return Similarity(False, 0.0, why)
     traces = traces or TraceCache()
     checker = cell.checker
-    if not bound:
-        checker.sync()
+    if bound:
+        return upper_bounds(cell, [ref], traces, state or cell.twin.state())[0]
+    checker.sync()
     state = state or cell.twin.state()
-    held: dict[str, Held] = dict(checker.held)  # tools a robot holds from the start
     alphas: list[float] = []
-    computed = traces.computed
     try:
-        for j, step in enumerate(ref.plan.steps):
-            targets = family.subtasks(step, state)
-            if not targets:
-                continue
-            if bound:
-                alphas += bound_alphas(traces.get(checker, ref, j), targets)
-                continue
-            seg = replay(checker, step, targets, held, traces.get(checker, ref, j), stride=stride)
+        for j, step, targets, held in _walk(cell, ref, state):
+            seg = replay(checker, step, targets, held, traces.get(checker, ref, j), stride)
             alphas += [seg.alpha(a) for a in targets]
             if len(bounds) > len(alphas):
                 most = (sum(alphas) + sum(bounds[len(alphas):])) / len(bounds)
                 if most < floor:
                     return Similarity(False, most, f"alpha at most {most:.3f} after step {j + 1}, below {floor:.3f}")
-            after = family.held_after(step, {a: h.obj for a, h in held.items()})
-            for a, t in targets.items():
-                obj = after.get(a)
-                if obj is None:
-                    held.pop(a, None)
-                    checker.park(t.obj)
-                elif a not in held or held[a].obj != obj:
-                    held[a] = _pick_pose_in_tcp(checker, a, ref, j, obj)
     finally:
-        if not bound or traces.computed != computed:
-            checker.sync()
+        checker.sync()
     if not alphas:
         return Similarity(False, 0.0, "the reference has no subtask to reuse")
     alpha = sum(alphas) / len(alphas)
