@@ -2,9 +2,10 @@
 each a distinct scene of the family's sampler planned by its expert (solved once, kept under the data dir,
 inserted through the store), into a fresh SQLite database per size, as the embedded default keeps it. A hit is a
 task near a cache-table entry (objects moved by a few millimetres, similarity testing says similar), a miss a
-sampled scene no cache-table entry is similar to; both are searched as the engine searches (identity by exact
-key, candidates by context key, ranking), with the traces of reference paths warm as in a running worker.
-The global-table search a miss triggers after its commit is timed beside them."""
+sampled scene no cache-table entry is similar to, and every size searches the same ones; each is searched as
+the engine searches (identity by exact key, candidates by context key, ranking), with the traces of reference
+paths warm as in a running worker. The global-table search a miss triggers after its commit is timed beside
+them."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import ExitStack
 from functools import cache
 from pathlib import Path
 
@@ -30,7 +32,8 @@ from worker.storage.session import make_engine, migrate, sessions
 from worker.storage.sqlstore import SqlStore
 
 JITTER = 0.003  # [m] largest move of an object in a hit query
-QUERIES = 10  # hits and misses per size
+QUERIES = 10  # hits and misses, the same at every size
+ROUNDS = 5  # times each size searches each task
 
 
 @cache
@@ -85,33 +88,36 @@ def _near(spec: TaskSpec, rng: np.random.Generator) -> TaskSpec:
 
 
 def _store(tasks: list[CachedTask], folder: Path, k: int) -> SqlStore:
+    """A fresh SQLite global table of `tasks`, the first of them added last: the most recent rank first among
+    equal frequencies, so the cache table of every size holds the first k tasks and the sizes' tables nest."""
     url = f"sqlite:///{folder / 'meco.db'}"
     migrate(url)
     store = SqlStore(sessions(make_engine(url)), lambda family: k)
-    for t in tasks:
+    for t in reversed(tasks):
         store.add(CachedTask.from_dict(t.to_dict()))
     return store
 
 
-def _queries(engine: Engine, store: SqlStore, cell: Cell, rng: np.random.Generator, n: int) -> dict[str, list]:
-    """n hit and n miss tasks against the store's cache table (checked by the search itself, which also warms
-    the traces of the cache table's reference paths)."""
-    family = cell.family.name
-    table = store.cache_table(family)
+def _queries(engine: Engine, stores: list[SqlStore], cell: Cell, rng: np.random.Generator,
+             n: int) -> dict[str, list]:
+    """n hit and n miss tasks, each a hit (or a miss) against every store: hits near an entry of the smallest
+    cache table, which every larger one holds too, so that every size searches the same tasks (checked by the
+    search itself, which also warms the traces of the cache tables' reference paths)."""
+    table = min((s.cache_table(cell.family.name) for s in stores), key=len)
     hits, misses = [], []
     for _ in range(20 * n):
         if len(hits) >= n:
             break
         spec = _near(table[int(rng.integers(len(table)))].spec, rng)
         cell.reset(spec)
-        if engine.rank_cache(store, cell, spec).matches:
+        if all(engine.rank_cache(s, cell, spec).matches for s in stores):
             hits.append(spec)
     for _ in range(20 * n):
         if len(misses) >= n:
             break
         spec = cell.family.sample(int(rng.integers(1_000_000, 2_000_000)))
         cell.reset(spec)
-        if not engine.rank_cache(store, cell, spec).matches:
+        if not any(engine.rank_cache(s, cell, spec).matches for s in stores):
             misses.append(spec)
     return {"hit": hits, "miss": misses}
 
@@ -125,8 +131,15 @@ def _search_s(engine: Engine, store: SqlStore, cell: Cell, spec: TaskSpec) -> fl
     return time.perf_counter() - t0
 
 
+def _median(values: list[float]) -> float | None:
+    return statistics.median(values) if values else None
+
+
 def run_search_bench(families: list[str], sizes: list[int], queries: int = QUERIES, data_dir: Path = Path("var"),
                      workers: int = 2, progress: bool | None = None) -> dict:
+    """Every size searches the same tasks, in ROUNDS rounds that go through the sizes in turn, so that a
+    ratio compares like with like and a burst of load on a shared machine falls on every size alike; a
+    task's time is its median over the rounds."""
     show = sys.stderr.isatty() if progress is None else progress
     engine = Engine(ChatClient("http://127.0.0.1:9", "unused"))  # the search never calls the LLM
     rows = []
@@ -134,33 +147,42 @@ def run_search_bench(families: list[str], sizes: list[int], queries: int = QUERI
         tasks = solved_tasks(family, max(sizes), data_dir / "bench", workers, show)
         cell = engine.cell(family)
         k = cell.family.memo.k
-        for n in sizes:
-            with tempfile.TemporaryDirectory(prefix="meco-search-") as tmp:
-                store = _store(tasks[:n], Path(tmp), k)
-                made = _queries(engine, store, cell, np.random.default_rng(n), queries)
-                times = {kind: [_search_s(engine, store, cell, s) for s in specs] for kind, specs in made.items()}
+        with ExitStack() as stack:
+            stores = {n: _store(tasks[:n], Path(stack.enter_context(tempfile.TemporaryDirectory(
+                prefix="meco-search-"))), k) for n in sizes}
+            made = _queries(engine, list(stores.values()), cell, np.random.default_rng(0), queries)
+            runs: dict[tuple[int, str, int], list[float]] = {}
+            for _ in tqdm(range(ROUNDS), desc=f"searching {family}", disable=not show):
+                for n, store in stores.items():
+                    for kind, specs in made.items():
+                        for i, spec in enumerate(specs):
+                            runs.setdefault((n, kind, i), []).append(_search_s(engine, store, cell, spec))
+            for n, store in stores.items():
                 credit = []
                 for spec in made["miss"]:
                     t0 = time.perf_counter()
                     engine.credit_global(store, spec, set())
                     credit.append(time.perf_counter() - t0)
-            rows.append({"family": family, "entries": n, "cache_table": min(n, k),
-                         "hit_s": statistics.median(times["hit"]) if times["hit"] else None,
-                         "miss_s": statistics.median(times["miss"]) if times["miss"] else None,
-                         "global_search_s": statistics.median(credit) if credit else None,
-                         "hits": len(times["hit"]), "misses": len(times["miss"])})
+                times = {kind: [statistics.median(runs[n, kind, i]) for i in range(len(made[kind]))]
+                         for kind in made}
+                rows.append({"family": family, "entries": n, "cache_table": min(n, k),
+                             "hit_s": _median(times["hit"]), "miss_s": _median(times["miss"]),
+                             "global_search_s": _median(credit),
+                             "hits": len(times["hit"]), "misses": len(times["miss"])})
     base = {r["family"]: r for r in rows if r["entries"] == min(sizes)}
     for r in rows:
         b = base[r["family"]]
         for key in ("hit_s", "miss_s", "global_search_s"):
             r[f"{key}_ratio"] = round(r[key] / b[key], 2) if r[key] and b[key] else None
-    return {"sizes": sizes, "queries": queries, "global_search_bound_s": engine.global_search_s, "rows": rows}
+    return {"sizes": sizes, "queries": queries, "rounds": ROUNDS, "global_search_bound_s": engine.global_search_s,
+            "rows": rows}
 
 
 def format_table(out: dict) -> str:
     lines = [f"{'family':14s} {'entries':>7s} {'cache':>5s} {'hit s':>8s} {'ratio':>5s} {'miss s':>8s} {'ratio':>5s} "
-             f"{'global s':>8s} {'ratio':>5s}   (medians of {out['queries']} hits and misses; ratios against "
-             f"{min(out['sizes'])} entries; the global search is bounded at {out['global_search_bound_s']} s)"]
+             f"{'global s':>8s} {'ratio':>5s}   (medians of {out['queries']} hits and misses, the same at every "
+             f"size, each its median of {out['rounds']} rounds; ratios against {min(out['sizes'])} entries; the "
+             f"global search is bounded at {out['global_search_bound_s']} s)"]
 
     def f(v: float | None, w: int, p: int) -> str:
         return f"{v:{w}.{p}f}" if v is not None else f"{'-':>{w}s}"
