@@ -3,6 +3,7 @@ upper bound on them: back checking alone, for every candidate of a search in one
 
 from __future__ import annotations
 
+import weakref
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -119,7 +120,7 @@ class TraceCache:
     def __init__(self, size: int = TRACE_CACHE) -> None:
         self.size = size
         self._traces: OrderedDict[tuple, Trace] = OrderedDict()
-        self._measured: OrderedDict[tuple[int, tuple[str, ...]], tuple[Plan, Measured]] = OrderedDict()
+        self._measured: OrderedDict[tuple[int, tuple[str, ...]], tuple[weakref.ref[Plan], Measured]] = OrderedDict()
         self.computed = 0  # traces computed (each moved the checker's robots)
 
     def get(self, checker: CollisionChecker, ref: CachedTask, j: int) -> Trace:
@@ -137,10 +138,10 @@ class TraceCache:
     def measured(self, checker: CollisionChecker, family: Family, ref: CachedTask,
                  objects: tuple[str, ...]) -> Measured:
         """What alpha measures in `ref`, every step's paths joined, for scenes holding `objects` (sorted). Kept
-        by the plan object (held, so its id names it alone): a worker's decoded entries keep theirs, so a
-        search asks the family nothing and joins no paths."""
+        by the plan object (a weak reference tells a live plan from one whose id was reused): a worker's
+        decoded entries keep theirs, so a search asks the family nothing and joins no paths."""
         key = (id(ref.plan), objects)
-        if key in self._measured:
+        if key in self._measured and self._measured[key][0]() is ref.plan:
             self._measured.move_to_end(key)
             return self._measured[key][1]
         paths, obj, reaching, goal = [], [], [], []
@@ -156,7 +157,8 @@ class TraceCache:
                 goal.append(m.goal or (np.nan, np.nan))
         out = Measured(PathSet.join(paths), np.array(obj, dtype=int), np.array(reaching, dtype=bool),
                        np.array(goal, dtype=float).reshape(-1, 2))
-        self._measured[key] = (ref.plan, out)
+        self._measured[key] = (weakref.ref(ref.plan), out)
+        self._measured.move_to_end(key)
         if len(self._measured) > MEASURED:
             self._measured.popitem(last=False)
         return out
