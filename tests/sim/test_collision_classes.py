@@ -14,6 +14,7 @@ class EveryContact(CollisionChecker):
         m = self.model
         solid = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
         m.geom_contype[solid] = m.geom_conaffinity[solid] = 1
+        m.body_contype[:] = m.body_conaffinity[:] = 1
 
     def _mark(self, obj: str, carried: bool) -> None:
         self.model.geom_margin[self._object_geoms[obj]] = self.margin if carried else 0.0
