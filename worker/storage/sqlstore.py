@@ -162,9 +162,12 @@ class SqlStore(CacheStore):
                                   .order_by(CacheEntryRow.id)).scalars())
 
     def context_ids(self, family: str, key: str, among: Iterable[str] | None = None) -> list[str]:
+        if among is not None:  # by primary key: where most entries share the key, its index would scan them all
+            with self.sessions() as s:
+                rows = s.execute(select(CacheEntryRow.id, CacheEntryRow.family, CacheEntryRow.context_key)
+                                 .where(CacheEntryRow.id.in_(list(among)))).all()
+            return sorted(i for i, f, k in rows if f == family and k == key)
         q = select(CacheEntryRow.id).where(CacheEntryRow.family == family, CacheEntryRow.context_key == key)
-        if among is not None:
-            q = q.where(CacheEntryRow.id.in_(list(among)))
         with self.sessions() as s:
             return list(s.execute(q.order_by(CacheEntryRow.id)).scalars())
 
