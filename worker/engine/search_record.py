@@ -45,7 +45,7 @@ def why_missed(family: Family, specs: dict[str, TaskSpec], spec: TaskSpec, ranki
     if len(known) > KNOWN_REGIONS:
         known.clear()
     mine = regions(family, spec)
-    out = []
+    out, apart = [], {}
     for task_id, ref in specs.items():
         if tuple(ref.constraints) != tuple(spec.constraints):
             out.append((1_000, 0.0, task_id, "different task constraints"))
@@ -54,10 +54,16 @@ def why_missed(family: Family, specs: dict[str, TaskSpec], spec: TaskSpec, ranki
         else:
             if task_id not in known:
                 known[task_id] = regions(family, ref)
-            apart = regions_apart(known[task_id], mine)
-            what = (f"region of {apart[0]} differs" if len(apart) == 1
-                    else f"regions of {', '.join(apart)} differ") if apart else "an obstacle differs"
-            out.append((len(apart), displacement(ref, spec), task_id, what))
+            apart[task_id] = regions_apart(known[task_id], mine)
+    # Fewest objects apart first, then the least displacement, measured only where it can decide the order.
+    counts = sorted(len(a) for a in apart.values())
+    cut = counts[min(EXPLAINED, len(counts)) - 1] if counts else 0
+    for task_id, objs in apart.items():
+        if len(objs) > cut:
+            continue
+        what = (f"region of {objs[0]} differs" if len(objs) == 1
+                else f"regions of {', '.join(objs)} differ") if objs else "an obstacle differs"
+        out.append((len(objs), displacement(specs[task_id], spec), task_id, what))
     out.sort()
     return [Tested(i, None, False, why) for _, _, i, why in out[:EXPLAINED]]
 
