@@ -150,26 +150,20 @@ class CollisionChecker:
         for g in np.flatnonzero(solid):
             m.geom_contype[g], m.geom_conaffinity[g] = int(kind[g]), meets[int(kind[g])]
         self._resting_affinity = rest
-        self._body_bits(np.arange(m.nbody))
-
-    def _body_bits(self, bodies: np.ndarray) -> None:
-        """A body's contact bits are its geoms' together: MuJoCo culls body pairs by them before it looks at a
-        geom, so they must follow every change of a geom's class."""
-        m = self.model
-        m.body_contype[bodies] = m.body_conaffinity[bodies] = 0
-        for b in bodies:
-            g = slice(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b])
-            m.body_contype[b] = np.bitwise_or.reduce(m.geom_contype[g], initial=0)
-            m.body_conaffinity[b] = np.bitwise_or.reduce(m.geom_conaffinity[g], initial=0)
+        # A body's bits are its geoms' together: MuJoCo culls body pairs by them before it looks at a geom. A
+        # body is one entity's, so an object's bodies take its class whole.
+        m.body_contype[:] = m.body_conaffinity[:] = 0
+        np.bitwise_or.at(m.body_contype, m.geom_bodyid, m.geom_contype)
+        np.bitwise_or.at(m.body_conaffinity, m.geom_bodyid, m.geom_conaffinity)
+        self._solid_of = {o: g[solid[g]] for o, g in self._object_geoms.items()}
+        self._bodies_of = {o: np.unique(m.geom_bodyid[g]) for o, g in self._solid_of.items()}
 
     def _mark(self, obj: str, carried: bool) -> None:
         """An object's contact class: carried (meets everything, with the robots' clearance) or at rest."""
-        g = self._object_geoms[obj]
-        g = g[(self.model.geom_contype[g] != 0) | (self.model.geom_conaffinity[g] != 0)]
-        self.model.geom_margin[g] = self.margin if carried else 0.0
-        self.model.geom_contype[g] = _CARRIED if carried else _RESTING
-        self.model.geom_conaffinity[g] = _ALL if carried else self._resting_affinity
-        self._body_bits(np.unique(self.model.geom_bodyid[g]))
+        m, g, b = self.model, self._solid_of[obj], self._bodies_of[obj]
+        m.geom_margin[g] = self.margin if carried else 0.0
+        m.geom_contype[g] = m.body_contype[b] = _CARRIED if carried else _RESTING
+        m.geom_conaffinity[g] = m.body_conaffinity[b] = _ALL if carried else self._resting_affinity
 
     def sync(self) -> None:
         """Take the physics state (object poses, held objects) as the starting point for checks."""
