@@ -46,10 +46,11 @@ def why_missed(family: Family, specs: dict[str, TaskSpec], spec: TaskSpec, ranki
         known.clear()
     mine = regions(family, spec)
     out, apart = [], {}
+    constraints = tuple(spec.constraints)
     for task_id, ref in specs.items():
-        if tuple(ref.constraints) != tuple(spec.constraints):
+        if tuple(ref.constraints) != constraints:
             out.append((1_000, 0.0, task_id, "different task constraints"))
-        elif set(ref.objects) != set(spec.objects) or set(ref.obstacles) != set(spec.obstacles):
+        elif ref.objects.keys() != spec.objects.keys() or ref.obstacles.keys() != spec.obstacles.keys():
             out.append((1_000, 0.0, task_id, "different objects or obstacles"))
         else:
             if task_id not in known:
