@@ -82,13 +82,6 @@ class PathSet:
     lens: np.ndarray  # (n,) points of each path, in order
 
     @staticmethod
-    def of(ee: np.ndarray) -> PathSet:
-        """One path from its (N, 3) end-effector points."""
-        hops = np.linalg.norm(np.diff(ee[:, :2], axis=0), axis=1)
-        return PathSet(ee[:, 0].copy(), np.concatenate([[0.0], np.cumsum(hops)]), ee[:1, :2].copy(),
-                       np.array([len(ee)]))
-
-    @staticmethod
     def join(sets: list[PathSet]) -> PathSet:
         if not sets:
             return PathSet(np.zeros(0), np.zeros(0), np.zeros((0, 2)), np.zeros(0, dtype=int))
@@ -149,9 +142,10 @@ class TraceCache:
             measures = {a: m for a, m in family.measures(step).items() if m.obj in objects}
             if not measures:
                 continue
-            ee = self.get(checker, ref, j).even_ee(tuple(measures))
+            trace = self.get(checker, ref, j)
+            ee, arcs = trace.even_ee(tuple(measures)), trace.arcs(tuple(measures))
             for a, m in measures.items():
-                paths.append(PathSet.of(ee[a]))
+                paths.append(PathSet(ee[a][:, 0].copy(), arcs[a], ee[a][:1, :2].copy(), np.array([len(ee[a])])))
                 obj.append(objects.index(m.obj))
                 reaching.append(m.reaching)
                 goal.append(m.goal or (np.nan, np.nan))
