@@ -10,7 +10,7 @@ from sim.plan import Action, Plan, Step
 from sim.task import ObjectPose, TaskSpec
 from tests.worker.rig import Rig
 from worker.engine.ranking import rank
-from worker.engine.similarity import probe, reuse_ratio
+from worker.engine.similarity import probe, reuse_ratio, upper_bounds
 from worker.engine.task_model import CachedTask
 from worker.engine.traces import TraceCache
 
@@ -129,7 +129,7 @@ def test_alpha_never_exceeds_its_bound_and_the_bounded_search_finds_the_true_bes
         alphas = {r.id: reuse_ratio(cell, r, query, traces).score for r in refs}
         state = cell.twin.state()
         for r in refs:
-            bound = reuse_ratio(cell, r, query, traces, bound=True)
+            bound = upper_bounds(cell, [r], traces, state)[0]
             assert bound.score >= alphas[r.id] - 1e-12
             tighter = probe(cell, r, traces, state, bound, 0.0).score
             assert bound.score >= tighter >= alphas[r.id] - 1e-12

@@ -274,21 +274,19 @@ def probe(cell: Cell, ref: CachedTask, traces: TraceCache, state: SceneState, bo
 
 
 def reuse_ratio(cell: Cell, ref: CachedTask, cur: TaskSpec, traces: TraceCache | None = None,
-                bound: bool = False, floor: float = 0.0, bounds: tuple[float, ...] = (),
+                floor: float = 0.0, bounds: tuple[float, ...] = (),
                 state: SceneState | None = None, stride: int = 1) -> Similarity:
     """alpha = mean over the reference's subtasks of reusable horizontal length / goal distance, with the
-    reference's joint paths replayed in the current scene (the twin must hold `cur`), as _walk sets it out.
-    bound=True leaves collisions out: an upper bound of alpha at the cost of back checking alone, once the
-    reference's traces are cached. Given the per-subtask `bounds`, the replay stops as soon as alpha can no
-    longer reach `floor`; stride > 1 checks collisions at every stride-th point only, for a tighter bound at a
-    fraction of the cost. `state` is the twin's (a search of many candidates reads it once)."""
+    reference's joint paths replayed in the current scene (the twin must hold `cur`), as _walk sets it out
+    (upper_bounds and probe bound it for less). Given the per-subtask `bounds`, the replay stops as soon as
+    alpha can no longer reach `floor`; stride > 1 checks collisions at every stride-th point only, for a
+    tighter bound at a fraction of the cost. `state` is the twin's (a search of many candidates reads it
+    once)."""
     why = same_context(cell.family, ref.spec, cur)
     if why:
         return Similarity(False, 0.0, why)
     traces = traces or TraceCache()
     checker = cell.checker
-    if bound:
-        return upper_bounds(cell, [ref], traces, state or cell.twin.state())[0]
     checker.sync()
     state = state or cell.twin.state()
     alphas: list[float] = []
