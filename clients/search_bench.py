@@ -16,6 +16,7 @@ import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
+from dataclasses import replace
 from functools import cache
 from pathlib import Path
 
@@ -84,7 +85,7 @@ def _near(spec: TaskSpec, rng: np.random.Generator) -> TaskSpec:
     for o, p in sorted(spec.objects.items()):
         dx, dy = rng.uniform(-JITTER, JITTER, size=2)
         objects[o] = ObjectPose((p.position[0] + dx, p.position[1] + dy, p.position[2]), p.yaw)
-    return TaskSpec(spec.family, objects, dict(spec.obstacles), spec.constraints)
+    return replace(spec, objects=objects, seed=None)
 
 
 def _store(tasks: list[CachedTask], folder: Path, k: int) -> SqlStore:

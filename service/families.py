@@ -22,6 +22,7 @@ class FamilyFacts:
     workspace: list[list[float]]  # lowest and highest corner a submitted object's origin may have [m]
     obstacle_names: list[str]
     constraint_options: list[str]
+    scene_params: dict[str, dict[str, float | bool]]  # name -> lo, hi, default, integer (sim.families.family)
     k: int  # the paper's bound of the family's cache table
     controller_joints: dict[str, dict[str, str]]  # per robot: a plan's joint name -> its controller's name
 

@@ -35,6 +35,20 @@ def _check_poses(field: str, poses: dict[str, Pose], known: tuple[str, ...], lo:
                 raise ValueError(f"{field}.{name}.position: {axis}={v:g} is outside the table ({a:g} .. {b:g})")
 
 
+def _check_params(params: dict[str, float], known: dict[str, dict[str, float | bool]], seeded: bool) -> None:
+    if params and seeded:
+        raise ValueError("params: a scene_seed draws the scene parameters; give them with objects only")
+    unknown = sorted(set(params) - set(known))
+    if unknown:
+        raise ValueError(f"params: unknown name(s) {', '.join(unknown)}; this family has: {', '.join(known) or 'none'}")
+    for name, v in params.items():
+        lo, hi = known[name]["lo"], known[name]["hi"]
+        if not lo <= v <= hi:
+            raise ValueError(f"params.{name}: {v:g} is outside {lo:g} .. {hi:g}")
+        if known[name]["integer"] and v != int(v):
+            raise ValueError(f"params.{name}: {v:g} must be a whole number")
+
+
 class SceneCreate(BaseModel):
     """A scene of a family: either a seeded one, or every object's pose."""
 
@@ -45,6 +59,10 @@ class SceneCreate(BaseModel):
     obstacles: Annotated[dict[Name, Pose], Field(max_length=MAX_OBJECTS)] = Field(default_factory=dict)
     constraints: Annotated[list[Annotated[str, Field(max_length=128)]], Field(max_length=16)] = Field(
         default_factory=list)
+    params: Annotated[dict[Name, Annotated[float, Field(allow_inf_nan=False)]], Field(max_length=16)] = Field(
+        default_factory=dict, description="the family's scene parameters that are not poses (Move Rope: push_link, "
+                                          "push_force, the push that curves the rope); with objects only, a "
+                                          "parameter left out takes the family's default")
     memoize: bool = Field(True, description="false: plain LLM planning, the cache is neither read nor written")
     search_cache: bool = Field(True, description="false: plan with the LLM, then offer the result to the cache "
                                                  "(warming a cache)")
@@ -62,6 +80,7 @@ class SceneCreate(BaseModel):
         if bad:
             raise ValueError(f"constraints: unknown {', '.join(bad)}; this family has: "
                              f"{', '.join(fam.constraint_options) or 'none'}")
+        _check_params(self.params, fam.scene_params, seeded=self.scene_seed is not None)
         return self
 
     def spec_dict(self) -> dict[str, Any]:
@@ -74,6 +93,8 @@ class SceneCreate(BaseModel):
             out["obstacles"] = {n: {"position": p.position, "yaw": p.yaw} for n, p in self.obstacles.items()}
         if self.constraints:
             out["constraints"] = list(self.constraints)
+        if self.params:
+            out["params"] = dict(self.params)
         return out
 
 

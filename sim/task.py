@@ -37,6 +37,13 @@ class TaskSpec:
     obstacles: dict[str, ObjectPose] = field(default_factory=dict)
     constraints: tuple[str, ...] = ()
     seed: int | None = None
+    # Scene choices that are not poses (Move Rope's push that curves the rope), by the family's SceneParam names:
+    # stated here, so that a scene is its spec (Family.stated fills in what a spec leaves out).
+    params: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        # One float per value, whether it came as 12 or 12.0 (the identity key hashes it); its repr round-trips.
+        object.__setattr__(self, "params", {k: float(v) for k, v in sorted(self.params.items())})
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -47,6 +54,8 @@ class TaskSpec:
             out["obstacles"] = {k: v.to_dict() for k, v in self.obstacles.items()}
         if self.constraints:
             out["constraints"] = list(self.constraints)
+        if self.params:
+            out["params"] = dict(self.params)
         if self.seed is not None:
             out["scene_seed"] = self.seed
         return out
@@ -59,4 +68,5 @@ class TaskSpec:
             obstacles={k: ObjectPose.from_dict(v) for k, v in raw.get("obstacles", {}).items()},
             constraints=tuple(raw.get("constraints", ())),
             seed=raw.get("scene_seed"),
+            params=dict(raw.get("params", {})),
         )

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
@@ -67,6 +67,18 @@ class Phase:
 
 
 @dataclass(frozen=True)
+class SceneParam:
+    """A scene choice that is not a pose (Move Rope's push that curves the rope): a task states it in
+    `TaskSpec.params`, so that a scene is its spec. `lo` .. `hi` is what a request may give."""
+
+    name: str
+    lo: float
+    hi: float
+    default: float
+    integer: bool = False
+
+
+@dataclass(frozen=True)
 class MemoDefaults:
     """The MeCo parameters of a family (paper, section 4 and appendix)."""
 
@@ -113,6 +125,8 @@ class Family(ABC):
     obstacle_names: ClassVar[tuple[str, ...]] = ()
     obstacle_tolerance: ClassVar[float] = 0.02  # [m] (+0.1 m per rad of yaw) obstacles further apart: not similar
     constraint_options: ClassVar[tuple[str, ...]] = ()  # constraints a task may name (Make Sandwich's recipe)
+    # Everything else the twin's reset depends on: `sample` draws each, a task states each (TaskSpec.params).
+    scene_params: ClassVar[tuple[SceneParam, ...]] = ()
     # Movable bodies every robot may touch in planning, held or not (facts 3.5: the rope, dragged by both arms).
     touchable: ClassVar[tuple[str, ...]] = ()
     # Fixed bodies or obstacles the robots' hands keep further from than the planning margin [m] (facts 3.2: 0.1
@@ -179,6 +193,15 @@ class Family(ABC):
     def grasp_point(self, state: SceneState, agent: str, obj: str) -> Point:
         """Where the agent's end-effector site must be [m, world] to grasp `obj` as it lies in `state`: the PICK
         target, and what the twin measures a weld against (it refuses one further than GRASP_TOL)."""
+
+    def stated(self, spec: TaskSpec) -> TaskSpec:
+        """`spec` with every scene parameter stated: as given, else as its scene seed draws it (an entry stored
+        before parameters were stated), else the default; the twin, the identity key and the cache see this."""
+        if not self.scene_params or all(p.name in spec.params for p in self.scene_params):
+            return spec
+        drawn = self.sample(spec.seed).params if spec.seed is not None else {}
+        return replace(spec, params={p.name: spec.params.get(p.name, drawn.get(p.name, p.default))
+                                     for p in self.scene_params})
 
     def shape_at_reset(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskSpec) -> int:
         """Physics the family runs at reset once the task's objects are placed, before the scene settles (facts

@@ -1,7 +1,7 @@
 """What the HTTP edge needs to know of every registered family to check a request and answer it (names, objects,
-where they may stand, obstacles, constraints, the default k, each robot's controller joint names), as JSON:
-`python -m sim.families.manifest`. The service reads it from a subprocess, so it checks requests against the very
-families its workers run without loading MuJoCo."""
+where they may stand, obstacles, constraints, scene parameters, the default k, each robot's controller joint
+names), as JSON: `python -m sim.families.manifest`. The service reads it from a subprocess, so it checks requests
+against the very families its workers run without loading MuJoCo."""
 
 from __future__ import annotations
 
@@ -17,6 +17,8 @@ def facts(family: Family) -> dict[str, Any]:
     return {"name": family.name, "overlap": family.overlap, "agents": [a.name for a in family.agents],
             "objects": list(family.objects), "workspace": [list(p) for p in family.workspace],
             "obstacle_names": list(family.obstacle_names), "constraint_options": list(family.constraint_options),
+            "scene_params": {p.name: {"lo": p.lo, "hi": p.hi, "default": p.default, "integer": p.integer}
+                             for p in family.scene_params},
             "k": family.memo.k, "controller_joints": {a.name: _controller_joints(a.prefix, a.robot, a.rail)
                                                       for a in family.agents}}
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from sim.families.bodies import CableEnd
 from sim.families.common import POINT, even_path, gripper_lines, hand_rules, read_gripper
-from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, Target
+from sim.families.family import AgentSpec, Family, MemoDefaults, Phase, PromptTexts, SceneParam, Target
 from sim.families.grammar import Grammar
 from sim.families.profile import ErrorModel, StandinProfile
 from sim.families.subtasks import Measure, phase_goals
@@ -49,7 +49,8 @@ HANGING_Z = 0.15  # [m] a rope end's centre below the table top: it hangs off th
 # Reset physics (facts 3.4, step 5): a push up on one link curves the rope, then it settles.
 PUSH_STEPS, SETTLE_STEPS = 150, 350
 REST_STEPS, REST_SPEED = 1000, 0.01  # at most 2 s more, until no rope joint moves faster [m/s, rad/s]
-DEFAULT_PUSH = (12, 1.2)  # link, force [N] of a task without a scene seed
+PUSH_LINKS, PUSH_FORCES = (8, 15), (1.0, 1.4)  # the links the sampler pushes, and its force range [N]
+DEFAULT_PUSH = (12, 1.2)  # link, force [N] of a task that states neither
 # A PATH point the stand-in moves into the wall: at the groove's centre line where any sampled wall stands.
 WALL_MISTAKE = ((-0.08, 0.5, 0.30), (-0.07, 0.5, 0.30))
 
@@ -69,8 +70,8 @@ def draw_scene(rng: np.random.Generator) -> tuple[ObjectPose, tuple[int, float],
     # inside it; a hanging end cannot be grasped from above without the fingers meeting the table's edge.
     y_far = y + (LINKS - 1) * SPACING * math.sin(yaw)
     y -= max(0.0, y_far - TABLE_EDGES_Y[1]) - max(0.0, TABLE_EDGES_Y[0] - y_far)
-    link = int(rng.integers(8, 16))
-    force = float(rng.uniform(1.0, 1.4))
+    link = int(rng.integers(PUSH_LINKS[0], PUSH_LINKS[1] + 1))
+    force = float(rng.uniform(*PUSH_FORCES))
     wx, wz = float(rng.uniform(-0.15, 0.0)), float(rng.uniform(0.20, 0.30))
     wall_yaw = float(rng.uniform(-math.pi / 5, math.pi / 5))
     return ObjectPose((x, y, z), yaw), (link, force), ObjectPose((wx, 0.5, wz), wall_yaw)
@@ -98,6 +99,9 @@ class MoveRope(Family):
     touchable = ("rope",)  # facts 3.5: the rope may touch every link of both robots
     hand_clearance = {"obstacle_wall": WALL_CLEARANCE}
     obstacle_names = ("obstacle_wall",)
+    # The push that curves the rope at reset (facts 3.4, step 5): the rope's pose alone does not say its shape.
+    scene_params = (SceneParam("push_link", 1, LINKS - 2, DEFAULT_PUSH[0], integer=True),
+                    SceneParam("push_force", 0.0, 2.0, DEFAULT_PUSH[1]))
     # The wall is compared by replaying the reference's paths against it (collision checking in alpha), at any
     # distance: a wall that moved off the cached paths leaves them reusable.
     obstacle_tolerance = math.inf
@@ -175,12 +179,14 @@ class MoveRope(Family):
                 body.add_body(name=ENDS[0] if i == 0 else ENDS[1])
 
     def sample(self, seed: int) -> TaskSpec:
-        rope, _, wall = draw_scene(np.random.default_rng(seed))
-        return TaskSpec(self.name, {"rope": rope}, {"obstacle_wall": wall}, seed=seed)
+        rope, (link, force), wall = draw_scene(np.random.default_rng(seed))
+        return TaskSpec(self.name, {"rope": rope}, {"obstacle_wall": wall}, seed=seed,
+                        params={"push_link": link, "push_force": force})
 
     def shape_at_reset(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskSpec) -> int:
-        """Facts 3.4 step 5: push one link up (the seed's draw), then let the rope settle; returns the steps."""
-        link, force = DEFAULT_PUSH if task.seed is None else draw_scene(np.random.default_rng(task.seed))[1]
+        """Facts 3.4 step 5: push one link up (the task's push), then let the rope settle; returns the steps."""
+        params = self.stated(task).params
+        link, force = int(params["push_link"]), params["push_force"]
         body = model.body(link_name(link)).id
         data.xfrc_applied[body, 2] = force
         for _ in range(PUSH_STEPS):

@@ -130,7 +130,9 @@ def test_an_obstacle_is_placed_from_the_task_seen_by_the_checker_and_compared(to
     far = point_mapping(family, ref, _with_post(spec, 0.6, 0.25))
     assert not far.similar and far.reason == "obstacle post moved by 0.100 m"
     assert point_mapping(family, ref, spec).reason == "different obstacles"
-    assert not _same_task(ref, _with_post(spec, 0.5001, 0.25)) and _same_task(ref, _with_post(spec, 0.5, 0.25))
+    fam = toy.family
+    assert not _same_task(fam, ref, _with_post(spec, 0.5001, 0.25))
+    assert _same_task(fam, ref, _with_post(spec, 0.5, 0.25))
 
 
 class RegionToy(Toy):

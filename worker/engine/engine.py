@@ -33,10 +33,13 @@ from worker.llm.planners import PLANNERS
 from worker.llm.prompts import example_block
 
 
-def _same_task(a: TaskSpec, b: TaskSpec) -> bool:
-    """The identical task: its plan was validated on exactly this scene, so it is served as it is, from the
-    cache table or from further down the global table (where the hit then helps it rise by LFU)."""
-    return (a.family, a.objects, a.obstacles, a.constraints) == (b.family, b.objects, b.obstacles, b.constraints)
+def _same_task(family: Family, a: TaskSpec, b: TaskSpec) -> bool:
+    """The identical task: its plan was validated on exactly this scene (everything its reset depends on, scene
+    parameters included), so it is served as it is, from the cache table or from further down the global table
+    (where the hit then helps it rise by LFU)."""
+    a, b = family.stated(a), family.stated(b)
+    return ((a.family, a.objects, a.obstacles, a.constraints, a.params)
+            == (b.family, b.objects, b.obstacles, b.constraints, b.params))
 
 
 def default_k(family: str) -> int:
@@ -135,7 +138,7 @@ class Engine:
         self._keyed(store, family)
         ids = store.exact_ids(family.name, exact_key(spec))
         scenes = store.specs(ids) if ids else {}
-        same = next((i for i in ids if i in scenes and _same_task(scenes[i], spec)), None)
+        same = next((i for i in ids if i in scenes and _same_task(family, scenes[i], spec)), None)
         return None if same is None else self.decoded.get(store, same)
 
     def rank_cache(self, store: CacheStore, cell: Cell, spec: TaskSpec) -> Ranking:
@@ -167,6 +170,7 @@ class Engine:
         t0 = time.perf_counter()
         cell = self.cell(spec.family)
         family = cell.family
+        spec = family.stated(spec)
         k = self.k_of(family.name)
         m = Metrics()
         searching = memoize and search_cache

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -53,8 +53,8 @@ def _perturb(spec: TaskSpec, rng: np.random.Generator, scale: float) -> TaskSpec
         dx, dy = rng.uniform(-SHIFT, SHIFT, size=2) * scale
         x, y, z = pose.position
         objects[name] = ObjectPose((x + dx, y + dy, z), (pose.yaw + rng.uniform(-TURN, TURN) * scale) % (2 * math.pi))
-    # The scene seed stays: what a family's reset physics draws from it (a push that curves a cable) stays too.
-    return TaskSpec(spec.family, objects, dict(spec.obstacles), spec.constraints, spec.seed)
+    # The scene parameters stay (a push that curves a cable): only the objects move.
+    return replace(spec, objects=objects)
 
 
 def _rests(cell: Cell, spec: TaskSpec) -> bool:

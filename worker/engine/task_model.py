@@ -34,6 +34,8 @@ def canonical(family: Family, spec: TaskSpec) -> dict[str, Any]:
                           for o, p in sorted(spec.objects.items())}
     if spec.obstacles:
         out["obstacles"] = {o: [round(v / HIGH_GRID) for v in p.position] for o, p in sorted(spec.obstacles.items())}
+    if spec.params:
+        out["params"] = spec.params
     return out
 
 
@@ -46,11 +48,15 @@ def signature(family: Family, spec: TaskSpec) -> str:
 
 
 def exact_key(spec: TaskSpec) -> str:
-    """The scene exactly (floats as their shortest repr, which round-trips): equal keys, identical tasks."""
+    """The scene exactly (floats as their shortest repr, which round-trips), of a stated spec (Family.stated):
+    equal keys, identical tasks. Scene parameters count where a family has them (other keys stay as they were)."""
     def poses(d: dict) -> dict:  # noqa: ANN001
         return {n: [*p.position, p.yaw] for n, p in d.items()}
-    return _digest({"family": spec.family, "objects": poses(spec.objects), "obstacles": poses(spec.obstacles),
-                    "constraints": list(spec.constraints)}, 40)
+    form = {"family": spec.family, "objects": poses(spec.objects), "obstacles": poses(spec.obstacles),
+            "constraints": list(spec.constraints)}
+    if spec.params:
+        form["params"] = spec.params
+    return _digest(form, 40)
 
 
 def context_key(family: Family, spec: TaskSpec) -> str:

@@ -133,10 +133,12 @@ def context() -> WorkerContext:
 
 
 def _spec(job: JobRow) -> TaskSpec:
-    """The job's scene: as submitted, or the family's seeded one (the API does not load the families)."""
+    """The job's scene: as submitted (every scene parameter stated), or the family's seeded one (the API does
+    not load the families)."""
+    family = load(job.family)
     if "objects" in job.spec:
-        return TaskSpec.from_dict(job.spec)
-    return load(job.family).sample(int(job.spec["scene_seed"]))
+        return family.stated(TaskSpec.from_dict(job.spec))
+    return family.sample(int(job.spec["scene_seed"]))
 
 
 def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: Solution,
