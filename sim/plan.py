@@ -11,6 +11,7 @@ import numpy as np
 Point = tuple[float, float, float]
 
 WAIT = "WAIT"
+T_DECIMALS = 6  # a trajectory point's time as plans carry it [s]: microseconds, so that rates derive from it
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,7 @@ class Trajectory:
     def to_dict(self) -> dict[str, Any]:
         points = []
         for i, (t, q) in enumerate(zip(self.t, self.q, strict=True)):
-            point: dict[str, Any] = {"t": round(float(t), 4), "q": [round(float(v), 6) for v in q]}
+            point: dict[str, Any] = {"t": round(float(t), T_DECIMALS), "q": [round(float(v), 6) for v in q]}
             if self.qd is not None:
                 point["qd"] = [round(float(v), 6) for v in self.qd[i]]
                 point["qdd"] = [round(float(v), 5) for v in self.qdd[i]]

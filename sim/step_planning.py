@@ -94,7 +94,7 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
 
     checker.sync()
     held = dict(checker.held)
-    q = twin.q()
+    q = np.clip(twin.q(), twin.lo, twin.hi)  # physics may leave a joint a hair past its limit; plans keep them
     pieces: list[Timed] = []
     events: list[GraspEvent] = []
     waypoints: dict[str, list[Point]] = {a: [] for a in actions}

@@ -22,6 +22,9 @@ SPLINE_STEP = 0.05  # [rad or m] vertex spacing of the densified path the spline
 DEVIATION_TOL = 0.01  # [rad or m] how far the spline may leave the planned path
 GRID_ERR, GRID_SEG = 1e-3, 0.01  # toppra's grid: interpolation error and spacing along s in [0, 1]
 TURN_COS = 0.0  # a vertex where the direction turns by more than 90 degrees (cosine below this) is a stop
+# TOPP-RA keeps the limits at its grid points only; where a piece starts and stops from rest it needs them close
+# (with its proposed grid alone, the last 2 % of a piece could brake at six times a joint's limit).
+END_GRID = np.concatenate([np.linspace(0.0, 0.02, 21), np.linspace(0.98, 1.0, 21)])
 LIMIT_SCALE = 0.98  # plan inside the limits, so sampling never reports a value past them
 VMAX_CONSTANT = 0.5  # [rad/s, m/s] the former timing: every segment at this speed (kept for benchmarks)
 
@@ -49,28 +52,36 @@ def _at_rest(q: np.ndarray) -> Timed:
 
 
 def _samples(duration: float) -> np.ndarray:
-    return np.unique(np.concatenate([np.arange(0.0, duration, DT), [duration]]))
+    """Every DT from 0, and the end; a sample closer than DT / 2 to the end is left out, so that no two points
+    are nearly simultaneous (a controller refuses a step in position taken in no time)."""
+    t = np.arange(0.0, duration, DT)
+    if len(t) > 1 and duration - t[-1] < DT / 2:
+        t = t[:-1]
+    return np.concatenate([t, [duration]]) if duration > 0 else np.zeros(1)
 
 
 def _toppra(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Timed | None:
     dense = densify(path, SPLINE_STEP)
     s = np.concatenate([[0.0], np.cumsum(np.max(np.abs(np.diff(dense, axis=0)), axis=1))])
     spline = ta.SplineInterpolator(s / s[-1], dense)
-    grid = ta.interpolator.propose_gridpoints(spline, max_err_threshold=GRID_ERR, max_seg_length=GRID_SEG)
+    grid = np.unique(np.concatenate([ta.interpolator.propose_gridpoints(spline, max_err_threshold=GRID_ERR,
+                                                                        max_seg_length=GRID_SEG), END_GRID]))
     constraints = [ta.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax]) * LIMIT_SCALE),
                    ta.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]) * LIMIT_SCALE)]
     traj = ta.algorithm.TOPPRA(constraints, spline, gridpoints=grid,
                                parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0)
     if traj is None:
         return None
-    # TOPP-RA meets the limits at its grid points; between them the spline's curvature may ask a few per cent
-    # more. Slowing the whole motion down by k divides velocities by k and accelerations by k^2: k grows until
-    # the samples themselves keep the limits.
+    # TOPP-RA meets the limits at its grid points; between them the spline's curvature may ask more. Slowing the
+    # whole motion down by k divides velocities by k, accelerations by k^2: k grows until the samples keep the
+    # limits and agree with each other as the validator holds them to (sim/validate.py).
     k, duration = 1.0, float(traj.duration)
     for _ in range(5):
         t = _samples(duration * k)
         q, qd, qdd = traj(t / k), traj(t / k, 1) / k, traj(t / k, 2) / k**2
-        over = max(float(np.max(np.abs(qd) / vmax)), float(np.sqrt(np.max(np.abs(qdd) / amax))))
+        q[0], q[-1] = path[0], path[-1]
+        qd[0] = qd[-1] = qdd[0] = qdd[-1] = 0.0
+        over = excess(t, q, qd, qdd, vmax, amax)
         if over <= 1.0:
             break
         k *= over * 1.001
@@ -78,14 +89,23 @@ def _toppra(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, lo: np.ndarray
         return None
     on_path = densify(path, DEVIATION_TOL / 2)
     deviation = max(float(np.min(np.max(np.abs(on_path - x), axis=1))) for x in q)
-    past = np.maximum(lo - q, q - hi)  # a path vertex on a joint limit: the spline may dip past it
-    if deviation > DEVIATION_TOL or np.max(past) > DEVIATION_TOL:
+    # A path vertex on a joint limit: the spline may dip past it. Clipping it there would stop the joint in no
+    # time (a velocity jump no controller follows): such a piece is timed along its segments instead.
+    if deviation > DEVIATION_TOL or np.any(q < lo) or np.any(q > hi):
         return None
-    q = np.clip(q, lo, hi)
-    qd[past > 0] = qdd[past > 0] = 0.0  # held at the limit
-    q[0], q[-1] = path[0], path[-1]
-    qd[0] = qd[-1] = qdd[0] = qdd[-1] = 0.0
     return Timed(t, q, qd, qdd)
+
+
+def excess(t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, vmax: np.ndarray,
+           amax: np.ndarray) -> float:
+    """By how much samples pass the limits, as the factor their time must stretch by: the velocities, the
+    accelerations, and what the samples say of the motion between them (a velocity change over h within A h,
+    the positions within A h^2 / 4 of the trapezoid of the velocities); velocities shrink by the factor,
+    the rest by its square."""
+    h = np.diff(t)[:, None]
+    rates = [np.abs(qdd) / amax, np.abs(np.diff(qd, axis=0)) / (amax * h),
+             np.abs(np.diff(q, axis=0) - (qd[1:] + qd[:-1]) / 2 * h) / (amax * h**2 / 4)]
+    return max(float(np.max(np.abs(qd) / vmax)), float(np.sqrt(max(float(np.max(r)) for r in rates))))
 
 
 def _segments(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> Timed:

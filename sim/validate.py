@@ -20,11 +20,18 @@ from sim.motion import DENSE_STEP, densify, first_collision
 from sim.plan import Plan, Step, Trajectory
 from sim.runner import Cell
 from sim.task import TaskSpec
+from sim.twin import Twin
 from sim.validation import Reason, rule_reasons
 
 START_TOL = 0.02  # [rad or m] a step's first point may differ this much from where the robots stand
 LIMIT_TOL = 1e-6  # [rad or m] rounding allowance at a joint limit
 RATE_TOL = 1e-3  # share of a velocity or acceleration limit a stored value may pass it by (rounding)
+RESOLUTION = 1e-6  # [rad, m, s] how finely plans carry positions and times (sim.plan: 6 decimals)
+RATE_SLACK = 1e-5  # [rad or m] what a spline sampled between TOPP-RA's grid points may stray from its velocities
+# Share of a limit that rates derived from positions and times may pass it by: between TOPP-RA's grid points the
+# timed spline's curvature asks a few per cent more. A plan run c times faster passes velocity limits by c and
+# acceleration limits by c^2.
+DERIVED_TOL = 0.05
 
 
 class StepReason(NamedTuple):
@@ -59,25 +66,85 @@ class PlanVerdict:
         return "; ".join(r.text() for r in self.reasons) or "the task is not complete after the last step"
 
 
+def _joint(twin: Twin, j: int) -> tuple[str, str]:
+    """The robot that owns column j, and the joint's name."""
+    return next(a for a, sl in twin.slices.items() if sl.start <= j < sl.stop), twin.joint_names[j]
+
+
+def _over(excess: np.ndarray) -> tuple[int, int] | None:
+    """The first (point, joint) where `excess` > 0, or None."""
+    bad = np.nonzero(excess > 0)
+    return (int(bad[0][0]), int(bad[1][0])) if len(bad[0]) else None
+
+
+def _rate_reasons(cell: Cell, traj: Trajectory) -> list[Reason]:
+    """Speeds and accelerations as the positions and times say them, whatever the plan states: the mean velocity
+    of every interval within the limit, and the change of the mean velocity between two intervals within what
+    the acceleration limit allows over both (both necessary for any motion through the points that keeps the
+    limits). Stated velocities must agree with the positions: over an interval h, |q''| <= A bounds how far
+    q moves from what the trapezoid of its end velocities says by A h^2 / 4, and how far they differ by A h."""
+    twin = cell.twin
+    vmax, amax = twin.vmax * (1 + DERIVED_TOL) + LIMIT_TOL, twin.amax * (1 + DERIVED_TOL) + LIMIT_TOL
+    h = np.diff(traj.t)[:, None]
+    dq = np.diff(traj.q, axis=0)
+    v = dq / h
+    rounding = (2 * RESOLUTION + np.abs(v) * 2 * RESOLUTION) / h  # of positions and times as plans carry them
+    hit = _over(np.abs(v) - vmax - rounding)
+    if hit is not None:
+        (i, j), (agent, name) = hit, _joint(twin, hit[1])
+        return [Reason("limits", f"Velocity limit failed: {agent}'s {name} moves {abs(v[i, j]):.3f}/s between "
+                                 f"points {i} and {i + 1} ({dq[i, j]:+.4f} in {h[i, 0]:.4f} s), its limit is "
+                                 f"{twin.vmax[j]:.3f}/s", agent, "Trajectory")]
+    span = h[1:] + h[:-1]
+    hit = _over(np.abs(np.diff(v, axis=0)) - amax * span - rounding[1:] - rounding[:-1])
+    if hit is not None:
+        (i, j), (agent, name) = hit, _joint(twin, hit[1])
+        return [Reason("limits", f"Acceleration limit failed: {agent}'s {name} changes speed from "
+                                 f"{v[i, j]:.3f}/s to {v[i + 1, j]:.3f}/s around point {i + 1} in "
+                                 f"{h[i, 0] + h[i + 1, 0]:.4f} s, more than its limit {twin.amax[j]:.3f}/s^2 "
+                                 "allows", agent, "Trajectory")]
+    if traj.qd is None:
+        return []
+    qd = traj.qd
+    slack = amax * h**2 / 4 + 2 * RESOLUTION + (np.abs(qd[1:]) + np.abs(qd[:-1])) * RESOLUTION + RATE_SLACK
+    drift = np.abs(dq - (qd[1:] + qd[:-1]) / 2 * h)
+    hit = _over(drift - slack)
+    if hit is None:
+        hit = _over(np.abs(np.diff(qd, axis=0)) - amax * h - 2 * RESOLUTION - RATE_SLACK)
+    if hit is not None:
+        (i, j), (agent, name) = hit, _joint(twin, hit[1])
+        said = (qd[i, j] + qd[i + 1, j]) / 2 * h[i, 0]
+        return [Reason("limits", f"Velocities do not match positions: {agent}'s {name} moves {dq[i, j]:+.4f} "
+                                 f"between points {i} and {i + 1} in {h[i, 0]:.4f} s, its stated velocities "
+                                 f"{qd[i, j]:.3f}/s and {qd[i + 1, j]:.3f}/s say {said:+.4f}", agent, "Trajectory")]
+    return []
+
+
 def _trajectory_reasons(cell: Cell, traj: Trajectory) -> list[Reason]:
     twin = cell.twin
     if list(traj.joint_names) != list(twin.joint_names):
         return [Reason("start", f"Trajectory joints {list(traj.joint_names)[:3]}... are not this cell's "
                                 f"({', '.join(twin.joint_names[:3])}, ...)", where="Trajectory")]
-    if len(traj.t) < 2 or np.any(np.diff(traj.t) < 0) or traj.q.shape != (len(traj.t), len(twin.joint_names)):
-        return [Reason("start", "Trajectory times must start at a point and never decrease", where="Trajectory")]
+    if len(traj.t) < 2 or traj.q.shape != (len(traj.t), len(twin.joint_names)):
+        return [Reason("start", "A trajectory needs at least two points, each with one position per joint",
+                       where="Trajectory")]
+    still = np.flatnonzero(np.diff(traj.t) <= 0)
+    if len(still):
+        i = int(still[0])
+        return [Reason("start", f"Trajectory times must increase strictly: point {i + 1} is at {traj.t[i + 1]:.6f} s, "
+                                f"point {i} at {traj.t[i]:.6f} s", where="Trajectory")]
     out = []
     error = np.abs(traj.q[0] - twin.q())
     if np.max(error) > START_TOL:
         j = int(np.argmax(error))
-        agent = next(a for a, sl in twin.slices.items() if sl.start <= j < sl.stop)
-        out.append(Reason("start", f"Start state failed: {agent}'s {twin.joint_names[j]} starts at "
+        agent, name = _joint(twin, j)
+        out.append(Reason("start", f"Start state failed: {agent}'s {name} starts at "
                                    f"{traj.q[0][j]:.3f}, the robot is at {twin.q()[j]:.3f}", agent, "Trajectory"))
-    low, high = traj.q < twin.lo - LIMIT_TOL, traj.q > twin.hi + LIMIT_TOL
+    low, high = traj.q < twin.lo - LIMIT_TOL - RESOLUTION, traj.q > twin.hi + LIMIT_TOL + RESOLUTION
     if np.any(low | high):
         i, j = (int(v[0]) for v in np.nonzero(low | high))
-        agent = next(a for a, sl in twin.slices.items() if sl.start <= j < sl.stop)
-        out.append(Reason("limits", f"Joint limits failed: {agent}'s {twin.joint_names[j]} reaches "
+        agent, name = _joint(twin, j)
+        out.append(Reason("limits", f"Joint limits failed: {agent}'s {name} reaches "
                                     f"{traj.q[i][j]:.3f} at point {i}, its range is {twin.lo[j]:.3f} .. "
                                     f"{twin.hi[j]:.3f}", agent, "Trajectory"))
     for values, limits, what, unit in ((traj.qd, twin.vmax, "Velocity", "/s"), (traj.qdd, twin.amax, "Acceleration",
@@ -87,11 +154,11 @@ def _trajectory_reasons(cell: Cell, traj: Trajectory) -> list[Reason]:
         over = np.abs(values) > limits * (1 + RATE_TOL) + LIMIT_TOL
         if np.any(over):
             i, j = (int(v[0]) for v in np.nonzero(over))
-            agent = next(a for a, sl in twin.slices.items() if sl.start <= j < sl.stop)
-            out.append(Reason("limits", f"{what} limit failed: {agent}'s {twin.joint_names[j]} reaches "
+            agent, name = _joint(twin, j)
+            out.append(Reason("limits", f"{what} limit failed: {agent}'s {name} reaches "
                                         f"{values[i][j]:.3f}{unit} at point {i}, its limit is {limits[j]:.3f}{unit}",
                               agent, "Trajectory"))
-    return out
+    return out or _rate_reasons(cell, traj)
 
 
 def _event_reasons(step: Step, traj: Trajectory) -> list[Reason]:

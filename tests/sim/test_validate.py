@@ -171,3 +171,62 @@ def test_a_carried_object_may_rest_on_a_support_but_not_sink_into_it(cell_of, pa
     sunk[cell.twin.slices["Alice"].start + 2] += 0.03  # Alice's shoulder lift: the bread goes down
     ch.set_configuration(sunk)
     assert ("bread", "table") in ch.collisions(sunk, allowed)
+
+
+def _step_with(plan: Plan, i: int, traj: Trajectory) -> Plan:
+    steps = list(plan.steps)
+    steps[i] = dataclasses.replace(steps[i], trajectory=traj)
+    return Plan(steps)
+
+
+def _fastest_joint(cell, traj: Trajectory) -> tuple[str, str]:  # noqa: ANN001
+    """The robot and joint that come nearest their velocity limit in `traj`."""
+    j = int(np.argmax(np.max(np.abs(np.diff(traj.q, axis=0)) / np.diff(traj.t)[:, None], axis=0) / cell.twin.vmax))
+    return next(a for a, sl in cell.twin.slices.items() if sl.start <= j < sl.stop), cell.twin.joint_names[j]
+
+
+def test_a_point_with_its_predecessors_time_is_refused(cell_of, pack_plan) -> None:
+    spec, plan = pack_plan
+    traj = Plan.from_dict(plan.to_dict()).steps[0].trajectory
+    traj.t[5] = traj.t[4]
+    verdict = validate_plan(cell_of("pack_grocery"), spec, _step_with(plan, 0, traj))
+    assert not verdict.valid and verdict.reasons[0].step == 1
+    assert "times must increase strictly: point 5" in verdict.reasons[0].reason.message
+
+
+@pytest.mark.parametrize("rates", ["as served", "removed"])
+def test_a_step_run_twice_as_fast_is_refused_naming_robot_and_joint(cell_of, pack_plan, rates: str) -> None:
+    """Times divided by 2.04 (a served step compressed), its velocities left as served or removed: the positions
+    move faster than the limits allow, whatever the plan states."""
+    spec, plan = pack_plan
+    cell = cell_of("pack_grocery")
+    traj = Plan.from_dict(plan.to_dict()).steps[0].trajectory
+    agent, joint = _fastest_joint(cell, traj)
+    traj.t = traj.t / 2.04
+    if rates == "removed":
+        traj.qd = traj.qdd = None
+    verdict = validate_plan(cell, spec, _step_with(plan, 0, traj))
+    assert not verdict.valid
+    reason = verdict.reasons[0].reason
+    assert verdict.reasons[0].step == 1 and reason.kind == "limits"
+    assert reason.message.startswith(f"Velocity limit failed: {agent}'s {joint} moves ")
+
+
+def test_stated_velocities_that_do_not_match_the_positions_are_refused(cell_of, pack_plan) -> None:
+    spec, plan = pack_plan
+    traj = Plan.from_dict(plan.to_dict()).steps[0].trajectory
+    traj.qd = traj.qd * 0.5
+    verdict = validate_plan(cell_of("pack_grocery"), spec, _step_with(plan, 0, traj))
+    assert not verdict.valid
+    reason = verdict.reasons[0].reason
+    assert reason.message.startswith(f"Velocities do not match positions: {reason.agent}'s ")
+
+
+def test_an_expert_step_without_its_velocities_still_passes(cell_of, pack_plan) -> None:
+    """Rates derived from positions and times hold a plan the timing made to its limits, stated or not."""
+    spec, plan = pack_plan
+    bare = Plan.from_dict(plan.to_dict())
+    for step in bare.steps:
+        step.trajectory.qd = step.trajectory.qdd = None
+    verdict = validate_plan(cell_of("pack_grocery"), spec, bare)
+    assert verdict.ok, verdict.summary()
