@@ -22,7 +22,7 @@ from service.public import (
     ValidationPublic,
 )
 from service.schemas import ScenarioCreate, TaskCreate, ValidationCreate
-from sim.plan import Action
+from sim.plan import public_step
 from worker.storage.models import CacheEntryRow, JobRow, PlanRow
 from worker.storage.tallies import record_created
 
@@ -93,14 +93,7 @@ def get_validation(*, session: Session, job_id: str) -> ValidationPublic | None:
 
 
 def plan_public(steps: list[dict[str, Any]]) -> PlanPublic:
-    out = []
-    for st in steps:
-        traj = st.get("trajectory")
-        out.append({"actions": {a: Action.from_dict(act).text() for a, act in st["actions"].items()},
-                    "waypoints": st.get("waypoints", {}),
-                    "trajectory": None if traj is None else {k: traj[k] for k in ("joint_names", "points", "events")
-                                                            if k in traj}})
-    return PlanPublic.model_validate({"steps": out})
+    return PlanPublic.model_validate({"steps": [public_step(st) for st in steps]})
 
 
 PLANS_KEPT = 32  # encoded public plans a service process keeps (a few hundred kB each)

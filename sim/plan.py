@@ -159,3 +159,14 @@ class Plan:
     @classmethod
     def from_dict(cls, raw: dict[str, Any]) -> Plan:
         return cls([Step.from_dict(s) for s in raw["steps"]])
+
+
+def public_step(raw: dict[str, Any]) -> dict[str, Any]:
+    """A stored step (Step.to_dict) as a controller holds it: each robot's action as its text, the waypoints, the
+    trajectory's joint names, points and grasp events. What a plan means is what this form says: the engine
+    checks a plan in it before serving it, and POST /v1/plans/validate reads it back."""
+    traj = raw.get("trajectory")
+    return {"actions": {a: Action.from_dict(act).text() for a, act in raw["actions"].items()},
+            "waypoints": raw.get("waypoints", {}),
+            "trajectory": None if traj is None else {k: traj[k] for k in ("joint_names", "points", "events")
+                                                    if k in traj}}

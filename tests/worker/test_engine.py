@@ -17,7 +17,7 @@ from worker.engine.scenarios import NoScenario, _perturb, scenario
 from worker.engine.similarity import point_mapping
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
-from worker.llm.client import ChatClient
+from worker.llm.client import ChatClient, ChatReply
 from worker.standin.config import LATENCY_FIXED_S, LATENCY_PER_TOKEN_S
 from worker.standin.server import start_in_thread
 
@@ -133,6 +133,28 @@ def test_continuous_planning_keeps_done_steps_and_prompts_from_the_failed_state(
     cell.reset(_nudged(ref.spec))
     cell.run_step(Step(dict(steps[0].actions)), Seeds(0))
     assert cell.family.describe(cell.twin.state()).split("\n", 1)[1] in first_prompt
+
+
+class Unhelpful:
+    """An LLM whose every answer is unreadable: a failure injected where the LLM would have to save the task."""
+
+    def chat(self, messages, max_tokens, temperature=0.0):  # noqa: ANN001, ANN201
+        return ChatReply("I would rather not.", 10, 5, 0.0)
+
+
+def test_a_failed_reuse_credits_its_reference_nothing(cells) -> None:
+    """The S-Planner runs out of reference steps and the LLM cannot continue: the task fails, and the reference's
+    frequency stays where it was (it is credited only for a reuse that served a valid plan)."""
+    rig = Rig(Engine(Unhelpful(), "central", llm_budget_s=5.0), InMemoryStore())
+    rig.engine.cells = cells
+    ref = _expert_reference(rig, "sort_cubes", 1)
+    short = CachedTask("sort_cubes", ref.spec, Plan(ref.plan.steps[:1]), 1, ref.signature, id="short")
+    rig.store.add(short)
+    rig.store.set_cache_ids("sort_cubes", ["short"])
+    solution = rig.solve(_nudged(ref.spec), seed=1)
+    assert (solution.source, solution.reference_task, solution.success) == ("s_planner+llm", "short", False)
+    assert solution.metrics.llm_calls > 0
+    assert rig.store.get("short").frequency == 0
 
 
 def test_plain_planning_never_touches_the_cache(engine) -> None:

@@ -6,7 +6,11 @@ import numpy as np
 import pytest
 
 from sim.families.sort_cubes import PANEL_X
+from sim.plan import Plan
 from sim.task import ObjectPose, TaskSpec
+from sim.validate import validate_plan
+from worker.engine import splanner
+from worker.engine.plans import as_served
 from worker.engine.similarity import back_check, point_mapping, reuse_ratio
 from worker.engine.splanner import key_points, run_splanner
 from worker.engine.task_model import CachedTask, signature
@@ -91,3 +95,20 @@ def test_splanner_replays_a_similar_task_without_an_llm(cell_of, pack_reference)
     assert cell.family.success(cell.twin.state())
     assert [s.lines() for s in run.steps][0][0].split(" PATH")[0] == \
         pack_reference.plan.steps[0].lines()[0].split(" PATH")[0]
+
+
+def test_a_step_left_without_key_points_keeps_the_references_path_and_reads_as_served(cell_of, pack_reference,
+                                                                                      monkeypatch) -> None:
+    """Every key point dropped: the step carries the reference's own PATH (Pack reads no empty one), so the plan the
+    S-Planner serves reads back from its public form and validates as it is."""
+    monkeypatch.setattr(splanner, "key_points", lambda z, eta: [])
+    cell = cell_of("pack_grocery")
+    cell.reset(pack_reference.spec)
+    run = run_splanner(cell, pack_reference, 0)
+    assert run.failed_at is None, run.failure
+    assert run.steps[0].actions == pack_reference.plan.steps[0].actions
+    assert all(act.path for st in run.steps for act in st.actions.values())
+    served = as_served(cell.family, Plan(run.steps))
+    assert isinstance(served, Plan), served
+    verdict = validate_plan(cell, pack_reference.spec, served)
+    assert verdict.ok, verdict.summary()

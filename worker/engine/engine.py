@@ -15,10 +15,11 @@ from sim.plan import Plan
 from sim.runner import Cell
 from sim.task import TaskSpec
 from sim.twin import Snapshot
-from sim.validate import validate_plan
+from sim.validate import PlanVerdict, StepReason, validate_plan
 from worker.engine.ablations import ABLATIONS, nearest_reference
 from worker.engine.caching import Admission, admit, admit_every, record_hit
 from worker.engine.continuous import continue_plan
+from worker.engine.plans import as_served
 from worker.engine.ranking import Ranking, rank
 from worker.engine.search_record import Attempt, record, why_missed
 from worker.engine.similarity import Match, displacement
@@ -199,10 +200,10 @@ class Engine:
                        else self.rank_cache(store, cell, spec))
             m.search_time_s += time.perf_counter() - ts
         match, attempts, failure = None, [], None
+        credited: CachedTask | None = None  # the reference that carried (part of) the plan, if it succeeds
         if ranking.matches and ablation == "no-splanner":
             match = ranking.best
-            if admit_result:
-                record_hit(store, match.task, k)
+            credited = match.task
             source = "llm"
             loop = plan_with_llm(cell, llm_planner, client, seed, max_steps=family.max_steps,
                                  example=example_block(match.task.plan.steps))
@@ -211,14 +212,13 @@ class Engine:
         elif ranking.matches:
             start = cell.twin.snapshot() if ablation == "no-continuous" else None
             match, run, attempts = self._adapt(cell, spec, ranking, seed, m)
-            if admit_result:
-                record_hit(store, match.task, k)
+            credited = match.task
             steps = list(run.steps)
             failure = run.failure
             source = "s_planner"
             if not family.success(cell.twin.state()) and start is not None:
                 cell.twin.restore(start)  # the S-Planner's steps are thrown away: the LLM starts over
-                source = "llm"
+                source, credited = "llm", None
                 loop = plan_with_llm(cell, llm_planner, client, seed, max_steps=family.max_steps)
                 steps = list(loop.steps)
                 m.add_llm(loop)
@@ -236,13 +236,18 @@ class Engine:
         plan = Plan(steps)
         error = None if success else "the task is not complete after the last step"
         if success:
-            # What is served or cached is the plan as stored, checked again from the initial scene.
-            verdict = validate_plan(cell, spec, plan)
+            # What is served or cached is the plan as a controller will hold it (its public form, read back as
+            # POST /v1/plans/validate reads it), checked again from the initial scene.
+            served = as_served(family, plan)
+            verdict = (PlanVerdict(False, False, [served]) if isinstance(served, StepReason)
+                       else validate_plan(cell, spec, served))
             m.validation_time_s = verdict.time_s
             m.sim_time_s += verdict.time_s
             if not verdict.ok:
                 success, error = False, f"the final plan failed validation: {verdict.summary()}"
         m.planning_time_s = time.perf_counter() - t0 - m.sim_time_s + m.modelled_llm_time_s
+        if credited is not None and success and admit_result:  # only a reuse that served a valid plan counts
+            record_hit(store, credited, k)
         admission = None
         if memoize and admit_result:
             solved = CachedTask.solved(family, spec, plan)

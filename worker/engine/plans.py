@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from sim.families.family import Family
-from sim.plan import Plan, Step, Trajectory
+from sim.plan import Plan, Step, Trajectory, public_step
 from sim.validate import PlanVerdict, StepReason
 from sim.validation import Reason
 from worker.llm.parser import ParseFailure, parse_reply
@@ -33,6 +33,12 @@ def plan_from_public(family: Family, steps: list[dict[str, Any]]) -> Plan | Step
         parsed.waypoints = {a: [tuple(p) for p in pts] for a, pts in raw.get("waypoints", {}).items()}
         out.append(Step(parsed.actions, parsed.waypoints, parsed.trajectory))
     return Plan(out)
+
+
+def as_served(family: Family, plan: Plan) -> Plan | StepReason:
+    """The plan read back from the form the service serves it in (sim.plan.public_step): what a controller
+    will hold, and so what the engine validates."""
+    return plan_from_public(family, [public_step(st) for st in plan.to_dict()["steps"]])
 
 
 def verdict_public(verdict: PlanVerdict) -> dict[str, Any]:

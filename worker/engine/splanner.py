@@ -65,9 +65,10 @@ class LowGuide:
 
 
 class HighGuide:
-    """High overlap: the key configurations of the reference's valid segment as via-points of phase 0."""
+    """High overlap: the key configurations of the reference's valid segment as via-points of phase 0; None:
+    none, the step's own PATH guides it."""
 
-    def __init__(self, configs: list[np.ndarray]) -> None:
+    def __init__(self, configs: list[np.ndarray] | None) -> None:
         self.configs = configs
 
     def vias(self, k: int) -> list[np.ndarray] | None:
@@ -134,6 +135,10 @@ def _high_step(cell: Cell, ref_step: Step, eta: float) -> tuple[Step, HighGuide]
         keep = _even_subset(cell, state, ref_step, {a: paths[a] for a in targets})
         configs = [configs[i] for i in keep]
         paths = {a: [p[i] for i in keep] for a, p in paths.items()}
+    if path_mode and not configs:
+        # No key point is left to guide the motion: the reference's action keeps its own PATH, planned through
+        # like any PATH (a grammar with PATHs reads no empty one, and a served plan must read as it is).
+        return Step(dict(ref_step.actions)), HighGuide(None)
     actions = {a: Action(act.verb, act.obj, act.target, tuple(paths[a]) if path_mode else None)
                for a, act in ref_step.actions.items()}
     return Step(actions), HighGuide(configs)
