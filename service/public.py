@@ -257,12 +257,13 @@ class FamilyStats(BaseModel):
     k: int
     global_table: int = Field(description="every admitted task, with its frequency")
     frequency_sum: int
-    hits: int = Field(description="tasks served from a cache-table reference")
+    hits: int = Field(description="tasks that succeeded with a cache-table reference")
     global_hits: int = Field(description="cache-table misses credited to a similar task further down the global table")
     misses: int
+    failed_reuses: int = Field(0, description="tasks that found a reference and failed nonetheless (no hit)")
     near_misses: int = Field(0, description="misses whose search found a candidate that came close (the search "
                                             "record's near_miss)")
-    hit_rate: float | None
+    hit_rate: float | None = Field(description="hits / (hits + misses + failed reuses)")
     jobs: dict[str, int]
     llm_calls: int
     prompt_tokens: int
@@ -280,7 +281,8 @@ class TopEntry(BaseModel):
 
 class CacheStats(BaseModel):
     families: dict[str, FamilyStats]
-    top_entries: dict[str, list[TopEntry]]
+    top_entries: dict[str, list[TopEntry]] = Field(description="per family the most used entries; empty without a "
+                                                               "key (a viewer, submit or admin key)")
 
 
 class EntryPublic(BaseModel):

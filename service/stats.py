@@ -33,8 +33,9 @@ def _percentiles(t: tallies.Tallies, source: str) -> Percentiles:
 class Totals:
     """One family's finished tasks, from its tallies."""
 
-    hits: int = 0
+    hits: int = 0  # tasks that succeeded with a cached reference
     misses: int = 0
+    failed_reuses: int = 0  # tasks that found a reference and failed nonetheless
     global_hits: int = 0
     near_misses: int = 0
     llm_calls: int = 0
@@ -49,7 +50,8 @@ class Totals:
 def totals_of(t: tallies.Tallies) -> Totals:
     """The Totals of one family's tallies (means from sums and counts)."""
     llm, hits = t.n("llm_tasks"), t.n("hits")
-    return Totals(hits=hits, misses=t.n("misses"), global_hits=t.n("global_hits"), near_misses=t.n("near_misses"),
+    return Totals(hits=hits, misses=t.n("misses"), failed_reuses=t.n("failed_reuses"), global_hits=t.n("global_hits"),
+                  near_misses=t.n("near_misses"),
                   llm_calls=t.n("llm_calls"), prompt_tokens=t.n("prompt_tokens"),
                   completion_tokens=t.n("completion_tokens"), llm_tasks=llm,
                   llm_tokens_mean=t.counters.get("llm_tokens", 0.0) / llm if llm else 0.0,
@@ -80,25 +82,28 @@ def job_counts(s: Session, read: dict[str, tallies.Tallies] | None = None) -> di
     return {f: v for f, v in out.items() if v}
 
 
-def cache_stats(s: Session, k_of: Callable[[str], int]) -> CacheStats:
-    """Every family's numbers from the tallies and the global table: O(families), whatever the jobs."""
+def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True) -> CacheStats:
+    """Every family's numbers from the tallies and the global table: O(families), whatever the jobs; `entries`:
+    with the most used entries (ids a key holder may see), else aggregates only."""
     read = tallies.read(s.connection())
-    entries, statuses = entry_counts(s), job_counts(s, read)
+    counts, statuses = entry_counts(s), job_counts(s, read)
     per_family, top = {}, {}
     for name in sorted(families()):
-        n_entries, f_sum = entries.get(name, (0, 0))
+        n_entries, f_sum = counts.get(name, (0, 0))
         tally = read.get(name, tallies.Tallies())
         t = totals_of(tally)
         k = k_of(name)
         per_family[name] = FamilyStats(
             entries=min(k, n_entries), k=k, global_table=n_entries, frequency_sum=f_sum, hits=t.hits,
-            global_hits=t.global_hits, misses=t.misses, near_misses=t.near_misses,
-            hit_rate=round(t.hits / (t.hits + t.misses), 4) if t.hits + t.misses else None,
+            global_hits=t.global_hits, misses=t.misses, failed_reuses=t.failed_reuses, near_misses=t.near_misses,
+            hit_rate=round(t.hits / searched, 4) if (searched := t.hits + t.misses + t.failed_reuses) else None,
             jobs=dict(statuses.get(name, {})), llm_calls=t.llm_calls, prompt_tokens=t.prompt_tokens,
             completion_tokens=t.completion_tokens, tokens_saved_estimate=round(t.hits * t.llm_tokens_mean),
             time_saved_estimate_s=round(t.hits * max(0.0, t.llm_time_mean_s - t.hit_time_mean_s), 2)
             if t.llm_tasks else 0.0,
             planning_time_s={src: _percentiles(tally, src) for src in sorted(tally.buckets)})
+        if not entries:
+            continue
         top[name] = [TopEntry(id=i, frequency=f, steps=st) for i, f, st in s.execute(
             select(CacheEntryRow.id, CacheEntryRow.frequency, CacheEntryRow.steps)
             .where(CacheEntryRow.family == name).order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.id)

@@ -69,7 +69,7 @@ class _CacheCollector:
             ("entries", "tasks in the cache table"), ("global_table", "tasks in the global table"),
             ("k", "size bound of the cache table"))}
         counters = {n: CounterMetricFamily(f"meco_{n}", d, labels=["family"]) for n, d in (
-            ("cache_hits", "tasks served from a cached reference"), ("cache_misses", "tasks with no reference"),
+            ("cache_hits", "tasks that succeeded with a cached reference"), ("cache_misses", "tasks with no reference"),
             ("cache_global_hits", "misses credited to a similar entry further down the global table"),
             ("cache_near_misses", "misses whose search found a candidate that came close"),
             ("llm_calls", "LLM calls made by finished tasks"), ("prompt_tokens", "prompt tokens sent"),
@@ -91,6 +91,7 @@ class _CacheCollector:
                 counters[n].add_metric([fam], v)
             requests.add_metric([fam, "hit"], t.hits)
             requests.add_metric([fam, "miss"], t.misses)
+            requests.add_metric([fam, "failed_reuse"], t.failed_reuses)
             tokens.add_metric([fam, "prompt"], t.prompt_tokens)
             tokens.add_metric([fam, "completion"], t.completion_tokens)
             tally = read.get(fam, tallies.Tallies())

@@ -13,7 +13,7 @@ def test_the_filled_jobs_are_all_tallied(tmp_path) -> None:  # noqa: ANN001
     with make_engine(url).connect() as conn:
         read = tallies.read(conn)
     assert sum(t.n("tasks") for t in read.values()) == 60 and set(read) == {"pack_grocery", "sort_cubes"}
-    assert sum(t.n("hits") + t.n("misses") for t in read.values()) == 60
+    assert sum(t.n("hits") + t.n("misses") + t.n("failed_reuses") for t in read.values()) == 60
     assert sum(t.cumulative(s)[-1][1] for t in read.values() for s in t.buckets) == 60
     out = {"rows": [{"jobs": 60, "fill_s": 0.1, "stats_s": 0.004, "metrics_s": 0.005, "hits": 40, "misses": 20}] * 2,
            "repeat": 5, "stats_ratio": 1.0, "metrics_ratio": 1.0}

@@ -69,11 +69,13 @@ def test_concurrent_commits_are_all_counted(url: str) -> None:
     with sm() as s:
         t = tallies.read(s.connection())["fam_a"]
         series = tallies.minutes(s.connection(), "fam_a")
-    assert (t.n("hits"), t.n("misses"), t.n("near_misses"), t.n("llm_tasks")) == (40, 20, 1, 20)
+    # 40 found a reference; 8 of them failed (every fifth row fails): failed reuses, not hits.
+    assert (t.n("hits"), t.n("failed_reuses"), t.n("misses"), t.n("near_misses"), t.n("llm_tasks")) == (32, 8, 20, 1,
+                                                                                                        20)
     assert t.n("prompt_tokens") == sum(r["prompt_tokens"] for r in rows)
     assert t.n("succeeded") == sum(r["status"] == "succeeded" for r in rows)
     assert t.cumulative("s_planner")[-1] == ("+Inf", 40) and t.cumulative("llm")[-1] == ("+Inf", 20)
-    assert sum(m.hits for m in series) == 40 and sum(m.misses for m in series) == 20
+    assert sum(m.hits for m in series) == 32 and sum(m.misses for m in series) == 20
 
 
 def test_the_migration_tallies_jobs_finished_before_it_as_commits_would(url: str, tmp_path) -> None:  # noqa: ANN001

@@ -61,11 +61,13 @@ def increments(t: Finished) -> tuple[dict[Key, float], dict[tuple[str, int], dic
     counters: dict[Key, float] = {(f, "succeeded", "", ""): float(t.success)}
     minute: dict[str, int] = {}
     if t.source is not None:
-        hit, miss = t.memoize and t.reference_task is not None, t.memoize and t.reference_task is None
+        reused, miss = t.memoize and t.reference_task is not None, t.memoize and t.reference_task is None
+        hit = reused and t.success  # a reuse that failed is no hit: it is counted as a failed reuse
         tokens = t.prompt_tokens + t.completion_tokens
         llm = t.source == "llm"
         counters.update({
             (f, "hits", "", ""): float(hit), (f, "misses", "", ""): float(miss),
+            (f, "failed_reuses", "", ""): float(reused and not t.success),
             (f, "near_misses", "", ""): float(t.near_miss), (f, "llm_calls", "", ""): float(t.llm_calls),
             (f, "prompt_tokens", "", ""): float(t.prompt_tokens),
             (f, "completion_tokens", "", ""): float(t.completion_tokens),
