@@ -170,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     keys = sub.add_parser("keys", help="API keys").add_subparsers(dest="keys_command", required=True)
     kc = keys.add_parser("create", help="make a key and print it (it is stored hashed and shown only once)")
-    kc.add_argument("--role", required=True, choices=["submit", "admin"])
+    kc.add_argument("--role", required=True, choices=["viewer", "submit", "admin"])
     kc.set_defaults(run="clients.commands.serve:keys_create")
 
     demo = sub.add_parser("demo", help="start the embedded service and send it a short run of tasks")

@@ -54,6 +54,7 @@ class Board:
     series: dict[str, list[Point]]
     recent: list[RecentTask]
     pictures: set[str]  # top entries whose thumbnail is there
+    detailed: bool = True  # with the entries and tasks (a key holder's view); else aggregates only
 
 
 NO_RECORD = "no search record"
@@ -72,8 +73,10 @@ def recent_tasks(s: Session, limit: int = RECENT) -> list[RecentTask]:
                        j.created_at) for j in rows.scalars()]
 
 
-def read_board(s: Session, k_of: Callable[[str], int]) -> Board:
-    stats = cache_stats(s, k_of)
+def read_board(s: Session, k_of: Callable[[str], int], entries: bool = True) -> Board:
+    """`entries`: with what names a cell's contents (top entries and their pictures, the last tasks), which only a
+    key holder sees; else the aggregates."""
+    stats = cache_stats(s, k_of, entries)
     conn = s.connection()
     series = {}
     for family, st in stats.families.items():
@@ -81,7 +84,7 @@ def read_board(s: Session, k_of: Callable[[str], int]) -> Board:
         series[family] = [Point(m.minute, m.hits, m.misses, m.near_misses, round(m.hits * per_hit))
                           for m in tallies.minutes(conn, family, MINUTES)]
     top = [e.id for entries in stats.top_entries.values() for e in entries]
-    return Board(stats, series, recent_tasks(s), thumbnails.rendered(conn, top))
+    return Board(stats, series, recent_tasks(s) if entries else [], thumbnails.rendered(conn, top), entries)
 
 
 def ask_for_pictures(sm: sessionmaker[Session], entries: dict[str, str], offer: Callable[[str], None]) -> int:

@@ -116,5 +116,12 @@ def render(board: Board) -> str:
             f'<h2>Hit rate and tokens saved per minute</h2><small><span class="key rate"></span> hit rate (left) '
             f'<span class="key saved"></span> tokens saved, estimated (right)</small><div class="row">{charts}</div>'
             f'<h2>Planning time by source</h2>{_planning_table(board.stats)}'
-            f'<h2>Most used entries</h2><div class="row">{_top_tables(board)}</div>'
-            f'<h2>Last tasks</h2>{_recent_table(board)}</body></html>')
+            f'{_details(board)}</body></html>')
+
+
+def _details(board: Board) -> str:
+    if not board.detailed:
+        return ('<p id="locked"><small>The most used entries and the last tasks show a cell\'s layouts: open '
+                '<code>/dashboard?key=&lt;API key&gt;</code> (a viewer, submit or admin key) to see them.</small></p>')
+    return (f'<h2>Most used entries</h2><div class="row">{_top_tables(board)}</div>'
+            f'<h2>Last tasks</h2>{_recent_table(board)}')

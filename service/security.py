@@ -1,4 +1,6 @@
-"""API keys: random tokens shown once, stored as SHA-256 digests, each with a role (submit or admin)."""
+"""API keys: random tokens shown once, stored as SHA-256 digests, each with a role: viewer (reads the cache, its
+stats and the dashboard in full), submit (also plans tasks, validates plans, makes scenarios) or admin (also
+removes entries)."""
 
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from worker.storage.models import ApiKeyRow
 
-ROLES = ("submit", "admin")
+ROLES = ("viewer", "submit", "admin")
 TOKEN_PREFIX = "meco_"
 
 

@@ -7,7 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, HTTPException, Path, Query, Response
 
 from service import crud
-from service.deps import RuntimeDep, SessionDep, require_admin, require_submit
+from service.deps import OptionalRole, RuntimeDep, SessionDep, require_admin, require_viewer
 from service.families import families
 from service.public import CacheStats, EntriesPublic, EntryDetail, Message
 from service.schemas import FamilyName
@@ -22,12 +22,13 @@ def cached_ids(rt: RuntimeDep, family: str | None) -> set[str]:
 
 
 @router.get("/stats", response_model=CacheStats)
-def read_stats(rt: RuntimeDep, session: SessionDep) -> CacheStats:
-    """Per family: entries, k, global table, hits, misses, hit rate, LLM cost, planning time by source."""
-    return cache_stats(session, rt.k_of)
+def read_stats(rt: RuntimeDep, session: SessionDep, role: OptionalRole) -> CacheStats:
+    """Per family: entries, k, global table, hits, misses, hit rate, LLM cost, planning time by source; the most
+    used entries (their ids) only with a key: a cache's contents are a customer's cell layouts."""
+    return cache_stats(session, rt.k_of, entries=role is not None)
 
 
-@router.get("/entries", response_model=EntriesPublic, dependencies=[Depends(require_submit)])
+@router.get("/entries", response_model=EntriesPublic, dependencies=[Depends(require_viewer)])
 def read_entries(rt: RuntimeDep, session: SessionDep, family: FamilyName | None = None,
                  limit: Annotated[int, Query(ge=1, le=500)] = 50,
                  offset: Annotated[int, Query(ge=0, le=10**9)] = 0) -> EntriesPublic:
@@ -37,7 +38,7 @@ def read_entries(rt: RuntimeDep, session: SessionDep, family: FamilyName | None 
     return EntriesPublic(data=data, count=count)
 
 
-@router.get("/entries/{entry_id}", response_model=EntryDetail, dependencies=[Depends(require_submit)],
+@router.get("/entries/{entry_id}", response_model=EntryDetail, dependencies=[Depends(require_viewer)],
             responses={404: {"model": Message}})
 def read_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryDetail:
     """One cached task with its plan."""

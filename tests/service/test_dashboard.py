@@ -3,9 +3,12 @@ times, entry pictures (rendered by a worker) and last tasks are those of the tas
 
 from __future__ import annotations
 
+import json
 import re
 import time
 from html import unescape
+
+import httpx
 
 from service.dashboard import ROWS, _fmt
 from tests.servers import chromium_dump_dom, chromium_screenshot
@@ -38,7 +41,7 @@ def test_dashboard_renders_the_stats_in_chromium(embedded, tmp_path) -> None:
         assert picture[:8] == PNG and len(picture) > 2000  # a drawn scene, not an empty image
         assert c.get("/dashboard/thumbnails/0123abcd.png").status_code == 404
         assert c.get("/dashboard/thumbnails/not-hex!.png").status_code == 422
-    dom = chromium_dump_dom(f"{embedded.url}/dashboard")
+    dom = chromium_dump_dom(f"{embedded.url}/dashboard?key={embedded.submit_key}")  # kept in a cookie, redirected
     found = re.findall(r'<td(?: class="l")? data-family="([^"]+)" data-field="([^"]+)">([^<]*)</td>', dom)
     cells = {(f, k): unescape(v) for f, k, v in found}
     assert "<h1>MeCo task cache</h1>" in dom
@@ -66,5 +69,16 @@ def test_dashboard_renders_the_stats_in_chromium(embedded, tmp_path) -> None:
     assert miss["reference_task"] is None and re.search(rf'data-task="{miss["id"]}" data-field="why">[^<]+<', dom)
     assert re.search(rf'data-task="{hit["id"]}" data-field="reference">{hit["reference_task"][:12]}<', dom)
     shot = tmp_path / "dashboard.png"
-    chromium_screenshot(f"{embedded.url}/dashboard", str(shot))
+    chromium_screenshot(f"{embedded.url}/dashboard?key={embedded.submit_key}", str(shot))
     assert shot.read_bytes()[:8] == PNG
+    # Without a key the page and the stats give the numbers, not the cell's contents: no id, no picture.
+    anyone = httpx.get(f"{embedded.url}/dashboard")
+    assert anyone.status_code == 200 and 'id="families"' in anyone.text and 'id="locked"' in anyone.text
+    for t in tasks:
+        assert t["id"][:12] not in anyone.text
+    assert top[:12] not in anyone.text and "/dashboard/thumbnails/" not in anyone.text
+    assert httpx.get(f"{embedded.url}/dashboard/thumbnails/{top}.png").status_code == 401
+    bare = httpx.get(f"{embedded.url}/v1/cache/stats").json()
+    assert bare["top_entries"] == {} and bare["families"] == stats["families"]
+    assert top not in json.dumps(bare)
+    assert httpx.get(f"{embedded.url}/dashboard", params={"key": "meco_not-a-key"}).status_code == 401
