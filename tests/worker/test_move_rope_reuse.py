@@ -84,3 +84,19 @@ def test_the_standins_rope_mistakes_are_each_caught_before_anything_moves(rig) -
     # The point in the wall is a collision, or, this far off the path, first an uneven PATH.
     assert not plan.ok and plan.reasons[0].kind in ("collision", "path"), [r.message for r in plan.reasons]
     assert "obstacle_wall" in plan.reasons[0].message or "evenly spaced" in plan.reasons[0].message
+
+
+def test_a_solved_ropes_returned_spec_is_its_scene_and_its_poses_alone_are_not(rig, cells) -> None:  # noqa: ANN001
+    """Posted again as the task returned it (poses and push, no seed), a solved Move Rope task is the identical
+    task; its poses alone leave the push to the default, another rope shape, which is never served as identical."""
+    solved = expert_reference(cells, FAMILY, 16)
+    rig.store.add(solved)
+    rig.store.refresh(FAMILY, 40)
+    raw = solved.spec.to_dict()
+    raw.pop("scene_seed")
+    again = rig.solve(TaskSpec.from_dict(raw), seed=16)
+    assert (again.source, again.reference_task, again.success) == ("identical", solved.id, True)
+    raw.pop("params")
+    bare = rig.solve(TaskSpec.from_dict(raw), seed=16)
+    assert bare.source != "identical"
+    assert bare.success == rig.cell(FAMILY).family.success(rig.cell(FAMILY).twin.state())
