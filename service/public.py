@@ -119,8 +119,10 @@ class MetricsPublic(BaseModel):
                                        "(the offline stand-in's latency model), part of llm_time_s and "
                                        "planning_time_s")
     motion_planning_time_s: float
-    sim_time_s: float = Field(description="physics: executing steps while planning, and the final validation")
-    validation_time_s: float = Field(0.0, description="the final plan checked from the initial scene [s]")
+    sim_time_s: float = Field(description="physics of every step executed while planning (one run from the "
+                                          "initial scene is the plan's validation), and the validator's checks")
+    validation_time_s: float = Field(0.0, description="the validator's checks of the steps before their physics "
+                                                      "(part of sim_time_s) [s]")
     reused_phases: int = Field(0, description="S-Planner: motions taken from the reference as they were")
     replanned_phases: int = Field(0, description="S-Planner: motions planned anew")
     llm_calls: int

@@ -33,6 +33,13 @@ class Action:
             words.append("PATH [" + ", ".join(f"({x:.2f}, {y:.2f}, {z:.2f})" for x, y, z in self.path) + "]")
         return " ".join(words)
 
+    def as_written(self) -> Action:
+        """The action as its text says it (a PATH's points to the centimetre): what a served plan carries."""
+        if self.path is None:
+            return self
+        return Action(self.verb, self.obj, self.target,
+                      tuple(tuple(float(f"{v:.2f}") for v in p) for p in self.path))
+
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {"verb": self.verb, "text": self.text()}
         if self.obj:
@@ -91,6 +98,11 @@ class Trajectory:
             start = mark.end
         return out
 
+    def as_served(self) -> Trajectory:
+        """The trajectory as plans carry it (positions, velocities and times rounded as in to_dict): what the twin
+        executes, so that a served plan replays exactly as it ran."""
+        return Trajectory.from_dict(self.to_dict())
+
     def to_dict(self) -> dict[str, Any]:
         points = []
         for i, (t, q) in enumerate(zip(self.t, self.q, strict=True)):
@@ -130,6 +142,11 @@ class Step:
     actions: dict[str, Action]
     waypoints: dict[str, list[Point]] = field(default_factory=dict)
     trajectory: Trajectory | None = None
+
+    def as_served(self) -> Step:
+        """The step as a controller holds it: its actions as written, its trajectory as carried."""
+        return Step({a: act.as_written() for a, act in self.actions.items()}, dict(self.waypoints),
+                    self.trajectory.as_served() if self.trajectory is not None else None)
 
     def lines(self) -> list[str]:
         return [f"NAME {agent} ACTION {action.text()}" for agent, action in self.actions.items()]

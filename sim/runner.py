@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass, field
 
 from sim.collision import CollisionChecker
-from sim.execution import ExecutionTrace, execute
+from sim.execution import ExecutionTrace
 from sim.families.family import Family
 from sim.motion import SAFETY_S
 from sim.plan import Plan, Step
@@ -15,20 +15,23 @@ from sim.seeds import EXPERT, Seeds
 from sim.step_planning import Guide, StepPlan, plan_step
 from sim.task import TaskSpec
 from sim.twin import Settling, Twin
+from sim.validate import check_step
 from sim.validation import Reason
 
 
 @dataclass
 class StepOutcome:
-    step: Step
+    step: Step  # as served once it ran: its actions as written, its trajectory as carried (Step.as_served)
     plan: StepPlan
     trace: ExecutionTrace | None
     sim_s: float = 0.0  # wall time spent in physics [s]
+    checks: list[Reason] = field(default_factory=list)  # what the validator's checks refused before physics
+    check_s: float = 0.0  # wall time of those checks [s]
 
     @property
     def reasons(self) -> list[Reason]:
-        """Why the step failed: validation and planning, or what physics showed when it ran."""
-        return self.plan.reasons + (self.trace.faults if self.trace is not None else [])
+        """Why the step failed: planning, the validator's checks, or what physics showed when it ran."""
+        return self.plan.reasons + self.checks + (self.trace.faults if self.trace is not None else [])
 
     @property
     def ok(self) -> bool:
@@ -65,9 +68,11 @@ class Cell:
 
     def run_step(self, step: Step, seeds: Seeds, attempts: int = 2, budget_s: float = SAFETY_S,
                  guide: Guide | None = None) -> StepOutcome:
-        """Plan the step (retrying motion-planning failures, which are random) and, if it is valid, execute it;
-        a step that fails in physics leaves the twin as it was before the step. Each try plans with its own
-        generator, `seeds.rng(retry)`; `budget_s` is the safety net of one motion-planning solve [s]."""
+        """Plan the step (retrying motion-planning failures, which are random), then run it as it will be served
+        through the validator's own checks and physics (sim.validate.check_step): that run is its validation, so
+        a plan made of steps that passed replays from the initial scene as it ran. A step that fails leaves the
+        twin as it was before the step. Each try plans with its own generator, `seeds.rng(retry)`; `budget_s` is
+        the safety net of one motion-planning solve [s]."""
         plan = StepPlan([Reason("motion", "not planned")])
         for retry in range(attempts):
             plan = plan_step(self.twin, self.checker, step, seeds.rng(retry), budget_s, guide=guide,
@@ -76,14 +81,15 @@ class Cell:
                 break
         if not plan.ok:
             return StepOutcome(step, plan, None)
-        t0 = time.perf_counter()
+        served = Step(step.actions, plan.waypoints, plan.trajectory).as_served()
         before = self.twin.snapshot()
-        trace = execute(self.twin, plan.trajectory)
-        if trace.faults:
+        t0 = time.perf_counter()
+        reasons, trace = check_step(self, served)
+        wall = time.perf_counter() - t0
+        sim_s = trace.wall_s if trace is not None else 0.0
+        if reasons and trace is not None:
             self.twin.restore(before)
-        else:
-            step.trajectory, step.waypoints = plan.trajectory, plan.waypoints
-        return StepOutcome(step, plan, trace, time.perf_counter() - t0)
+        return StepOutcome(served, plan, trace, sim_s, [] if trace is not None else reasons, wall - sim_s)
 
     def run_expert(self, task: TaskSpec, seed: int, max_steps: int | None = None) -> TaskOutcome:
         """The family's expert policy, closed loop: each step is chosen from the state the last one left; step k
@@ -102,7 +108,7 @@ class Cell:
             outcome.outcomes.append(result)
             if not result.ok:
                 break
-            outcome.plan.steps.append(step)
+            outcome.plan.steps.append(result.step)
         outcome.success = self.family.success(self.twin.state())
         outcome.time_s = time.perf_counter() - t0
         return outcome

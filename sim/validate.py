@@ -3,14 +3,16 @@ trajectory must start where the robots are, stay within joint limits and clear o
 (carried objects carried), and then run in physics with every grasp at its object and every object no robot
 handles left in place; the family's rules hold at each step and its success rule at the end.
 
-This is what stands between a plan and a robot: the engine runs it before a plan is served or cached, and
-controllers run it (`meco sim validate`, `POST /v1/plans/validate`) on the scene in front of them."""
+This is what stands between a plan and a robot: every step the twin executes while planning runs through
+check_step as it will be served (Cell.run_step), so the plan's one run from the initial scene is its validation;
+controllers run validate_plan, the same checks step after step (`meco sim validate`, `POST /v1/plans/validate`),
+on the scene in front of them."""
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -18,10 +20,12 @@ from sim.collision import Held
 from sim.execution import ExecutionTrace, execute
 from sim.motion import DENSE_STEP, densify, first_collision
 from sim.plan import Plan, Step, Trajectory
-from sim.runner import Cell
 from sim.task import TaskSpec
 from sim.twin import Twin
 from sim.validation import Reason, rule_reasons
+
+if TYPE_CHECKING:  # a Cell runs its steps through check_step (sim/runner.py)
+    from sim.runner import Cell
 
 START_TOL = 0.02  # [rad or m] a step's first point may differ this much from where the robots stand
 LIMIT_TOL = 1e-6  # [rad or m] rounding allowance at a joint limit

@@ -10,7 +10,7 @@ import pytest
 
 import worker.engine.engine
 from sim.task import ObjectPose, TaskSpec
-from sim.validate import PlanVerdict, StepReason, validate_plan
+from sim.validate import StepReason, validate_plan
 from sim.validation import Reason
 from tests.worker.rig import Rig
 from worker.engine.engine import Engine, Solution
@@ -87,15 +87,13 @@ def test_interpenetrating_objects_are_refused_before_any_llm_call(rig) -> None:
     assert rig.store.global_table("sort_cubes") == []
 
 
-def test_a_plan_that_fails_the_final_validation_is_neither_served_nor_cached(rig, monkeypatch) -> None:
-    fault = StepReason(2, Reason("physics", "Physics check failed: milk was pushed 0.150 m by Alice", "Alice",
-                                 "Execution", "milk"))
-    monkeypatch.setattr(worker.engine.engine, "validate_plan",
-                        lambda cell, spec, plan: PlanVerdict(False, False, [fault]))
+def test_a_plan_that_does_not_read_back_as_served_is_neither_served_nor_cached(rig, monkeypatch) -> None:
+    fault = StepReason(2, Reason("parse", "Alice's PATH is missing or badly formatted", "Alice", "Actions"))
+    monkeypatch.setattr(worker.engine.engine, "unreadable", lambda family, plan: fault)
     solution = rig.solve(rig.cell("sort_cubes").family.sample(4), seed=4)
     assert not solution.success and not solution.admission.admitted
-    assert solution.error == ("the final plan failed validation: step 2: Physics check failed: milk was pushed "
-                              "0.150 m by Alice")
+    assert solution.error == ("the plan does not read back as served: step 2: Alice's PATH is missing or badly "
+                              "formatted")
     assert rig.store.global_table("sort_cubes") == []
 
 

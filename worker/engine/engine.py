@@ -15,11 +15,10 @@ from sim.plan import Plan
 from sim.runner import Cell
 from sim.task import TaskSpec
 from sim.twin import Snapshot
-from sim.validate import PlanVerdict, StepReason, validate_plan
 from worker.engine.ablations import ABLATIONS, nearest_reference
 from worker.engine.caching import Admission, admit, admit_every, record_hit
 from worker.engine.continuous import continue_plan
-from worker.engine.plans import as_served
+from worker.engine.plans import unreadable
 from worker.engine.ranking import Ranking, rank
 from worker.engine.search_record import Attempt, record, why_missed
 from worker.engine.similarity import Match, displacement
@@ -56,8 +55,8 @@ class Metrics:
     llm_time_s: float = 0.0  # the LLM's share, its modelled latency included
     modelled_llm_time_s: float = 0.0  # LLM latency the backend modelled rather than took (part of both above)
     motion_planning_time_s: float = 0.0
-    sim_time_s: float = 0.0  # physics of planning and of the final validation
-    validation_time_s: float = 0.0  # the final plan checked from the initial scene (part of sim_time_s)
+    sim_time_s: float = 0.0  # physics, and the validator's checks of the steps before their physics
+    validation_time_s: float = 0.0  # those checks (part of sim_time_s): the run of the plan is its validation
     reused_phases: int = 0  # S-Planner: motions taken from the reference as they were
     replanned_phases: int = 0  # S-Planner: motions planned anew (moved goals, key points)
     llm_calls: int = 0
@@ -76,7 +75,8 @@ class Metrics:
         self.llm_time_s += loop.usage.llm_time_s
         self.modelled_llm_time_s += loop.usage.modelled_s
         self.motion_planning_time_s += loop.motion_time_s
-        self.sim_time_s += loop.sim_time_s
+        self.sim_time_s += loop.sim_time_s + loop.check_time_s
+        self.validation_time_s += loop.check_time_s
 
 
 @dataclass
@@ -235,16 +235,11 @@ class Engine:
         success = family.success(cell.twin.state())
         plan = Plan(steps)
         error = None if success else "the task is not complete after the last step"
-        if success:
-            # What is served or cached is the plan as a controller will hold it (its public form, read back as
-            # POST /v1/plans/validate reads it), checked again from the initial scene.
-            served = as_served(family, plan)
-            verdict = (PlanVerdict(False, False, [served]) if isinstance(served, StepReason)
-                       else validate_plan(cell, spec, served))
-            m.validation_time_s = verdict.time_s
-            m.sim_time_s += verdict.time_s
-            if not verdict.ok:
-                success, error = False, f"the final plan failed validation: {verdict.summary()}"
+        # Every step ran through the validator's checks and physics as it is served (Cell.run_step), one run
+        # from the initial scene: that run is the plan's validation. What is served must read back as it.
+        misread = unreadable(family, plan) if success else None
+        if misread is not None:
+            success, error = False, f"the plan does not read back as served: {misread.text()}"
         m.planning_time_s = time.perf_counter() - t0 - m.sim_time_s + m.modelled_llm_time_s
         if credited is not None and success and admit_result:  # only a reuse that served a valid plan counts
             record_hit(store, credited, k)
@@ -269,9 +264,10 @@ class Engine:
         match = ranking.best
         while match is not None:
             run = run_splanner(cell, match.task, seed)
-            m.splanner_time_s += run.time_s - run.sim_s
+            m.splanner_time_s += run.time_s - run.sim_s - run.check_s
             m.motion_planning_time_s += run.motion_s
-            m.sim_time_s += run.sim_s
+            m.sim_time_s += run.sim_s + run.check_s
+            m.validation_time_s += run.check_s
             if cell.family.success(cell.twin.state()):
                 m.reused_phases, m.replanned_phases = run.reused_phases, run.planned_phases
                 attempts.append(Attempt(match.task.id, "carried the task"))

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from sim.families.family import Family
 from sim.plan import Plan, Step, Trajectory, public_step
 from sim.validate import PlanVerdict, StepReason
@@ -39,6 +41,28 @@ def as_served(family: Family, plan: Plan) -> Plan | StepReason:
     """The plan read back from the form the service serves it in (sim.plan.public_step): what a controller
     will hold, and so what the engine validates."""
     return plan_from_public(family, [public_step(st) for st in plan.to_dict()["steps"]])
+
+
+def _same_trajectory(a: Trajectory | None, b: Trajectory | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    rates = [(x, y) for x, y in ((a.qd, b.qd), (a.qdd, b.qdd))]
+    return (a.joint_names == b.joint_names and a.events == b.events and np.array_equal(a.t, b.t)
+            and np.array_equal(a.q, b.q) and all((x is None and y is None) or (x is not None and y is not None
+                                                  and np.array_equal(x, y)) for x, y in rates))
+
+
+def unreadable(family: Family, plan: Plan) -> StepReason | None:
+    """The first step whose public form does not read back as the step that ran (its actions as written, its
+    trajectory as carried), or None: what is served is then exactly what was executed and checked."""
+    back = as_served(family, plan)
+    if isinstance(back, StepReason):
+        return back
+    for i, (ran, read) in enumerate(zip(plan.steps, back.steps, strict=True), 1):
+        if ran.actions != read.actions or not _same_trajectory(ran.trajectory, read.trajectory):
+            return StepReason(i, Reason("parse", "the step's public form reads back as another step: "
+                                        f"{'; '.join(read.lines())}", where="Actions"))
+    return None
 
 
 def verdict_public(verdict: PlanVerdict) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """The S-Planner (paper, section 3.3): plan the current task from a similar cached one without an LLM. It
 inherits the reference's actions step by step; low overlap reuses a phase's motion when its goal moved by at
 most eps (else RRT); high overlap takes key sampling points of the reference's valid segment as via-points.
-Every step is validated and executed exactly like an LLM's."""
+Every step is checked and executed exactly like an LLM's (Cell.run_step: the run is the validation)."""
 
 from __future__ import annotations
 
@@ -85,7 +85,8 @@ class SPlannerRun:
     failed_at: int | None = None  # index of the reference step that failed
     reasons: list[Reason] = field(default_factory=list)
     motion_s: float = 0.0
-    sim_s: float = 0.0
+    sim_s: float = 0.0  # physics wall time [s]
+    check_s: float = 0.0  # the validator's checks of the steps before their physics [s]
     time_s: float = 0.0
     reused_phases: int = 0
     planned_phases: int = 0
@@ -172,8 +173,8 @@ def _even_subset(cell: Cell, state, ref_step: Step, paths: dict[str, list]) -> l
 
 def run_splanner(cell: Cell, ref: CachedTask, seed: int) -> SPlannerRun:
     """Replay the reference's steps in the cell (reset to the current task by the caller), adapting motions,
-    until the task succeeds, the reference runs out, or a step fails validation. Reference step j plans with
-    the generators of Seeds(seed, SPLANNER, j), `seed` being the task's."""
+    until the task succeeds, the reference runs out, or a step fails (its run is its validation). Reference
+    step j plans with the generators of Seeds(seed, SPLANNER, j), `seed` being the task's."""
     family = cell.family
     run = SPlannerRun()
     t0 = time.perf_counter()
@@ -190,9 +191,10 @@ def run_splanner(cell: Cell, ref: CachedTask, seed: int) -> SPlannerRun:
         run.reused_phases += outcome.plan.reused_phases
         run.planned_phases += outcome.plan.planned_phases
         run.sim_s += outcome.sim_s
+        run.check_s += outcome.check_s
         if not outcome.ok:
             run.failed_at, run.reasons = j, outcome.reasons
             break
-        run.steps.append(step)
+        run.steps.append(outcome.step)
     run.time_s = time.perf_counter() - t0
     return run

@@ -33,13 +33,14 @@ class Usage:
 
 @dataclass
 class LoopResult:
-    steps: list[Step]  # steps executed in this call, each with its trajectory (from cell.run_step)
+    steps: list[Step]  # steps executed in this call, as served (StepOutcome.step: with its trajectory)
     usage: Usage
     motion_time_s: float  # IK and motion planning of the executed and rejected attempts [s]
     sim_time_s: float  # physics wall time of executed steps, and of steps physics refused [s]
     rounds: int  # rounds used, those of `executed` included (executed + failed)
     success: bool  # family.success on the final twin state
     last_reasons: list[str] = field(default_factory=list)  # why attempts failed since the last executed step
+    check_time_s: float = 0.0  # the validator's checks of planned attempts before their physics [s]
 
 
 def plan_with_llm(cell: Cell, planner: Planner, client: Chat, seed: int, *,
@@ -75,10 +76,11 @@ def plan_with_llm(cell: Cell, planner: Planner, client: Chat, seed: int, *,
             outcome = cell.run_step(parsed, Seeds(seed, LLM, result.rounds - 1, attempt_index))
             result.motion_time_s += outcome.plan.ik_s + outcome.plan.motion_s
             result.sim_time_s += outcome.sim_s
+            result.check_time_s += outcome.check_s
             if outcome.ok:
-                result.steps.append(parsed)
+                result.steps.append(outcome.step)
                 result.last_reasons = []
-                history.append(RoundRecord(tuple(chat), executed_lines(parsed)))
+                history.append(RoundRecord(tuple(chat), executed_lines(outcome.step)))
                 break
             feedback.append(validation_feedback(parsed, outcome.reasons))
             result.last_reasons = [r.text() for r in outcome.reasons]
