@@ -34,6 +34,10 @@ class Guide(Protocol):
               goals: dict[str, tuple[float, ...]]) -> np.ndarray | None:
         """A stored joint path to reuse for the phase when its goal has not moved; None: plan it."""
 
+    def ik_seed(self, k: int) -> np.ndarray | None:
+        """Where the reference's robots stood at the end of phase k: IK starts there, so a goal that barely
+        moved gets the reference's configuration back (and its path can be reused); None: from where they are."""
+
 
 @dataclass
 class StepPlan:
@@ -111,7 +115,8 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
         allowed = checker.allowed(held, grasping)
         guided = guide.vias(k) if guide is not None else None
         t0 = time.perf_counter()
-        result = _phase_goals(checker, cur, q, held, allowed, rng, skip_waypoints=guided is not None)
+        result = _phase_goals(checker, cur, q, held, allowed, rng, skip_waypoints=guided is not None,
+                              seed=guide.ik_seed(k) if guide is not None else None)
         ik_s += time.perf_counter() - t0
         if isinstance(result, Reason):
             return StepPlan([result], ik_s=ik_s)
@@ -168,9 +173,10 @@ def _clear(checker: CollisionChecker, path: np.ndarray, allowed: np.ndarray, hel
 
 
 def _phase_goals(checker: CollisionChecker, cur: dict[str, Phase], q: np.ndarray, held: dict[str, Held],
-                 allowed: np.ndarray, rng: np.random.Generator,
-                 skip_waypoints: bool = False) -> tuple[list[np.ndarray], dict] | Reason:
-    """IK for every robot's goal and waypoints of one phase; returns the via configurations or a Reason."""
+                 allowed: np.ndarray, rng: np.random.Generator, skip_waypoints: bool = False,
+                 seed: np.ndarray | None = None) -> tuple[list[np.ndarray], dict] | Reason:
+    """IK for every robot's goal and waypoints of one phase, each goal's first from `seed` where given; returns
+    the via configurations or a Reason."""
     twin = checker.twin
     start = _ee_poses(checker, q, held)
     q_goal = q.copy()
@@ -181,7 +187,10 @@ def _phase_goals(checker: CollisionChecker, cur: dict[str, Phase], q: np.ndarray
             q_goal[sl] = twin.robots[a].home
         elif p.target is not None:
             quats = [np.array(x) for x in p.target.quats] if p.target.quats else [start[a][1]]
-            res = solve_ik(checker, a, np.array(p.target.position), quats, q_goal, allowed, rng, held)
+            context = q_goal.copy()
+            if seed is not None:
+                context[sl] = seed[sl]
+            res = solve_ik(checker, a, np.array(p.target.position), quats, context, allowed, rng, held)
             if res.status is IKStatus.FAILED:
                 return Reason("ik", f"IK failed: on {a} {fmt(p.target.position)}; ", a)
             q_goal = res.q

@@ -11,6 +11,7 @@ stopping at every vertex, which follows it exactly."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 import toppra as ta
@@ -60,14 +61,21 @@ def _samples(duration: float) -> np.ndarray:
     return np.concatenate([t, [duration]]) if duration > 0 else np.zeros(1)
 
 
+@cache
+def _constraints(vmax_bytes: bytes, amax_bytes: bytes) -> list:
+    """toppra's limit constraints of one cell, built once (building one formats every limit into a message)."""
+    vmax, amax = np.frombuffer(vmax_bytes), np.frombuffer(amax_bytes)
+    return [ta.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax]) * LIMIT_SCALE),
+            ta.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]) * LIMIT_SCALE)]
+
+
 def _toppra(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Timed | None:
     dense = densify(path, SPLINE_STEP)
     s = np.concatenate([[0.0], np.cumsum(np.max(np.abs(np.diff(dense, axis=0)), axis=1))])
     spline = ta.SplineInterpolator(s / s[-1], dense)
     grid = np.unique(np.concatenate([ta.interpolator.propose_gridpoints(spline, max_err_threshold=GRID_ERR,
                                                                         max_seg_length=GRID_SEG), END_GRID]))
-    constraints = [ta.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax]) * LIMIT_SCALE),
-                   ta.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]) * LIMIT_SCALE)]
+    constraints = _constraints(vmax.tobytes(), amax.tobytes())
     traj = ta.algorithm.TOPPRA(constraints, spline, gridpoints=grid,
                                parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0)
     if traj is None:

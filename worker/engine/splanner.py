@@ -15,11 +15,14 @@ from sim.geometry import angle_between
 from sim.plan import Action, Step
 from sim.runner import Cell
 from sim.seeds import SPLANNER, Seeds
+from sim.timing import SPLINE_STEP
 from sim.validation import Reason
 from worker.engine.similarity import Segment, replay
 from worker.engine.task_model import CachedTask
 
-JOINT_TOL = 0.02  # [rad] a stored motion is reused only from (nearly) where it started
+# [rad] a stored motion is reused only from near where it started and towards near where it ended (the whole
+# path is checked again before it is used)
+START_TOL, END_TOL = 0.02, 0.2
 
 
 def pose_change(a: tuple[float, ...], b: tuple[float, ...], rot_weight: float = 0.1) -> float:
@@ -41,6 +44,17 @@ def key_points(z: np.ndarray, eta: float) -> list[int]:
     return sorted(set(range(peak, -1, -step)) | set(range(peak, n, step)))
 
 
+def _thinned(samples: np.ndarray, step: float = SPLINE_STEP) -> np.ndarray:
+    """A timed path's samples as vertices at least `step` apart [rad or m, largest joint]: near rest a trajectory's
+    samples crowd and jitter, and a path through them would be timed as if it turned back at every one."""
+    keep, last = [], None
+    for i, q in enumerate(samples):
+        if last is None or np.max(np.abs(q - last)) >= step:
+            keep.append(i)
+            last = q
+    return samples[keep]
+
+
 class LowGuide:
     """Low overlap: reuse a reference phase's joint path when every goal pose moved by at most eps."""
 
@@ -57,11 +71,15 @@ class LowGuide:
         ref_goals = self.traj.phases[k].goals
         if set(ref_goals) != set(goals) or any(pose_change(goals[a], ref_goals[a]) > self.eps for a in goals):
             return None
-        path = self.traj.q[self.traj.phase_slices()[k]].copy()
-        if np.max(np.abs(path[0] - q_start)) > JOINT_TOL or np.max(np.abs(path[-1] - q_goal)) > 10 * JOINT_TOL:
+        path = self.traj.q[self.traj.phase_slices()[k]]
+        if np.max(np.abs(path[0] - q_start)) > START_TOL or np.max(np.abs(path[-1] - q_goal)) > END_TOL:
             return None
-        path[0] = q_start
-        return np.vstack([path, q_goal[None, :]])
+        return np.vstack([q_start[None, :], _thinned(path[1:-1]), q_goal[None, :]])
+
+    def ik_seed(self, k: int) -> np.ndarray | None:
+        if self.traj is None or k >= len(self.traj.phases):
+            return None
+        return self.traj.q[self.traj.phases[k].end]
 
 
 class HighGuide:
@@ -76,6 +94,9 @@ class HighGuide:
 
     def reuse(self, k: int, q_start: np.ndarray, q_goal: np.ndarray,
               goals: dict[str, tuple[float, ...]]) -> np.ndarray | None:
+        return None
+
+    def ik_seed(self, k: int) -> np.ndarray | None:
         return None
 
 
