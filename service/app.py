@@ -35,7 +35,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title="MeCo planning service", version="0.1.0", lifespan=lifespan,
                   description="Memoized multi-robot task planning: similar solved tasks are adapted without the LLM "
                               "and every plan is validated in a MuJoCo twin of the cell.",
-                  generate_unique_id_function=_operation_id)
+                  generate_unique_id_function=_operation_id,
+                  redirect_slashes=False)  # /v1/tasks/ names no task: a 404, not a redirect to another route
     app.add_exception_handler(RequestValidationError, invalid_request)
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes)
     for r in (tasks.router, plans.router, scenarios.router, cache.router, ops.router, dashboard.router):

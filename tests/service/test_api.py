@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from service.security import create_key
 from sim.families import load
 
 SORT = load("sort_cubes")
@@ -94,7 +95,32 @@ def test_a_task_is_planned_and_its_plan_read_back(embedded) -> None:
 def test_unknown_task_is_404(embedded) -> None:
     with embedded.client() as c:
         r = c.get("/v1/tasks/0123456789abcdef")
+        empty = c.get("/v1/tasks/", follow_redirects=False)
     assert (r.status_code, r.json()["detail"]) == (404, "no task 0123456789abcdef")
+    assert empty.status_code == 404  # an empty id names no task; no redirect to another route
+
+
+def test_a_viewer_key_reads_the_cache_and_submits_nothing(embedded) -> None:
+    viewer = create_key(embedded.runtime.sessions, "viewer")
+    with embedded.client(viewer) as c:
+        assert c.get("/v1/cache/entries").status_code == 200
+        assert c.get("/v1/cache/stats").status_code == 200
+        refused = c.post("/v1/tasks", json={"family": "sort_cubes", "scene_seed": 1})
+        assert refused.status_code == 403 and "viewer" in refused.json()["detail"]
+
+
+@pytest.mark.parametrize(("params", "text"), [
+    ({"push_link": 30}, "params.push_link: 30 is outside"),
+    ({"push_link": 12.5}, "params.push_link: 12.5 must be a whole number"),
+    ({"twist": 1.0}, "params: unknown name(s) twist"),
+])
+def test_bad_scene_parameters_get_a_422_naming_them(embedded, params, text) -> None:
+    spec = {"family": "move_rope", "objects": {"rope": {"position": [-1.25, 0.5, 0.2]}}, "params": params}
+    with embedded.client() as c:
+        r = c.post("/v1/tasks", json=spec)
+        seeded = c.post("/v1/tasks", json={"family": "move_rope", "scene_seed": 1, "params": {"push_link": 9}})
+    assert r.status_code == 422 and text in r.text
+    assert seeded.status_code == 422 and "a scene_seed draws the scene parameters" in seeded.text
 
 
 def test_cache_entries_stats_and_admin_delete(embedded) -> None:

@@ -116,3 +116,17 @@ def test_the_llm_client_takes_the_three_settings() -> None:
                                  llm_api_key="sk-test", llm_timeout_s=7, _env_file=None))
     assert (client.base_url, client.model, client.timeout_s) == ("http://127.0.0.1:9/v1", "some-model", 7.0)
     assert client._http.headers["Authorization"] == "Bearer sk-test"
+
+
+def test_an_llm_outage_is_one_log_line_and_its_traceback_at_debug(tmp_path, cells, caplog) -> None:  # noqa: ANN001
+    settings = Settings(data_dir=tmp_path, llm_base_url="http://127.0.0.1:9", llm_model="m", llm_timeout_s=1.0,
+                        _env_file=None)
+    migrate(settings.sql_url)
+    context = build_context(settings)
+    context.engine.cells = cells
+    job = _job(context, create_job, {"task": TaskCreate(family="sort_cubes", scene_seed=1)})
+    with caplog.at_level("INFO", logger="worker.jobs.run"):
+        assert run_job(job, context) == "failed"
+    mine = [r for r in caplog.records if job in r.getMessage()]
+    assert len(mine) == 1 and mine[0].levelname == "WARNING" and mine[0].exc_info is None
+    assert "LLMError" in mine[0].getMessage() and _row(context, job).error.startswith("LLMError")

@@ -9,6 +9,7 @@ import importlib
 import logging
 import multiprocessing
 import os
+import signal
 import threading
 import time
 import uuid
@@ -77,6 +78,7 @@ _pool_run_job: Any = None  # in a pool process: run_job bound to that process's 
 def _pool_init(settings_json: str, parent: int) -> None:
     global _pool_run_job
     exit_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C stops the service, which ends its pool: no tracebacks
     jobs = importlib.import_module(JOB_MODULE)
     _pool_run_job = functools.partial(jobs.run_job, ctx=jobs.build_context(Settings.model_validate_json(settings_json)))
 

@@ -32,7 +32,7 @@ from worker.engine.store import CacheStore
 from worker.engine.task_model import CachedTask
 from worker.jobs.lease import Lease, claim, fenced
 from worker.jobs.notify import publish
-from worker.llm.client import ChatClient
+from worker.llm.client import ChatClient, LLMError
 from worker.storage import thumbnails
 from worker.storage.models import CacheEntryRow, JobRow
 from worker.storage.session import make_engine, redis_client, sessions
@@ -72,6 +72,9 @@ class JobEffects(CacheStore):
 
     def context_ids(self, family: str, key: str, among: Iterable[str] | None = None) -> list[str]:
         return self.base.context_ids(family, key, among)
+
+    def nearest_ids(self, family: str, context: str, signature: str, limit: int) -> list[str]:
+        return self.base.nearest_ids(family, context, signature, limit)
 
     def specs(self, ids: Iterable[str]) -> dict[str, TaskSpec]:
         return self.base.specs(ids)
@@ -278,7 +281,11 @@ def run_job(job_id: str, ctx: WorkerContext | None = None) -> str:
             job = s.get(JobRow, job_id)
         outcome = KINDS[job.kind](ctx, job, attempt)
     except Exception as e:
-        log.exception("job %s failed", job_id)
+        if isinstance(e, LLMError):  # an outage the job reports as its error: one line, the traceback in debug
+            log.warning("job %s failed: %s: %s", job_id, type(e).__name__, e)
+            log.debug("job %s failed", job_id, exc_info=True)
+        else:
+            log.exception("job %s failed", job_id)
         fail(ctx, job_id, attempt, f"{type(e).__name__}: {e}")
         outcome = "failed"
     finally:
