@@ -19,6 +19,10 @@ DAMPING = 0.05
 MAX_ITER = 120
 RESTARTS = 12
 MAX_STEP = 0.4  # [rad] or [m] per iteration, on the joint-space norm
+# [rad or m] IK keeps this far inside every joint's range: a goal on a limit leaves the timed spline no room, and
+# it dips past the limit by up to a few mrad (measured: 0.1 to 3 mrad in Pack), so the phase is timed stopping
+# at every vertex.
+LIMIT_MARGIN = 0.005
 
 
 class IKStatus(enum.Enum):
@@ -67,7 +71,7 @@ def _converge(checker: CollisionChecker, agent: str, q: np.ndarray, p_target: np
         norm = np.linalg.norm(dq)
         if norm > MAX_STEP:
             dq *= MAX_STEP / norm
-        q[sl] = np.clip(q[sl] + dq, r.lo, r.hi)
+        q[sl] = np.clip(q[sl] + dq, r.lo + LIMIT_MARGIN, r.hi - LIMIT_MARGIN)
     return False, err
 
 
@@ -84,14 +88,14 @@ def solve_ik(checker: CollisionChecker, agent: str, p_target: np.ndarray, quats:
     if r.rail:
         checker.set_configuration(_with(q_context, sl, home_seed), held)
         home_ee_x = checker.data.site_xpos[r.ee_site][0] - home_seed[0]
-        home_seed[0] = np.clip(p_target[0] - home_ee_x, r.lo[0], r.hi[0])
+        home_seed[0] = np.clip(p_target[0] - home_ee_x, r.lo[0] + LIMIT_MARGIN, r.hi[0] - LIMIT_MARGIN)
     seeds = [q_context[sl].copy(), home_seed]
     for _ in range(restarts):
         base = seeds[1] if rng.random() < 0.5 else seeds[0]
         s = base + rng.uniform(-0.6, 0.6, size=len(base))
         if r.rail:  # the rail moves less than the arm's joints turn [m vs rad]
             s[0] = base[0] + rng.uniform(-0.3, 0.3)
-        seeds.append(np.clip(s, r.lo, r.hi))
+        seeds.append(np.clip(s, r.lo + LIMIT_MARGIN, r.hi - LIMIT_MARGIN))
     fallback: IKResult | None = None
     best_err = np.inf
     for seed in seeds:

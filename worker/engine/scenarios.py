@@ -18,7 +18,7 @@ from sim.task import ObjectPose, TaskSpec
 from worker.engine.ranking import Ranking, rank
 from worker.engine.similarity import point_mapping, reuse_ratio
 from worker.engine.store import CacheStore, InMemoryStore
-from worker.engine.task_model import CachedTask, signature
+from worker.engine.task_model import CachedTask
 from worker.engine.traces import TraceCache
 
 MODES = ("random", "similar", "dissimilar", "near")
@@ -137,7 +137,7 @@ def similar_to_expert(cell: Cell, seed: int) -> tuple[CachedTask, TaskSpec] | No
     expert = cell.run_expert(spec, seed)
     if not expert.success:
         return None
-    ref = CachedTask(family.name, spec, expert.plan, len(expert.plan.steps), signature(family, spec))
+    ref = CachedTask.solved(family, spec, expert.plan)
     store = InMemoryStore()
     store.add(ref)
     store.refresh(family.name, family.memo.k)
