@@ -69,6 +69,15 @@ def test_candidates_are_looked_up_by_context_key_and_keyless_rows_get_their_keys
     assert store.keyless("fam_a") == [] and store.context_ids("fam_a", "c1") == ["t01", "t03", "t07"]
 
 
+def test_the_nearest_candidates_come_first_and_are_bounded(store: SqlStore) -> None:
+    for i in range(6):
+        store.add(_task(i))  # context c0: t00, t02, t04 (signatures sig0, sig2, sig4)
+    assert store.nearest_ids("fam_a", "c0", "sig4", 10) == ["t04", "t00", "t02"]
+    assert store.nearest_ids("fam_a", "c0", "sig4", 2) == ["t04", "t00"]
+    assert store.nearest_ids("fam_a", "c0", "none", 2) == ["t00", "t02"]
+    assert store.nearest_ids("fam_b", "c0", "sig4", 5) == []
+
+
 def test_the_cache_table_is_the_top_k_by_frequency_then_recency(store: SqlStore) -> None:
     for i, f in enumerate([0, 5, 1, 5, 2]):
         store.add(_task(i, frequency=f))

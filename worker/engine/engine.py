@@ -24,7 +24,7 @@ from worker.engine.search_record import Attempt, record, why_missed
 from worker.engine.similarity import Match, displacement
 from worker.engine.splanner import SPlannerRun, run_splanner
 from worker.engine.store import CacheStore, DecodedTasks
-from worker.engine.task_model import CachedTask, context_key, exact_key
+from worker.engine.task_model import CachedTask, context_key, exact_key, signature
 from worker.engine.traces import TraceCache
 from worker.llm.client import BudgetedChat
 from worker.llm.loop import LoopResult, plan_with_llm
@@ -40,6 +40,11 @@ def _same_task(family: Family, a: TaskSpec, b: TaskSpec) -> bool:
     a, b = family.stated(a), family.stated(b)
     return ((a.family, a.objects, a.obstacles, a.constraints, a.params)
             == (b.family, b.objects, b.obstacles, b.constraints, b.params))
+
+
+# Entries the global search after a miss reads at most: with 100,000 entries of one layout, loading and ordering
+# every scene took 10 s of a worker after each miss, whatever its 2 s bound on the search itself.
+GLOBAL_CANDIDATES = 2000
 
 
 def default_k(family: str) -> int:
@@ -148,10 +153,9 @@ class Engine:
         family = cell.family
         self._keyed(store, family)
         table = store.cache_ids(family.name)
-        # Low overlap: few entries share a layout, so the index finds them; high overlap: most share the
-        # objects, so only the cache table's are asked for.
-        among = table if family.overlap == "high" else None
-        ids = set(store.context_ids(family.name, context_key(family, spec), among)) & set(table)
+        # Only the cache table's entries are asked for (by primary key): however many entries of the global
+        # table share the task's layout (thousands do, in a fleet's cache), the lookup costs k.
+        ids = set(store.context_ids(family.name, context_key(family, spec), table))
         tasks = [t for t in (self.decoded.get(store, i) for i in sorted(ids)) if t is not None]
         ranking = rank(cell, tasks, spec, 1, self.traces)
         if not ranking.matches and not ranking.tested:
@@ -293,13 +297,14 @@ class Engine:
     def credit_global(self, store: CacheStore, spec: TaskSpec, own: set[str]) -> str | None:
         """After a cache-table miss is answered: a similar task further down the global table gets the hit
         counted, so that tasks that keep being useful rise into the cache table (paper: the asynchronous global
-        search). Candidates are looked up by context key and tried nearest first, for at most
-        `global_search_s`; `own` are the entries the task itself added, never credited. The twin is reset to
-        `spec`."""
+        search). Candidates are looked up by context key, at most GLOBAL_CANDIDATES of them (those on the task's
+        canonical grid cell first), and tried nearest first, for at most `global_search_s`; `own` are the entries
+        the task itself added, never credited. The twin is reset to `spec`."""
         cell = self.cell(spec.family)
         family = cell.family
         skip = set(store.cache_ids(family.name)) | own
-        ids = [i for i in store.context_ids(family.name, context_key(family, spec)) if i not in skip]
+        ids = [i for i in store.nearest_ids(family.name, context_key(family, spec), signature(family, spec),
+                                            GLOBAL_CANDIDATES + len(skip)) if i not in skip][:GLOBAL_CANDIDATES]
         if not ids:
             return None
         specs = store.specs(ids)

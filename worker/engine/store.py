@@ -58,6 +58,13 @@ class CacheStore(ABC):
         return sorted(t.id for t in self.global_table(family)
                       if t.context_key == key and (ids is None or t.id in ids))
 
+    def nearest_ids(self, family: str, context: str, signature: str, limit: int) -> list[str]:
+        """At most `limit` ids of global-table tasks with this context key: those with this canonical signature
+        (the same scene on the canonical grid) first, then the others, each in id order."""
+        tasks = sorted((t for t in self.global_table(family) if t.context_key == context),
+                       key=lambda t: (t.signature != signature, t.id))
+        return [t.id for t in tasks[:limit]]
+
     def specs(self, ids: Iterable[str]) -> dict[str, TaskSpec]:
         """The scenes of these tasks without their plans: enough to rank candidates before loading any."""
         return {i: t.spec for i in ids if (t := self.get(i)) is not None}

@@ -171,6 +171,15 @@ class SqlStore(CacheStore):
         with self.sessions() as s:
             return list(s.execute(q.order_by(CacheEntryRow.id)).scalars())
 
+    def nearest_ids(self, family: str, context: str, signature: str, limit: int) -> list[str]:
+        same = (CacheEntryRow.family == family, CacheEntryRow.context_key == context)
+        with self.sessions() as s:
+            first = list(s.execute(select(CacheEntryRow.id).where(*same, CacheEntryRow.signature == signature)
+                                   .order_by(CacheEntryRow.id).limit(limit)).scalars())
+            rest = list(s.execute(select(CacheEntryRow.id).where(*same, CacheEntryRow.signature != signature)
+                                  .order_by(CacheEntryRow.id).limit(limit - len(first))).scalars())
+        return first + rest
+
     def specs(self, ids: Iterable[str]) -> dict[str, TaskSpec]:
         ids = list(ids)
         out: dict[str, TaskSpec] = {}
