@@ -90,6 +90,9 @@ def build_parser() -> argparse.ArgumentParser:
     srch.add_argument("--families", "--family", default=None, help="commas (default: every registered family)")
     srch.add_argument("--entries", default="10,100,1000", help="global-table sizes, commas")
     srch.add_argument("--queries", type=int, default=10, help="hit and miss tasks per size")
+    srch.add_argument("--solved", type=int, default=200, help="scenes the expert solves per family (once, kept under "
+                                                              "the data dir); larger tables are padded with distinct "
+                                                              "scenes made of them")
     srch.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                       help="processes solving the scenes that fill the table (once; kept under the data dir)")
     srch.add_argument("--json", action="store_true")

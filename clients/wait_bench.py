@@ -14,7 +14,7 @@ from clients.sdk import MeCoClient
 from worker.storage.settings import Settings
 
 MODES = {"notice": {"wait_notify": True}, "polling": {"wait_notify": False, "wait_poll_s": 0.2}}
-TARGET_P50_S = 0.05
+TARGET_P50_S = 0.03  # an identical hit through the SDK (issue: a hit as fast as its physics)
 
 
 SEEDS_TRIED = 10  # scene seeds tried for the first solve (the stand-in fails some tasks, as an LLM does)

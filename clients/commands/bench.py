@@ -124,7 +124,7 @@ def physics(args: argparse.Namespace) -> int:
 def search(args: argparse.Namespace) -> int:
     families = args.families.split(",") if args.families else sorted(ALL)
     out = run_search_bench(families, [int(n) for n in args.entries.split(",")], args.queries,
-                           get_settings().data_dir, args.workers)
+                           get_settings().data_dir, args.workers, solved=args.solved)
     print(json.dumps(out) if args.json else format_search(out))
     return 0
 

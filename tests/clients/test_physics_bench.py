@@ -12,4 +12,7 @@ def test_the_physics_bench_compares_both_timings_on_the_same_task() -> None:
     assert all(s["expert_success"] for s in samples.values())
     row = out["rows"][0]
     assert 0 < row["plan_sim_s_median_ratio"] < 1, "time-optimal trajectories are shorter than 0.5 rad/s ones"
+    hit = samples["optimal"]
+    assert (row["optimal"]["hit_over_physics_median"] is not None) == hit["similar_success"]
+    assert hit["physics_wall_s"] > 0 and hit["plan_sim_s"] > 0
     assert "ratio" in format_table(out)

@@ -20,3 +20,14 @@ def test_every_size_searches_the_same_tasks(tmp_path) -> None:  # noqa: ANN001
         (folder := tmp_path / f"db-{n}-{k}").mkdir()
         tables.append({t.id for t in _store(tasks[:n], folder, k).cache_table("sort_cubes")})
     assert tables[0] == tables[1] == {tasks[0].id} and tables[0] < tables[2]
+
+
+def test_tables_past_the_solved_scenes_are_padded_outside_the_cache_table(tmp_path) -> None:  # noqa: ANN001
+    tasks = solved_tasks("sort_cubes", 2, tmp_path / "bench", 1, False)
+    (folder := tmp_path / "db").mkdir()
+    store = _store(tasks, folder, 2, 50)
+    table = store.global_table("sort_cubes")
+    assert len(table) == 50 and len({t.exact_key for t in table}) == 50
+    assert set(store.cache_ids("sort_cubes")) == {t.id for t in tasks}
+    padded = [t for t in table if t.id not in {s.id for s in tasks}]
+    assert {t.context_key for t in padded} <= {t.context_key for t in tasks}  # the layouts of the solved ones
