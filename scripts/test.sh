@@ -5,4 +5,6 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 export MUJOCO_GL=${MUJOCO_GL:-egl}
 .venv/bin/ruff check .
-.venv/bin/python -m pytest "$@"
+# One worker per core, a test file per worker: files share session fixtures (cells, servers) within a process.
+workers=${MECO_TEST_WORKERS:-$(nproc)}
+.venv/bin/python -m pytest -n "$workers" --dist loadfile "$@"
