@@ -143,7 +143,7 @@ class MeCoClient:
         out = ScenarioPublic.model_validate(self._finished(
             "/v1/scenarios", {"family": family, "mode": mode, "seed": seed}, self.scenario_job, timeout_s))
         if out.task is None:
-            raise ServerError(500, f"scenario {out.id} failed: {out.error}")
+            raise ServerError(500, f"scenario {out.id} failed: {out.error.message if out.error else out.status}")
         return out
 
     def scenario_job(self, scenario_id: str) -> ScenarioPublic:

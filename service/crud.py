@@ -14,6 +14,7 @@ from sqlalchemy.orm import Session
 from service.public import (
     EntryDetail,
     EntryPublic,
+    ErrorPublic,
     PlanPublic,
     ScenarioPublic,
     ScenarioSimilarity,
@@ -31,7 +32,8 @@ def create_job(*, session: Session, task: TaskCreate) -> JobRow:
     job = JobRow(id=uuid.uuid4().hex, family=task.family, spec=task.spec_dict(), planner=task.planner,
                  memoize=task.memoize, search_cache=task.search_cache, admit=task.admit, seed=task.seed,
                  status="queued", attempt=0, created_at=time.time(),
-                 payload={"ablation": task.ablation} if task.ablation else None)
+                 payload={k: v for k, v in (("ablation", task.ablation),
+                                            ("allowed_planning_time", task.allowed_planning_time)) if v} or None)
     session.add(job)
     record_created(session.connection(), task.family)
     return job
@@ -75,7 +77,8 @@ def get_scenario(*, session: Session, job_id: str) -> ScenarioPublic | None:
     task, sim = (job.result or {}).get("task"), (job.result or {}).get("similarity")
     return ScenarioPublic(id=job.id, status=job.status, family=job.family, mode=job.payload["mode"], seed=job.seed,
                           task=TaskSpecPublic.model_validate(task) if task else None,
-                          similarity=ScenarioSimilarity.model_validate(sim) if sim else None, error=job.error,
+                          similarity=ScenarioSimilarity.model_validate(sim) if sim else None,
+                          error=ErrorPublic.of(job.error, job.error_code),
                           created_at=job.created_at, finished_at=job.finished_at)
 
 
@@ -83,7 +86,8 @@ def validation_public(job: JobRow) -> ValidationPublic:
     out = job.result or {}
     return ValidationPublic(id=job.id, status=job.status, family=job.family, spec=job.spec, valid=out.get("valid"),
                             success=out.get("success"), steps_checked=out.get("steps_checked"),
-                            reasons=out.get("reasons", []), sim_time_s=out.get("sim_time_s"), error=job.error,
+                            reasons=out.get("reasons", []), sim_time_s=out.get("sim_time_s"),
+                            error=ErrorPublic.of(job.error, job.error_code),
                             created_at=job.created_at, finished_at=job.finished_at)
 
 
@@ -139,7 +143,7 @@ def task_public(*, session: Session, job: JobRow, with_plan: bool = True) -> Tas
                       similarity=job.similarity, admitted=job.admitted,
                       admission=(job.result or {}).get("admission"), seed=job.seed,
                       plan=plan_public(plan.steps) if plan else None, metrics=job.metrics, search=job.search,
-                      error=job.error,
+                      error=ErrorPublic.of(job.error, job.error_code),
                       attempt=job.attempt, created_at=job.created_at, finished_at=job.finished_at)
 
 

@@ -7,6 +7,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from sim.errors import CODE_MEANINGS, ErrorCode
+
 Status = Literal["queued", "running", "succeeded", "failed"]
 # identical: a solved task's plan served as it is; s_planner: a similar task's plan adapted without the LLM;
 # s_planner+llm: adapted, then the LLM continued from the step that broke; llm: planned by the LLM.
@@ -89,11 +91,45 @@ class GraspTimePublic(BaseModel):
     grasp: bool = Field(description="true: the gripper closes on obj; false: it lets go")
 
 
+# The FollowJointTrajectory tolerances every exported joint gets, one number for rad and (on a rail) m. Measured
+# 2026-12-22 with clients/examples/controller.py (the robots' MJCF position servos with velocity feed-forward,
+# 2 ms steps, no payload) on 18 tasks of all six families, 242 robot-steps: tracking error at most 8.7 mrad
+# (UR5e), 6.0 (humanoid arm), 13.0 (Panda joint 3: kv 14 at kp 3500, the least damped), velocity error at most 0.26
+# rad/s, every robot within GOAL_POSITION_TOL at most 0.21 s after its last point.
+PATH_POSITION_TOL = 0.02  # 1.5x the worst error; as far as a step's start may be from the robot (sim/validate.py)
+PATH_VELOCITY_TOL = 0.5  # about 2x the worst velocity error
+GOAL_POSITION_TOL = 0.003  # where the twin counts a robot as arrived before it grasps (sim/execution.py HOLD_TOL)
+GOAL_VELOCITY_TOL = 0.01  # a robot this slow has stopped; twice the twin's STEADY_SPEED
+ACCELERATION_TOL = -1.0  # not checked: a position servo does not control it, and it jumps at each set point
+GOAL_TIME_TOLERANCE_S = 0.5  # 2.4x the slowest arrival; the twin waits at most 1 s (sim/execution.py MAX_HOLD_S)
+PATH_TOLERANCE_DOC = (f"one per joint: position {PATH_POSITION_TOL:g} rad (m), velocity {PATH_VELOCITY_TOL:g} rad/s "
+                      f"(m/s), acceleration {ACCELERATION_TOL:g} (not checked), along the whole trajectory")
+GOAL_TOLERANCE_DOC = (f"one per joint: position {GOAL_POSITION_TOL:g} rad (m), velocity {GOAL_VELOCITY_TOL:g} rad/s "
+                      f"(m/s), acceleration {ACCELERATION_TOL:g} (not checked), at the last point")
+GOAL_TIME_DOC = ("how long after the last point's time the joints may take to come within goal_tolerance: "
+                 f"{GOAL_TIME_TOLERANCE_S:g} s")
+
+
+class JointTolerancePublic(BaseModel):
+    """control_msgs/JointTolerance: how far a joint may be from the trajectory (0: the controller's default; -1:
+    not checked)."""
+
+    name: str = Field(description="the joint, as its controller names it")
+    position: float = Field(description="[rad, or m for a rail joint]")
+    velocity: float = Field(description="[rad/s or m/s]")
+    acceleration: float = Field(description="[rad/s^2 or m/s^2]")
+
+
 class RobotTrajectoryPublic(BaseModel):
+    """One robot's part of a step: a control_msgs/FollowJointTrajectory goal, and the grasps to make on the way."""
+
     robot: str
     action: str = Field(description="the robot's action in this step, e.g. PICK apple")
     joint_trajectory: JointTrajectoryPublic
     grasp_events: list[GraspTimePublic]
+    path_tolerance: list[JointTolerancePublic] = Field(description=PATH_TOLERANCE_DOC)
+    goal_tolerance: list[JointTolerancePublic] = Field(description=GOAL_TOLERANCE_DOC)
+    goal_time_tolerance: DurationPublic = Field(description=GOAL_TIME_DOC)
 
 
 class StepTrajectoriesPublic(BaseModel):
@@ -158,6 +194,18 @@ class SearchPublic(BaseModel):
                                           "in order, and why the next was tried")
 
 
+class ErrorPublic(BaseModel):
+    """Why a job failed: a code to branch on, and what happened."""
+
+    code: ErrorCode = Field(description="; ".join(f"{c.value}: {CODE_MEANINGS[c]}" for c in ErrorCode))
+    message: str
+
+    @classmethod
+    def of(cls, message: str | None, code: str | None) -> ErrorPublic | None:
+        """A stored failure; a message stored without a code (none should be) is an INTERNAL_ERROR."""
+        return cls(code=code or ErrorCode.INTERNAL_ERROR, message=message) if message else None
+
+
 class TaskPublic(BaseModel):
     id: str
     status: Status
@@ -183,7 +231,7 @@ class TaskPublic(BaseModel):
     plan: PlanPublic | None = None
     metrics: MetricsPublic | None = None
     search: SearchPublic | None = Field(None, description="the cache search of a memoized task")
-    error: str | None = None
+    error: ErrorPublic | None = Field(None, description="a failed task's error code and message")
     attempt: int = 0
     created_at: float
     finished_at: float | None = None
@@ -210,7 +258,7 @@ class ValidationPublic(BaseModel):
     steps_checked: int | None = None
     reasons: list[ValidationReason] = Field(default_factory=list)
     sim_time_s: float | None = None
-    error: str | None = None
+    error: ErrorPublic | None = None
     created_at: float
     finished_at: float | None = None
 
@@ -243,7 +291,7 @@ class ScenarioPublic(BaseModel):
     task: TaskSpecPublic | None = Field(None, description="the task, ready to POST to /v1/tasks")
     similarity: ScenarioSimilarity | None = Field(None, description="what similarity testing said of the task "
                                                   "against the cache table when it was made")
-    error: str | None = None
+    error: ErrorPublic | None = None
     created_at: float
     finished_at: float | None = None
 

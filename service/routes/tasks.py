@@ -51,5 +51,5 @@ def read_trajectories(job_id: JobId, session: SessionDep,
         raise HTTPException(404, f"no task {job_id}")
     if task.status != "succeeded" or task.plan is None:
         raise HTTPException(409, f"task {job_id} has not succeeded ({task.status}"
-                                 f"{': ' + task.error[:300] if task.error else ''}): no plan to follow")
+                                 f"{': ' + task.error.message[:300] if task.error else ''}): no plan to follow")
     return joint_trajectories(task.id, task.plan, families()[task.family].controller_joints)

@@ -56,4 +56,5 @@ def test_a_job_whose_worker_keeps_dying_fails_after_max_attempts(tmp_path, stand
             for pid in svc.runtime.dispatcher.pids():
                 os.kill(pid, signal.SIGKILL)
         task = wait_status(c, job, timeout=60)
-        assert task["status"] == "failed" and task["attempt"] == MAX_ATTEMPTS and "gave up" in task["error"]
+        assert task["status"] == "failed" and task["attempt"] == MAX_ATTEMPTS and "gave up" in task["error"]["message"]
+        assert task["error"]["code"] == "WORKER_LOST"

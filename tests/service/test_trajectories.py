@@ -54,7 +54,7 @@ def test_a_task_without_a_plan_or_an_unknown_format_is_refused(embedded) -> None
         objects[names[1]] = dict(objects[names[0]])  # two items in one place: refused before any planning
         task = c.post("/v1/tasks", params={"wait": 60}, json={"family": "pack_grocery", "objects": objects}).json()
         task = wait_status(c, task["id"]) if task.get("status") not in ("succeeded", "failed") else task
-        assert task["status"] == "failed"
+        assert task["status"] == "failed" and task["error"]["code"] == "INVALID_REQUEST"
         r = c.get(f"/v1/tasks/{task['id']}/trajectories")
         assert r.status_code == 409 and r.json()["detail"].startswith(f"task {task['id']} has not succeeded (failed: ")
         r = c.get(f"/v1/tasks/{first['id']}/trajectories", params={"format": "ros1"})

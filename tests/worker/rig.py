@@ -12,6 +12,14 @@ from sim.task import TaskSpec
 from worker.engine.engine import Engine, Solution
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask
+from worker.llm.client import ChatReply
+
+
+class Unhelpful:
+    """An LLM whose every answer is unreadable: a failure injected where the LLM would have to save the task."""
+
+    def chat(self, messages, max_tokens, temperature=0.0):  # noqa: ANN001, ANN201
+        return ChatReply("I would rather not.", 10, 5, 0.0)
 
 
 @dataclass

@@ -11,13 +11,13 @@ from sim.families import load
 from sim.plan import Action, Plan, Step
 from sim.seeds import Seeds
 from sim.task import ObjectPose, TaskSpec
-from tests.worker.rig import Rig
+from tests.worker.rig import Rig, Unhelpful
 from worker.engine.engine import Engine
 from worker.engine.scenarios import NoScenario, _perturb, scenario
 from worker.engine.similarity import point_mapping
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
-from worker.llm.client import ChatClient, ChatReply
+from worker.llm.client import ChatClient
 from worker.standin.config import LATENCY_FIXED_S, LATENCY_PER_TOKEN_S
 from worker.standin.server import start_in_thread
 
@@ -133,13 +133,6 @@ def test_continuous_planning_keeps_done_steps_and_prompts_from_the_failed_state(
     cell.reset(_nudged(ref.spec))
     cell.run_step(Step(dict(steps[0].actions)), Seeds(0))
     assert cell.family.describe(cell.twin.state()).split("\n", 1)[1] in first_prompt
-
-
-class Unhelpful:
-    """An LLM whose every answer is unreadable: a failure injected where the LLM would have to save the task."""
-
-    def chat(self, messages, max_tokens, temperature=0.0):  # noqa: ANN001, ANN201
-        return ChatReply("I would rather not.", 10, 5, 0.0)
 
 
 def test_a_failed_reuse_credits_its_reference_nothing(cells) -> None:

@@ -130,3 +130,4 @@ def test_an_llm_outage_is_one_log_line_and_its_traceback_at_debug(tmp_path, cell
     mine = [r for r in caplog.records if job in r.getMessage()]
     assert len(mine) == 1 and mine[0].levelname == "WARNING" and mine[0].exc_info is None
     assert "LLMError" in mine[0].getMessage() and _row(context, job).error.startswith("LLMError")
+    assert _row(context, job).error_code == "LLM_UNAVAILABLE"

@@ -50,6 +50,7 @@ def _add(sm, job_id: str, status: str, attempt: int = 0, lease_until: float | No
 def _status(sm, job_id: str) -> tuple[str, str | None]:  # noqa: ANN001
     with sm() as s:
         row = s.get(JobRow, job_id)
+        assert (row.error_code is None) == (row.status != "failed"), "a failed job, and only one, has a code"
         return row.status, row.error
 
 

@@ -10,7 +10,7 @@ import uuid
 import pytest
 from alembic import command
 from alembic.config import Config
-from sqlalchemy import insert
+from sqlalchemy import insert, select
 
 from sim.plan import Plan
 from tests.servers import PostgresServer
@@ -112,3 +112,23 @@ def test_percentiles_come_from_the_buckets() -> None:
     assert 0.5 < t.quantile("llm", 0.95) <= 0.75
     assert 7.5 < t.quantile("llm", 0.99) <= 10.0
     assert tallies.Tallies().quantile("llm", 0.5) is None
+
+
+def test_the_migration_gives_failed_jobs_the_code_their_message_says(url: str) -> None:
+    cfg = Config()
+    cfg.set_main_option("script_location", str(MIGRATIONS))
+    cfg.set_main_option("sqlalchemy.url", url.replace("%", "%%"))
+    command.upgrade(cfg, "0006")
+    said = {"gave up after 3 attempts: the worker was lost or timed out": "WORKER_LOST",
+            "LLMError: connection refused": "LLM_UNAVAILABLE",
+            "the scene is refused: objects interpenetrate (a and b by 1.0 cm)": "INVALID_REQUEST",
+            "the task is not complete after the last step": "PLANNING_FAILED",
+            "KeyError: 'x'": "INTERNAL_ERROR"}
+    rows = [{**_job(5 * i), "error": message} for i, message in enumerate(said)] + [{**_job(1), "error": None}]
+    engine = make_engine(url)
+    with engine.begin() as conn:
+        conn.execute(insert(JobRow.__table__), rows)
+    command.upgrade(cfg, "head")
+    with engine.connect() as conn:
+        got = dict(conn.execute(select(JobRow.error, JobRow.error_code)).all())
+    assert got == {**said, None: None}  # the succeeded job has none

@@ -21,6 +21,7 @@ from typing import Any
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
+from sim.errors import ErrorCode
 from worker.jobs.celery_app import JOB_TASK, make_app
 from worker.jobs.notify import Notices
 from worker.process import exit_with_parent
@@ -181,7 +182,8 @@ class LocalPool(Dispatcher):
                         again.append(job_id)
                     elif status == "running" and attempt >= MAX_ATTEMPTS:
                         if s.execute(fence.values(status="failed", finished_at=time.time(), lease_until=None,
-                                                  error=GAVE_UP)).rowcount == 1:
+                                                  error=GAVE_UP, error_code=ErrorCode.WORKER_LOST)
+                                      ).rowcount == 1:
                             log.error("local job %s lost its worker process again: %s", job_id, GAVE_UP)
                     elif status == "running" and s.execute(fence.values(status="queued",
                                                                         lease_until=None)).rowcount == 1:

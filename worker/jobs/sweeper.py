@@ -11,6 +11,7 @@ import time
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session, sessionmaker
 
+from sim.errors import ErrorCode
 from worker.jobs.dispatch import GAVE_UP, MAX_ATTEMPTS, Dispatcher
 from worker.storage.models import JobRow
 
@@ -28,7 +29,8 @@ def sweep(sm: sessionmaker[Session], dispatcher: Dispatcher) -> int:
         if give_up:
             s.execute(update(JobRow).where(JobRow.id.in_(give_up), JobRow.status == "running",
                                            JobRow.lease_until < now)
-                      .values(status="failed", finished_at=now, lease_until=None, error=GAVE_UP))
+                      .values(status="failed", finished_at=now, lease_until=None, error=GAVE_UP,
+                              error_code=ErrorCode.WORKER_LOST))
         if again:
             s.execute(update(JobRow).where(JobRow.id.in_(again), JobRow.status == "running", JobRow.lease_until < now)
                       .values(status="queued", lease_until=None))

@@ -40,6 +40,7 @@ class LoopResult:
     rounds: int  # rounds used, those of `executed` included (executed + failed)
     success: bool  # family.success on the final twin state
     last_reasons: list[str] = field(default_factory=list)  # why attempts failed since the last executed step
+    last_kinds: list[str] = field(default_factory=list)  # their kinds (Reason.kind; "parse" for a bad reply)
     check_time_s: float = 0.0  # the validator's checks of planned attempts before their physics [s]
 
 
@@ -65,13 +66,14 @@ def plan_with_llm(cell: Cell, planner: Planner, client: Chat, seed: int, *,
         for attempt_index in range(max_attempts):
             view = RoundView(family, cell.twin.state(), tuple(history), failed_plan, tuple(feedback), tuple(chat),
                              attempt_index, example)
+            cell.twin.on_time()
             attempt = planner.attempt(client, view)
             result.usage.add(attempt)
             chat += attempt.transcript
             parsed = parse_reply(family, attempt.reply)
             if isinstance(parsed, ParseFailure):
                 feedback.append(planner.parse_feedback(attempt, parsed.reason))
-                result.last_reasons = [parsed.reason]
+                result.last_reasons, result.last_kinds = [parsed.reason], ["parse"]
                 continue
             outcome = cell.run_step(parsed, Seeds(seed, LLM, result.rounds - 1, attempt_index))
             result.motion_time_s += outcome.plan.ik_s + outcome.plan.motion_s
@@ -79,11 +81,12 @@ def plan_with_llm(cell: Cell, planner: Planner, client: Chat, seed: int, *,
             result.check_time_s += outcome.check_s
             if outcome.ok:
                 result.steps.append(outcome.step)
-                result.last_reasons = []
+                result.last_reasons, result.last_kinds = [], []
                 history.append(RoundRecord(tuple(chat), executed_lines(outcome.step)))
                 break
             feedback.append(validation_feedback(parsed, outcome.reasons))
             result.last_reasons = [r.text() for r in outcome.reasons]
+            result.last_kinds = [r.kind for r in outcome.reasons]
             last_plan = tuple(parsed.lines())
         else:
             # The round is consumed (RoCo skips it); the next one is told, and shown the last plan that failed.

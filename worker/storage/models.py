@@ -56,6 +56,7 @@ class JobRow(Base):
     completion_tokens: Mapped[int | None] = mapped_column(Integer, nullable=True)
     admitted: Mapped[bool | None] = mapped_column(Boolean, nullable=True)
     error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    error_code: Mapped[str | None] = mapped_column(String(32), nullable=True)  # sim.errors.ErrorCode
     payload: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     result: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     settled: Mapped[dict[str, float] | None] = mapped_column(JSON, nullable=True)
