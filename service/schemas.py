@@ -15,6 +15,8 @@ from service.public import Pose
 FamilyName = Literal[tuple(sorted(families()))]  # type: ignore[valid-type]
 PlannerName = Literal["central", "roco", "hmas2", "react"]
 Name = Annotated[str, Field(min_length=1, max_length=64)]
+JointValue = Annotated[float, Field(allow_inf_nan=False, ge=-100, le=100)]
+Fraction = Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]
 MAX_OBJECTS = 32
 MAX_STEPS = 64
 MAX_POINTS = 20_000  # trajectory points of one step
@@ -63,6 +65,11 @@ class SceneCreate(BaseModel):
         default_factory=dict, description="the family's scene parameters that are not poses (Move Rope: push_link, "
                                           "push_force, the push that curves the rope); with objects only, a "
                                           "parameter left out takes the family's default")
+    start_state: Annotated[dict[Name, Annotated[list[JointValue], Field(max_length=16)]],
+                           Field(max_length=8)] = Field(
+        default_factory=dict, description="where robots stand when the task starts, per robot: its joint positions "
+                                          "in the order a plan's trajectory names its joints, rail first [rad, m]; "
+                                          "a robot not named starts at home. The plan starts there")
     memoize: bool = Field(True, description="false: plain LLM planning, the cache is neither read nor written")
     search_cache: bool = Field(True, description="false: plan with the LLM, then offer the result to the cache "
                                                  "(warming a cache)")
@@ -81,13 +88,21 @@ class SceneCreate(BaseModel):
             raise ValueError(f"constraints: unknown {', '.join(bad)}; this family has: "
                              f"{', '.join(fam.constraint_options) or 'none'}")
         _check_params(self.params, fam.scene_params, seeded=self.scene_seed is not None)
+        for robot, q in self.start_state.items():
+            if robot not in fam.controller_joints:
+                raise ValueError(f"start_state: unknown robot {robot}; this family has: {', '.join(fam.agents)}")
+            joints = list(fam.controller_joints[robot])
+            if len(q) != len(joints):
+                raise ValueError(f"start_state.{robot}: {len(q)} joint positions for its {len(joints)} joints "
+                                 f"({', '.join(joints)})")
         return self
 
     def spec_dict(self) -> dict[str, Any]:
         """The TaskSpec (sim.task) as a dict; a seeded scene's objects are filled in by the worker."""
+        robots = {"start_state": {r: list(q) for r, q in self.start_state.items()}} if self.start_state else {}
         if self.objects is None:
-            return {"family": self.family, "scene_seed": self.scene_seed}
-        out: dict[str, Any] = {"family": self.family, "objects": {
+            return {"family": self.family, "scene_seed": self.scene_seed, **robots}
+        out: dict[str, Any] = {"family": self.family, **robots, "objects": {
             n: {"position": p.position, "yaw": p.yaw % (2 * math.pi)} for n, p in self.objects.items()}}
         if self.obstacles:
             out["obstacles"] = {n: {"position": p.position, "yaw": p.yaw} for n, p in self.obstacles.items()}
@@ -115,6 +130,20 @@ class TaskCreate(SceneCreate):
                           "task is the reference, untested), no-splanner (a hit goes to the LLM with the reference "
                           "plan as an example), no-continuous (after an S-Planner failure the LLM starts over), "
                           "no-selective (every success admitted, FIFO at k)")
+    allowed_planning_time: Annotated[float, Field(gt=0, le=86_400, allow_inf_nan=False)] | None = Field(
+        None, description="seconds from submission after which the task ends failed with TIMED_OUT, whatever "
+                          "stage it is in (MoveIt's allowed_planning_time); none: no limit but the service's own")
+    max_velocity_scaling_factor: Fraction = Field(1.0, description="the fraction of every joint's velocity limit "
+                                                                   "the plan's timing may use, in (0, 1]")
+    max_acceleration_scaling_factor: Fraction = Field(1.0, description="the fraction of every joint's "
+                                                                       "acceleration limit the timing may use")
+
+    def spec_dict(self) -> dict[str, Any]:
+        out = super().spec_dict()
+        if (self.max_velocity_scaling_factor, self.max_acceleration_scaling_factor) != (1.0, 1.0):
+            out["max_velocity_scaling_factor"] = self.max_velocity_scaling_factor
+            out["max_acceleration_scaling_factor"] = self.max_acceleration_scaling_factor
+        return out
 
 
 Coordinate = Annotated[float, Field(allow_inf_nan=False, ge=-1e3, le=1e3)]

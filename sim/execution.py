@@ -132,8 +132,10 @@ def _advance(twin: Twin, ctrl: np.ndarray | None, n: int | None = None, watch: _
         if ctrl is not None:
             d.ctrl[twin.ctrl_ids] = ctrl[k]
         mujoco.mj_step(m, d)
-        if (k + 1) % WATCH_EVERY == 0 and (fault := watch.shoved()) is not None:
-            return k + 1, fault
+        if (k + 1) % WATCH_EVERY == 0:
+            twin.on_time()
+            if watch is not None and (fault := watch.shoved()) is not None:
+                return k + 1, fault
     return n, None
 
 

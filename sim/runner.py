@@ -4,7 +4,7 @@ One step at a time, so a caller (the expert loop here, the engine later) decides
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from sim.collision import CollisionChecker
 from sim.execution import ExecutionTrace
@@ -64,7 +64,14 @@ class Cell:
         self.checker = CollisionChecker(self.twin)
 
     def reset(self, task: TaskSpec) -> Settling:
-        return self.twin.reset(task)
+        """The twin at the task's initial scene, settled; a given start state is checked for collisions there
+        (a robot at home never is, by the families' design)."""
+        settling = self.twin.reset(task)
+        if not task.start:
+            return settling
+        self.checker.sync()
+        touching = self.checker.collisions(self.twin.data.qpos[self.twin.qadr].copy(), self.checker.allowed())
+        return replace(settling, start_collisions=tuple(touching))
 
     def run_step(self, step: Step, seeds: Seeds, attempts: int = 2, budget_s: float = SAFETY_S,
                  guide: Guide | None = None) -> StepOutcome:
@@ -74,11 +81,15 @@ class Cell:
         twin as it was before the step. Each try plans with its own generator, `seeds.rng(retry)`; `budget_s` is
         the safety net of one motion-planning solve [s]."""
         plan = StepPlan([Reason("motion", "not planned")])
+        self.twin.on_time()
+        if self.twin.deadline is not None:  # a solve stops at the deadline, not past it
+            budget_s = min(budget_s, max(0.05, self.twin.deadline - time.time()))
         for retry in range(attempts):
             plan = plan_step(self.twin, self.checker, step, seeds.rng(retry), budget_s, guide=guide,
                              timing=self.timing)
             if plan.ok or any(r.kind != "motion" for r in plan.reasons):
                 break
+        self.twin.on_time()
         if not plan.ok:
             return StepOutcome(step, plan, None)
         served = Step(step.actions, plan.waypoints, plan.trajectory).as_served()

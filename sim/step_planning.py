@@ -71,9 +71,9 @@ def _timed(twin: Twin, checker: CollisionChecker, path: np.ndarray, allowed: np.
     centimetre: where that touches anything, the path is timed along its exact segments instead."""
     if timing == "constant":
         return constant_timing(path)
-    timed = time_path(path, twin.vmax, twin.amax, twin.lo, twin.hi)
+    timed = time_path(path, twin.vlim, twin.alim, twin.lo, twin.hi)
     if first_collision(checker, timed.q, allowed, 0.0, held, DENSE_STEP) is not None:
-        timed = time_path(path, twin.vmax, twin.amax, twin.lo, twin.hi, exact=True)
+        timed = time_path(path, twin.vlim, twin.alim, twin.lo, twin.hi, exact=True)
     return timed
 
 
@@ -159,7 +159,7 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
                 released.setdefault(a, set()).add(held[a].obj)
                 events.append(GraspEvent(index, a, held.pop(a).obj, False))
         q = q_goal
-    timed = chain(pieces or [time_path(q[None, :], twin.vmax, twin.amax, twin.lo, twin.hi)])  # no phase: at rest
+    timed = chain(pieces or [time_path(q[None, :], twin.vlim, twin.alim, twin.lo, twin.hi)])  # no phase: at rest
     traj = Trajectory(list(twin.joint_names), timed.t, timed.q, events, marks, timed.qd, timed.qdd)
     return StepPlan([], traj, waypoints, ik_s, motion_s, reused, planned)
 

@@ -40,10 +40,18 @@ class TaskSpec:
     # Scene choices that are not poses (Move Rope's push that curves the rope), by the family's SceneParam names:
     # stated here, so that a scene is its spec (Family.stated fills in what a spec leaves out).
     params: dict[str, float] = field(default_factory=dict)
+    # Where robots stand when the task starts, by robot: its joint positions in the plan's order [rad, m]; a robot
+    # not named starts at home. A controller states where its robots are; the plan's first motion starts there.
+    start: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    # The fractions of every joint's velocity and acceleration limits the plan's timing may use, in (0, 1].
+    scaling: tuple[float, float] = (1.0, 1.0)
 
     def __post_init__(self) -> None:
         # One float per value, whether it came as 12 or 12.0 (the identity key hashes it); its repr round-trips.
         object.__setattr__(self, "params", {k: float(v) for k, v in sorted(self.params.items())})
+        object.__setattr__(self, "start", {r: tuple(round(float(v), 6) for v in q)
+                                           for r, q in sorted(self.start.items())})
+        object.__setattr__(self, "scaling", tuple(float(v) for v in self.scaling))
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -56,6 +64,10 @@ class TaskSpec:
             out["constraints"] = list(self.constraints)
         if self.params:
             out["params"] = dict(self.params)
+        if self.start:
+            out["start_state"] = {r: list(q) for r, q in self.start.items()}
+        if self.scaling != (1.0, 1.0):  # by the API's names, so that a returned spec can be posted again
+            out["max_velocity_scaling_factor"], out["max_acceleration_scaling_factor"] = self.scaling
         if self.seed is not None:
             out["scene_seed"] = self.seed
         return out
@@ -69,4 +81,6 @@ class TaskSpec:
             constraints=tuple(raw.get("constraints", ())),
             seed=raw.get("scene_seed"),
             params=dict(raw.get("params", {})),
+            start={r: tuple(q) for r, q in raw.get("start_state", {}).items()},
+            scaling=(raw.get("max_velocity_scaling_factor", 1.0), raw.get("max_acceleration_scaling_factor", 1.0)),
         )

@@ -5,13 +5,14 @@ The model is compiled once per family and reused across tasks; `reset` puts a ta
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from sim.errors import UnknownName
+from sim.errors import CodedError, ErrorCode, TimedOut, UnknownName
 from sim.families.bodies import CableEnd, Hinged, Welded
 from sim.families.family import Family
 from sim.geometry import compose, quat_from_yaw, relative_pose
@@ -40,10 +41,21 @@ class Settling:
     penetrating: tuple[tuple[str, str, float], ...] = ()  # (object, other body, depth [m]) at submission
     still_moving: tuple[str, ...] = ()  # objects not at rest after MAX_SETTLE_S
     family_refusal: str | None = None  # why the family refuses the settled scene (Family.refusal)
+    start_collisions: tuple[tuple[str, str], ...] = ()  # what robots at the task's start state touch
+
+    @property
+    def code(self) -> ErrorCode | None:
+        """The error code of a refused scene."""
+        if self.refusal is None:
+            return None
+        return ErrorCode.START_STATE_IN_COLLISION if self.start_collisions else ErrorCode.INVALID_REQUEST
 
     @property
     def refusal(self) -> str | None:
         """Why the scene cannot be planned, naming the objects; None if it can."""
+        if self.start_collisions:
+            pairs = ", ".join(f"{a}-{b}" for a, b in self.start_collisions)
+            return f"the start state is in collision: {pairs}"
         if self.penetrating:
             pairs = ", ".join(f"{a} and {b} by {depth * 100:.1f} cm" for a, b, depth in self.penetrating)
             return f"the scene is refused: objects interpenetrate ({pairs})"
@@ -103,6 +115,10 @@ class Twin:
         self.home = np.concatenate([self.robots[a.name].home for a in family.agents])
         self.vmax = np.concatenate([self.robots[a.name].vmax for a in family.agents])
         self.amax = np.concatenate([self.robots[a.name].amax for a in family.agents])
+        # The limits the timing keeps to: vmax and amax scaled by the task's scaling factors (set at reset); the
+        # validator holds every plan to vmax and amax themselves.
+        self.vlim, self.alim = self.vmax, self.amax
+        self.deadline: float | None = None  # epoch [s] by which the task must be planned (allowed_planning_time)
         self.joint_names = [n for a in family.agents for n in self.robots[a.name].joint_names]
         # A position servo lags a set point moving at v by (joint damping + actuator kv) / kp [s] times v; the
         # set point leads by as much (velocity feed-forward), so the joint follows the trajectory itself.
@@ -151,8 +167,10 @@ class Twin:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         m.geom_contype[self._world_geoms] = m.geom_conaffinity[self._world_geoms] = 3
-        d.qpos[self.qadr] = self.home
-        d.ctrl[self.ctrl_ids] = self.home
+        start = self.start_of(task)
+        d.qpos[self.qadr] = start
+        d.ctrl[self.ctrl_ids] = start
+        self.vlim, self.alim = self.vmax * task.scaling[0], self.amax * task.scaling[1]
         for r in self.robots.values():
             if r.gripper is not None:
                 d.ctrl[r.gripper] = GRIPPER_OPEN
@@ -184,6 +202,30 @@ class Twin:
                 moved[name] = round(dist, 4)
         return Settling(round(steps * m.opt.timestep, 4), moved, penetrating, tuple(self.moving()),
                         self.family.refusal(self.state()))
+
+    def on_time(self) -> None:
+        """Raise TimedOut once the task's deadline has passed: planning stops whatever stage it is in."""
+        if self.deadline is not None and time.time() > self.deadline:
+            raise TimedOut(f"the allowed planning time ran out {time.time() - self.deadline:.2f} s ago")
+
+    def start_of(self, task: TaskSpec) -> np.ndarray:
+        """The robots' joints where the task starts: home, or the task's start state; one outside a robot's
+        joint ranges or of another length is an invalid request."""
+        q = self.home.copy()
+        for robot, joints in task.start.items():
+            if robot not in self.slices:
+                raise UnknownName("robot", robot, list(self.slices))
+            sl = self.slices[robot]
+            names = self.joint_names[sl]
+            if len(joints) != len(names):
+                raise CodedError(f"start_state.{robot}: {len(joints)} joint positions for its {len(names)} joints "
+                                 f"({', '.join(names)})", ErrorCode.INVALID_REQUEST)
+            for name, v, lo, hi in zip(names, joints, self.lo[sl], self.hi[sl], strict=True):
+                if not lo <= v <= hi:
+                    raise CodedError(f"start_state.{robot}: {name} = {v:g} is outside its range [{lo:g}, {hi:g}]",
+                                     ErrorCode.INVALID_REQUEST)
+            q[sl] = joints
+        return q
 
     def _place_obstacles(self, poses: dict[str, ObjectPose]) -> None:
         """Each obstacle at the task's pose, or where `build` put it when the task names none."""

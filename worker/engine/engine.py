@@ -9,6 +9,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from sim.errors import ErrorCode
 from sim.families import load
 from sim.families.family import Family
 from sim.plan import Plan
@@ -39,12 +40,23 @@ def _same_task(family: Family, a: TaskSpec, b: TaskSpec) -> bool:
     (where the hit then helps it rise by LFU)."""
     a, b = family.stated(a), family.stated(b)
     return ((a.family, a.objects, a.obstacles, a.constraints, a.params)
-            == (b.family, b.objects, b.obstacles, b.constraints, b.params))
+            == (b.family, b.objects, b.obstacles, b.constraints, b.params)
+            and (a.start, a.scaling) == (b.start, b.scaling))
 
 
 # Entries the global search after a miss reads at most: with 100,000 entries of one layout, loading and ordering
 # every scene took 10 s of a worker after each miss, whatever its 2 s bound on the search itself.
 GLOBAL_CANDIDATES = 2000
+
+
+UNREACHABLE = {"ik", "reach"}  # Reason kinds of a goal no robot configuration reaches
+
+
+def failure_code(loop: LoopResult | None) -> ErrorCode:
+    """A failed task's code from why its last step failed: every reason a goal out of reach is NO_IK_SOLUTION."""
+    if loop is not None and loop.last_kinds and set(loop.last_kinds) <= UNREACHABLE:
+        return ErrorCode.NO_IK_SOLUTION
+    return ErrorCode.PLANNING_FAILED
 
 
 def default_k(family: str) -> int:
@@ -93,6 +105,7 @@ class Solution:
     reference_task: str | None = None
     similarity: float | None = None
     error: str | None = None
+    code: ErrorCode | None = None  # why it failed, as a client branches on it (None: it succeeded)
     admission: Admission | None = None
     splanner_failure: str | None = None
     settled: dict[str, float] = field(default_factory=dict)  # objects settling moved from their submitted poses
@@ -102,7 +115,8 @@ class Solution:
     def to_dict(self) -> dict[str, Any]:
         return {"success": self.success, "source": self.source, "plan": self.plan.to_dict(),
                 "metrics": asdict(self.metrics), "reference_task": self.reference_task,
-                "similarity": self.similarity, "error": self.error, "settled": self.settled,
+                "similarity": self.similarity, "error": self.error,
+                "code": self.code.value if self.code else None, "settled": self.settled,
                 "admitted": self.admission.admitted if self.admission else None, "search": self.search}
 
 
@@ -165,15 +179,26 @@ class Engine:
 
     def solve(self, store: CacheStore, spec: TaskSpec, memoize: bool = True, planner: str | None = None,
               seed: int = 0, search_cache: bool = True, admit_result: bool = True,
-              ablation: str | None = None) -> Solution:  # noqa: C901 (one request's whole data flow, in order)
+              ablation: str | None = None, deadline: float | None = None) -> Solution:
         """Plan and execute one task. memoize=False is plain LLM planning; search_cache=False plans with the
         LLM but still offers the result to the cache (how a cache is warmed); admit_result=False uses the cache
         but changes nothing in it, neither an entry nor a frequency (how a benchmark keeps its warm cache as
-        it was); `ablation` (one of ABLATIONS) leaves one MeCo mechanism out (worker/engine/ablations.py)."""
+        it was); `ablation` (one of ABLATIONS) leaves one MeCo mechanism out (worker/engine/ablations.py).
+        `deadline` (epoch [s]): past it, planning raises TimedOut wherever it is (the caller commits nothing)."""
         if ablation is not None and ablation not in ABLATIONS:
             raise ValueError(f"unknown ablation {ablation!r}; valid: {', '.join(ABLATIONS)}")
-        t0 = time.perf_counter()
         cell = self.cell(spec.family)
+        cell.twin.deadline = deadline
+        try:
+            cell.twin.on_time()
+            return self._solve(cell, store, spec, memoize, planner, seed, search_cache, admit_result, ablation)
+        finally:
+            cell.twin.deadline = None
+
+    def _solve(self, cell: Cell, store: CacheStore, spec: TaskSpec, memoize: bool, planner: str | None,  # noqa: C901
+               seed: int, search_cache: bool, admit_result: bool, ablation: str | None) -> Solution:
+        """One request's whole data flow, in order (see solve)."""
+        t0 = time.perf_counter()
         family = cell.family
         spec = family.stated(spec)
         k = self.k_of(family.name)
@@ -194,7 +219,7 @@ class Engine:
         settling = cell.reset(spec)
         if settling.refusal is not None:
             m.planning_time_s = time.perf_counter() - t0
-            return Solution(False, None, Plan(), m, error=settling.refusal)
+            return Solution(False, None, Plan(), m, error=settling.refusal, code=settling.code)
         llm_planner = PLANNERS[planner or self.planner]()
         client = BudgetedChat(self.client, self.llm_budget_s)
         ranking = Ranking()
@@ -204,6 +229,7 @@ class Engine:
                        else self.rank_cache(store, cell, spec))
             m.search_time_s += time.perf_counter() - ts
         match, attempts, failure = None, [], None
+        loop: LoopResult | None = None  # the LLM's planning, if it had a part
         credited: CachedTask | None = None  # the reference that carried (part of) the plan, if it succeeds
         if ranking.matches and ablation == "no-splanner":
             match = ranking.best
@@ -239,11 +265,13 @@ class Engine:
         success = family.success(cell.twin.state())
         plan = Plan(steps)
         error = None if success else "the task is not complete after the last step"
+        code = None if success else failure_code(loop)
         # Every step ran through the validator's checks and physics as it is served (Cell.run_step), one run
         # from the initial scene: that run is the plan's validation. What is served must read back as it.
         misread = unreadable(family, plan) if success else None
         if misread is not None:
-            success, error = False, f"the plan does not read back as served: {misread.text()}"
+            success, error, code = (False, f"the plan does not read back as served: {misread.text()}",
+                                    ErrorCode.INVALID_MOTION_PLAN)
         m.planning_time_s = time.perf_counter() - t0 - m.sim_time_s + m.modelled_llm_time_s
         if credited is not None and success and admit_result:  # only a reuse that served a valid plan counts
             record_hit(store, credited, k)
@@ -253,7 +281,7 @@ class Engine:
             admission = (admit_every(store, solved, k, success) if ablation == "no-selective"
                          else admit(store, solved, family.s_base(spec), k, success))
         return Solution(success, source, plan, m, match.task.id if match else None,
-                        round(match.similarity.score, 4) if match else None, error, admission, failure,
+                        round(match.similarity.score, 4) if match else None, error, code, admission, failure,
                         settled=settling.moved, missed=searching and match is None,
                         search=record(family, ranking, attempts, match) if searching else None)
 

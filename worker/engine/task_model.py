@@ -56,6 +56,10 @@ def exact_key(spec: TaskSpec) -> str:
             "constraints": list(spec.constraints)}
     if spec.params:
         form["params"] = spec.params
+    if spec.start:  # a plan is served as it is only from where it started
+        form["start"] = {r: list(q) for r, q in spec.start.items()}
+    if spec.scaling != (1.0, 1.0):  # nor at another speed
+        form["scaling"] = list(spec.scaling)
     return _digest(form, 40)
 
 

@@ -13,14 +13,14 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
 
 import redis
 from sqlalchemy import delete, select, update
 from sqlalchemy.orm import Session, sessionmaker
 
-from sim.errors import MecoError
+from sim.errors import CodedError, ErrorCode, MecoError, UnknownName
 from sim.families import load
 from sim.render import png_bytes, render
 from sim.task import TaskSpec
@@ -141,7 +141,8 @@ def _spec(job: JobRow) -> TaskSpec:
     family = load(job.family)
     if "objects" in job.spec:
         return family.stated(TaskSpec.from_dict(job.spec))
-    return family.sample(int(job.spec["scene_seed"]))
+    requested = TaskSpec.from_dict({**job.spec, "objects": {}})  # the robots' start and speed, if stated
+    return replace(family.sample(int(job.spec["scene_seed"])), start=requested.start, scaling=requested.scaling)
 
 
 def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: Solution,
@@ -161,7 +162,8 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
             reference_task=sol.reference_task, similarity=sol.similarity, plan_id=plan_id,
             metrics=asdict(m), planning_time_s=m.planning_time_s, llm_calls=m.llm_calls,
             prompt_tokens=m.prompt_tokens, completion_tokens=m.completion_tokens,
-            admitted=bool(sol.admission and sol.admission.admitted), error=sol.error, settled=sol.settled,
+            admitted=bool(sol.admission and sol.admission.admitted), error=sol.error, error_code=sol.code,
+            settled=sol.settled,
             result={"admission": sol.admission.reason} if sol.admission else None,
             search=sol.search, finished_at=time.time(), lease_until=None))
         if done.rowcount != 1:
@@ -204,12 +206,18 @@ def credit_global(ctx: WorkerContext, job: JobRow, spec: TaskSpec, own: set[str]
         ctx.store.aged(job.family)
 
 
+def deadline(job: JobRow) -> float | None:
+    """When the task's allowed planning time, counted from its submission, runs out (epoch [s]); None: never."""
+    allowed = (job.payload or {}).get("allowed_planning_time")
+    return None if allowed is None else job.created_at + float(allowed)
+
+
 def _task(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     spec = _spec(job)
     effects = JobEffects(ctx.store)
     sol = ctx.engine.solve(effects, spec, memoize=job.memoize, planner=job.planner, seed=job.seed,
                            search_cache=job.search_cache, admit_result=job.admit,
-                           ablation=(job.payload or {}).get("ablation"))
+                           ablation=(job.payload or {}).get("ablation"), deadline=deadline(job))
     if not commit(ctx, job, attempt, spec, sol, effects):
         return "skipped"
     if sol.missed and job.admit:  # a read-only run changes no frequency
@@ -262,10 +270,19 @@ def _thumbnail(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
 KINDS = {"task": _task, "validate": _validate, "scenario": _scenario, "thumbnail": _thumbnail}
 
 
-def fail(ctx: WorkerContext, job_id: str, attempt: int, error: str) -> None:
+def fail(ctx: WorkerContext, job_id: str, attempt: int, error: str, code: ErrorCode) -> None:
     with ctx.sessions.begin() as s:
-        s.execute(fenced(job_id, attempt).values(status="failed", error=error[:2000], finished_at=time.time(),
-                                                 lease_until=None))
+        s.execute(fenced(job_id, attempt).values(status="failed", error=error[:2000], error_code=code,
+                                                 finished_at=time.time(), lease_until=None))
+
+
+def error_code(e: Exception) -> ErrorCode:
+    """The code a job that raised `e` fails with."""
+    if isinstance(e, CodedError):
+        return e.code
+    if isinstance(e, UnknownName):
+        return ErrorCode.INVALID_REQUEST
+    return ErrorCode.LLM_UNAVAILABLE if isinstance(e, LLMError) else ErrorCode.INTERNAL_ERROR
 
 
 def run_job(job_id: str, ctx: WorkerContext | None = None) -> str:
@@ -281,12 +298,12 @@ def run_job(job_id: str, ctx: WorkerContext | None = None) -> str:
             job = s.get(JobRow, job_id)
         outcome = KINDS[job.kind](ctx, job, attempt)
     except Exception as e:
-        if isinstance(e, LLMError):  # an outage the job reports as its error: one line, the traceback in debug
+        if isinstance(e, LLMError | CodedError):  # the job reports it as its error: one line, traceback in debug
             log.warning("job %s failed: %s: %s", job_id, type(e).__name__, e)
             log.debug("job %s failed", job_id, exc_info=True)
         else:
             log.exception("job %s failed", job_id)
-        fail(ctx, job_id, attempt, f"{type(e).__name__}: {e}")
+        fail(ctx, job_id, attempt, f"{type(e).__name__}: {e}", error_code(e))
         outcome = "failed"
     finally:
         lease.stopped.set()
