@@ -11,6 +11,16 @@ import pytest  # noqa: E402
 from sim.families import load  # noqa: E402
 from sim.runner import Cell  # noqa: E402
 
+# The files that take longest (a core-minute or more), first: the suite's workers (pytest-xdist, a file each)
+# start them at once and fill the rest around them, rather than ending on them.
+LONGEST_FIRST = ("test_hits_under_load_sort.py", "test_hits_under_load_pack.py", "test_bench.py",
+                 "test_embedded_crash.py", "test_reproducible.py", "test_deployment.py", "test_search_bench.py")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
 
 @pytest.fixture(scope="session")
 def cells() -> dict[str, Cell]:

@@ -1,5 +1,7 @@
-"""A hit is never a dead end, under load: 100 near copies of one solved task, sent by 8 clients at once, each end
-succeeded or failed only after the LLM tried; and the frequencies credited are exactly the successful reuses."""
+"""A hit is never a dead end, under load: 100 near copies of solved tasks, 50 of one Sort task and 50 of one Pack
+task, each family's sent by 8 clients at once, each end succeeded or failed only after the LLM tried; and the
+frequencies credited are exactly the successful reuses. One test file per family (test_hits_under_load_*.py), so
+that the suite's workers run them side by side."""
 
 from __future__ import annotations
 
@@ -7,19 +9,11 @@ import random
 import time
 from concurrent.futures import ThreadPoolExecutor
 
-import pytest
-
 from tests.embedded import running_service
 
-NEAR = 100
+NEAR = 50  # per family: 100 in all, each an S-Planner run with its physics (about 2.5 s of a core)
 CLIENTS = 8
 JITTER = 0.0005  # [m] largest move of an object from the solved task: similar, never identical
-
-
-@pytest.fixture(scope="module")
-def svc(tmp_path_factory, standin_url):
-    with running_service(tmp_path_factory.mktemp("load"), standin_url, local_workers=2) as s:
-        yield s
 
 
 def _near(spec: dict, rng: random.Random) -> dict:
@@ -38,8 +32,12 @@ def _run(svc, body: dict) -> dict:  # noqa: ANN001
     return task
 
 
-@pytest.mark.parametrize(("family", "scene_seed"), [("sort_cubes", 4), ("pack_grocery", 2)])
-def test_near_copies_from_eight_clients_end_served_or_after_the_llm(svc, family: str, scene_seed: int) -> None:
+def near_copies_end_served_or_after_the_llm(tmp_path, standin_url: str, family: str, scene_seed: int) -> None:  # noqa: ANN001
+    with running_service(tmp_path, standin_url, local_workers=2) as svc:
+        _check(svc, family, scene_seed)
+
+
+def _check(svc, family: str, scene_seed: int) -> None:  # noqa: ANN001
     solved = _run(svc, {"family": family, "scene_seed": scene_seed})
     assert solved["status"] == "succeeded", solved["error"]
     rng = random.Random(scene_seed)
