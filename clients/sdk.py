@@ -13,6 +13,7 @@ from service.public import (
     CacheStats,
     EntriesPublic,
     EntryDetail,
+    EntryPublic,
     JobAccepted,
     ScenarioPublic,
     TaskPublic,
@@ -172,6 +173,13 @@ class MeCoClient:
 
     def entry(self, entry_id: str) -> EntryDetail:
         return EntryDetail.model_validate(self._call("GET", f"/v1/cache/entries/{entry_id}").json())
+
+    def pin(self, entry_id: str) -> EntryPublic:
+        """Keep the entry in its cache table whatever its frequency (admin)."""
+        return EntryPublic.model_validate(self._call("POST", f"/v1/cache/entries/{entry_id}/pin").json())
+
+    def unpin(self, entry_id: str) -> EntryPublic:
+        return EntryPublic.model_validate(self._call("POST", f"/v1/cache/entries/{entry_id}/unpin").json())
 
     def delete_entry(self, entry_id: str) -> None:
         self._call("DELETE", f"/v1/cache/entries/{entry_id}")

@@ -155,7 +155,7 @@ def get_task(*, session: Session, job_id: str) -> TaskPublic | None:
 def entry_public(row: CacheEntryRow, cached: set[str]) -> EntryPublic:
     return EntryPublic(id=row.id, family=row.family, signature=row.signature, steps=row.steps,
                        frequency=row.frequency, created_at=row.created_at, last_used_at=row.last_used_at,
-                       job_id=row.job_id, in_cache_table=row.id in cached, spec=row.spec)
+                       job_id=row.job_id, in_cache_table=row.id in cached, pinned=bool(row.pinned), spec=row.spec)
 
 
 def list_entries(*, session: Session, family: str | None, limit: int, offset: int,

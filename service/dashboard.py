@@ -81,7 +81,8 @@ def _top_tables(board: Board) -> str:
     for f in board.stats.families:
         rows = "".join(f'<tr>{_picture(e.id, e.id in board.pictures)}'
                        f'<td class="l" data-family="{escape(f)}" data-field="top_id">{escape(e.id[:12])}</td>'
-                       f'<td data-family="{escape(f)}" data-field="top_frequency">{e.frequency}</td>'
+                       f'<td data-family="{escape(f)}" data-field="top_frequency">{e.frequency}'
+                       f'{" <span class=pin title=pinned>pinned</span>" if e.pinned else ""}</td>'
                        f'<td>{e.steps}</td></tr>' for e in board.stats.top_entries.get(f, []))
         tops.append(f'<div class="fam"><h3>{escape(f)}</h3><table><tr><th class="l">scene</th><th class="l">entry'
                     f'</th><th>frequency</th><th>steps</th></tr>{rows or "<tr><td colspan=4>empty</td></tr>"}'

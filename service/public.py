@@ -327,6 +327,7 @@ class TopEntry(BaseModel):
     id: str
     frequency: int
     steps: int
+    pinned: bool = False
 
 
 class CacheStats(BaseModel):
@@ -345,6 +346,7 @@ class EntryPublic(BaseModel):
     last_used_at: float | None
     job_id: str | None
     in_cache_table: bool
+    pinned: bool = Field(False, description="an operator pinned it: in the cache table whatever its frequency")
     spec: dict[str, Any]
 
 

@@ -104,8 +104,8 @@ def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True) ->
             planning_time_s={src: _percentiles(tally, src) for src in sorted(tally.buckets)})
         if not entries:
             continue
-        top[name] = [TopEntry(id=i, frequency=f, steps=st) for i, f, st in s.execute(
-            select(CacheEntryRow.id, CacheEntryRow.frequency, CacheEntryRow.steps)
-            .where(CacheEntryRow.family == name).order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.id)
-            .limit(TOP))]
+        top[name] = [TopEntry(id=i, frequency=f, steps=st, pinned=pin) for i, f, st, pin in s.execute(
+            select(CacheEntryRow.id, CacheEntryRow.frequency, CacheEntryRow.steps, CacheEntryRow.pinned)
+            .where(CacheEntryRow.family == name)
+            .order_by(CacheEntryRow.pinned.desc(), CacheEntryRow.frequency.desc(), CacheEntryRow.id).limit(TOP))]
     return CacheStats(families=per_family, top_entries=top)

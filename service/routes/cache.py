@@ -9,9 +9,11 @@ from fastapi import APIRouter, Depends, HTTPException, Path, Query, Response
 from service import crud
 from service.deps import OptionalRole, RuntimeDep, SessionDep, require_admin, require_viewer
 from service.families import families
-from service.public import CacheStats, EntriesPublic, EntryDetail, Message
+from service.public import CacheStats, EntriesPublic, EntryDetail, EntryPublic, Message
 from service.schemas import FamilyName
 from service.stats import cache_stats
+from worker.storage.models import CacheEntryRow
+from worker.storage.sqlstore import TooManyPins
 
 router = APIRouter(prefix="/v1/cache", tags=["cache"])
 EntryId = Annotated[str, Path(min_length=1, max_length=64)]
@@ -46,6 +48,33 @@ def read_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryD
     if out is None:
         raise HTTPException(404, f"no cache entry {entry_id}")
     return out
+
+
+def _pin(entry_id: str, rt: RuntimeDep, session: SessionDep, pinned: bool) -> EntryPublic:
+    try:
+        task = rt.store.pin(entry_id, pinned)
+    except TooManyPins as e:
+        raise HTTPException(409, str(e)) from e
+    if task is None:
+        raise HTTPException(404, f"no cache entry {entry_id}")
+    row = session.get(CacheEntryRow, entry_id)
+    session.refresh(row)
+    return crud.entry_public(row, cached_ids(rt, row.family))
+
+
+@router.post("/entries/{entry_id}/pin", response_model=EntryPublic, dependencies=[Depends(require_admin)],
+             responses={404: {"model": Message}, 409: {"model": Message}})
+def pin_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryPublic:
+    """Keep an entry an operator trusts in its family's cache table whatever its frequency (never evicted by
+    LFU); at most k per family (409 beyond)."""
+    return _pin(entry_id, rt, session, True)
+
+
+@router.post("/entries/{entry_id}/unpin", response_model=EntryPublic, dependencies=[Depends(require_admin)],
+             responses={404: {"model": Message}})
+def unpin_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryPublic:
+    """Let a pinned entry compete by frequency again."""
+    return _pin(entry_id, rt, session, False)
 
 
 @router.delete("/entries/{entry_id}", status_code=204, dependencies=[Depends(require_admin)],

@@ -154,7 +154,19 @@ def test_cache_entries_stats_and_admin_delete(embedded) -> None:
         assert (f'meco_planning_seconds_count{{family="sort_cubes",source="identical"}} '
                 f'{float(identical["count"])}') in metrics
         assert identical["p50"] <= identical["p95"] and stats["near_misses"] >= 0
+        other_entry = next(i for i in ids if i != again["reference_task"])
+        assert c.post(f"/v1/cache/entries/{other_entry}/pin").status_code == 403  # a submit key pins nothing
     with embedded.client(embedded.admin_key) as c:
+        pinned = c.post(f"/v1/cache/entries/{other_entry}/pin").json()
+        assert pinned["pinned"] and pinned["in_cache_table"] and pinned["id"] == other_entry
+        assert c.post("/v1/cache/entries/0123abcd/pin").status_code == 404
+        listed = {e["id"]: e["pinned"] for e in c.get("/v1/cache/entries", params={"family": "sort_cubes"})
+                  .json()["data"]}
+        assert listed[other_entry] and not listed[again["reference_task"]]
+        top = c.get("/v1/cache/stats").json()["top_entries"]["sort_cubes"][0]
+        assert (top["id"], top["pinned"]) == (other_entry, True)  # pinned first, whatever its frequency
+        assert "pinned</span>" in c.get("/dashboard").text
+        assert not c.post(f"/v1/cache/entries/{other_entry}/unpin").json()["pinned"]
         assert c.delete(f"/v1/cache/entries/{again['reference_task']}").status_code == 204
         assert c.get(f"/v1/cache/entries/{again['reference_task']}").status_code == 404
 

@@ -29,7 +29,8 @@ SDK = {"tasks-submit_task": "submit", "tasks-read_task": "get", "tasks-read_traj
        "plans-validate_plan": "validate",
        "plans-read_validation": "validation", "scenarios-make_scenario": "scenario",
        "scenarios-read_scenario": "scenario_job", "cache-read_stats": "stats", "cache-read_entries": "entries",
-       "cache-read_entry": "entry", "cache-delete_entry": "delete_entry", "ops-info": "info"}
+       "cache-read_entry": "entry", "cache-delete_entry": "delete_entry",
+       "cache-pin_entry": "pin", "cache-unpin_entry": "unpin", "ops-info": "info"}
 NOT_FOR_THE_SDK = {"ops-healthz", "ops-readyz", "ops-metrics", "dashboard-dashboard"}  # for probes and people
 
 

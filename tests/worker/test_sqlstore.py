@@ -15,7 +15,7 @@ from tests.servers import PostgresServer, RedisServer
 from worker.engine.task_model import CachedTask
 from worker.storage.hotcache import READY
 from worker.storage.session import make_engine, migrate, redis_client, sessions
-from worker.storage.sqlstore import SqlStore, count_hits
+from worker.storage.sqlstore import SqlStore, TooManyPins, count_hits
 
 K = 3
 
@@ -150,3 +150,24 @@ def test_lfu_aging_halves_a_familys_frequencies_every_period_of_hits(store: SqlS
     with store.sessions.begin() as s:
         assert not count_hits(s, "fam_a", 2, period=4) and count_hits(s, "fam_a", 1, period=4)
     assert [store.get(i).frequency for i in ("t01", "t02")] == [2, 0]
+
+
+@pytest.mark.parametrize("with_redis", [False, True])
+def test_a_pinned_entry_stays_in_the_cache_table_whatever_its_frequency(store: SqlStore, with_redis: bool,
+                                                                        request) -> None:  # noqa: ANN001
+    if with_redis:
+        store = request.getfixturevalue("hot")[0]
+    store.add(_task(0, frequency=0))
+    assert store.pin("t00", True).pinned and store.pin("nope", True) is None
+    for i in range(1, K + 2):  # k + 1 entries used more often compete for the table
+        store.add(_task(i, frequency=10 + i))
+    store.increment("t01")
+    assert store.cache_ids("fam_a") == ["t00", "t04", "t03"]
+    assert store.get("t00").frequency == 0
+    store.pin("t01", True)
+    store.pin("t02", True)
+    with pytest.raises(TooManyPins, match="3 entries of fam_a are pinned already"):
+        store.pin("t03", True)
+    assert store.pin("t00", False).pinned is False
+    ids = store.cache_ids("fam_a")  # the pinned first (their order among them does not matter), then by f
+    assert sorted(ids[:2]) == ["t01", "t02"] and ids[2] == "t04"

@@ -27,7 +27,7 @@ def admit_every(store: CacheStore, task: CachedTask, k: int, success: bool) -> A
     S <= S_base test and no de-duplication, and the oldest entries leave first once the family holds k (FIFO)."""
     if not success:
         return Admission(False, "the task failed")
-    older = sorted(store.global_table(task.family), key=lambda t: (t.created_at, t.id))
+    older = sorted((t for t in store.global_table(task.family) if not t.pinned), key=lambda t: (t.created_at, t.id))
     for old in older[:max(0, len(older) + 1 - k)]:
         store.remove(old.id)
     store.add(task)

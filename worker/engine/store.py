@@ -12,8 +12,9 @@ from worker.engine.task_model import CachedTask
 
 
 def top_k(tasks: list[CachedTask], k: int) -> list[str]:
-    """The cache table: the k most frequently used tasks; ties go to the most recently used or added."""
-    ranked = sorted(tasks, key=lambda t: (-t.frequency, -t.recency, t.id))
+    """The cache table: the pinned tasks, then the most frequently used; ties go to the most recently used or
+    added."""
+    ranked = sorted(tasks, key=lambda t: (not t.pinned, -t.frequency, -t.recency, t.id))
     return [t.id for t in ranked[:k]]
 
 

@@ -92,6 +92,7 @@ class CachedTask:
     created_at: float = field(default_factory=time.time)
     exact_key: str = ""  # see exact_key(); empty for an entry written before the keys existed
     context_key: str = ""  # see context_key()
+    pinned: bool = False  # an operator's trusted entry: in the cache table whatever its frequency
 
     @classmethod
     def solved(cls, family: Family, spec: TaskSpec, plan: Plan) -> CachedTask:
@@ -110,10 +111,10 @@ class CachedTask:
         return {"id": self.id, "family": self.family, "spec": self.spec.to_dict(), "plan": self.plan.to_dict(),
                 "steps": self.steps, "signature": self.signature, "frequency": self.frequency,
                 "created": self.created, "last_used": self.last_used, "created_at": self.created_at,
-                "exact_key": self.exact_key, "context_key": self.context_key}
+                "exact_key": self.exact_key, "context_key": self.context_key, "pinned": self.pinned}
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any]) -> CachedTask:
         return cls(raw["family"], TaskSpec.from_dict(raw["spec"]), Plan.from_dict(raw["plan"]), raw["steps"],
                    raw["signature"], raw["frequency"], raw["id"], raw["created"], raw["last_used"], raw["created_at"],
-                   raw.get("exact_key", ""), raw.get("context_key", ""))
+                   raw.get("exact_key", ""), raw.get("context_key", ""), raw.get("pinned", False))

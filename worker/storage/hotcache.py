@@ -18,16 +18,24 @@ READY = PREFIX + "ready"  # absent after Redis restarts empty: the next reader r
 LOCK = PREFIX + "rebuilding"
 
 
-def score(frequency: int, recency_s: float) -> float:
+PINNED = 1e9  # added to a pinned entry's score: above every f, so pinned entries rank first
+
+
+def score(frequency: int, recency_s: float, pinned: bool = False) -> float:
     """f plus a fraction that grows with time (epoch seconds / 1e10 < 1), so ZREVRANGE orders by f, then by
-    recency. Both only grow, so ZADD GT keeps the newest score under concurrent writers."""
-    return frequency + recency_s / 1e10
+    recency; a pinned entry above all. Both only grow, so ZADD GT keeps the newest score under concurrent
+    writers (a pin or an unpin rebuilds the ranking)."""
+    return (PINNED if pinned else 0.0) + frequency + recency_s / 1e10
+
+
+def frequency_of(s: float) -> int:
+    return int(s - PINNED if s >= PINNED else s)
 
 
 class HotTable:
-    def __init__(self, client: redis.Redis, ranking: Callable[[], Iterable[tuple[str, str, int, float]]],
+    def __init__(self, client: redis.Redis, ranking: Callable[[], Iterable[tuple[str, str, int, float, bool]]],
                  load: Callable[[str], CachedTask | None]) -> None:
-        """`ranking` yields (family, id, f, recency) of every SQL entry; `load` reads one entry from SQL."""
+        """`ranking` yields (family, id, f, recency, pinned) of every SQL entry; `load` reads one from SQL."""
         self.r = client
         self._ranking = ranking
         self._load = load
@@ -54,8 +62,8 @@ class HotTable:
         pipe = self.r.pipeline()
         for key in self.r.scan_iter(f"{PREFIX}rank:*"):
             pipe.delete(key)
-        for family, task_id, f, recency in rows:
-            pipe.zadd(self._zkey(family), {task_id: score(f, recency)})
+        for family, task_id, f, recency, pinned in rows:
+            pipe.zadd(self._zkey(family), {task_id: score(f, recency, pinned)})
         pipe.set(READY, "1")
         pipe.execute()
         log.info("hot cache table rebuilt from SQL: %d entries", len(rows))
@@ -76,18 +84,18 @@ class HotTable:
             self.r.set(self._ekey(task_id), json.dumps(task.to_dict()))
         s = self.r.zscore(self._zkey(task.family), task_id)
         if s is not None:
-            task.frequency = max(task.frequency, int(s))
+            task.frequency = max(task.frequency, frequency_of(s))
         return task
 
     def put(self, task: CachedTask, recency_s: float) -> None:
         pipe = self.r.pipeline()
-        pipe.zadd(self._zkey(task.family), {task.id: score(task.frequency, recency_s)}, gt=True)
+        pipe.zadd(self._zkey(task.family), {task.id: score(task.frequency, recency_s, task.pinned)}, gt=True)
         pipe.set(self._ekey(task.id), json.dumps(task.to_dict()))
         pipe.execute()
 
-    def bump(self, family: str, task_id: str, frequency: int, recency_s: float) -> None:
+    def bump(self, family: str, task_id: str, frequency: int, recency_s: float, pinned: bool = False) -> None:
         if self.r.exists(READY):
-            self.r.zadd(self._zkey(family), {task_id: score(frequency, recency_s)}, gt=True)
+            self.r.zadd(self._zkey(family), {task_id: score(frequency, recency_s, pinned)}, gt=True)
 
     def invalidate(self) -> None:
         """SQL changed many ranks at once: rebuild the ranking from it."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import JSON, Boolean, Float, ForeignKey, Index, Integer, LargeBinary, String, Text, text, true
+from sqlalchemy import JSON, Boolean, Float, ForeignKey, Index, Integer, LargeBinary, String, Text, false, text, true
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 # The live jobs: a partial index on them keeps counting them O(live jobs), however many have finished.
@@ -89,9 +89,11 @@ class CacheEntryRow(Base):
     exact_key: Mapped[str | None] = mapped_column(String(40), nullable=True)  # the scene exactly: identity
     context_key: Mapped[str | None] = mapped_column(String(40), nullable=True)  # what similarity needs to match
     recency: Mapped[float | None] = mapped_column(Float, nullable=True)  # last use, else creation: LFU's tie-break
+    # An operator's trusted entry: in the cache table whatever its frequency, never evicted by LFU
+    pinned: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
 
     __table_args__ = (Index("ix_cache_entries_family_frequency", "family", "frequency"),
-                      Index("ix_cache_entries_family_rank", "family", "frequency", "recency"),
+                      Index("ix_cache_entries_family_rank", "family", "pinned", "frequency", "recency"),
                       Index("ix_cache_entries_family_exact_key", "family", "exact_key"),
                       Index("ix_cache_entries_family_context_key", "family", "context_key"))
 

@@ -10,10 +10,11 @@ import uuid
 from collections.abc import Callable, Iterable, Iterator
 
 import redis
-from sqlalchemy import delete, select, update
+from sqlalchemy import delete, func, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, sessionmaker
 
+from sim.errors import MecoError
 from sim.plan import Plan
 from sim.task import TaskSpec
 from worker.engine.store import CacheStore
@@ -25,6 +26,10 @@ log = logging.getLogger(__name__)
 SPEC_BATCH = 500  # ids per IN (...) list: well under SQLite's bound on query parameters
 
 
+class TooManyPins(MecoError):
+    """A family already has k pinned entries: one more would push a pinned one out of the cache table."""
+
+
 def recency_of(row: CacheEntryRow) -> float:
     return row.recency if row.recency is not None else max(row.created_at, row.last_used_at or 0.0)
 
@@ -33,7 +38,7 @@ def task_of(row: CacheEntryRow, plan: PlanRow) -> CachedTask:
     last = -1 if row.last_used_at is None else int(row.last_used_at * 1e6)
     return CachedTask(row.family, TaskSpec.from_dict(row.spec), Plan.from_dict({"steps": plan.steps}), row.steps,
                       row.signature, row.frequency, row.id, int(row.created_at * 1e6), last, row.created_at,
-                      row.exact_key or "", row.context_key or "")
+                      row.exact_key or "", row.context_key or "", bool(row.pinned))
 
 
 def insert_plan(session: Session, family: str, plan: Plan) -> PlanRow:
@@ -53,13 +58,13 @@ def insert_entry(session: Session, task: CachedTask, plan_id: str, job_id: str |
     return row
 
 
-def increment_entry(session: Session, task_id: str) -> tuple[str, int, float] | None:
-    """f += 1 in one statement; returns (family, new f, recency) or None if the entry was deleted."""
+def increment_entry(session: Session, task_id: str) -> tuple[str, int, float, bool] | None:
+    """f += 1 in one statement; returns (family, new f, recency, pinned) or None if the entry was deleted."""
     now = time.time()
     row = session.execute(update(CacheEntryRow).where(CacheEntryRow.id == task_id)
                           .values(frequency=CacheEntryRow.frequency + 1, last_used_at=now, recency=now)
-                          .returning(CacheEntryRow.family, CacheEntryRow.frequency)).first()
-    return None if row is None else (row[0], row[1], now)
+                          .returning(CacheEntryRow.family, CacheEntryRow.frequency, CacheEntryRow.pinned)).first()
+    return None if row is None else (row[0], row[1], now, bool(row[2]))
 
 
 def count_hits(session: Session, family: str, n: int, period: int) -> bool:
@@ -87,7 +92,8 @@ def count_hits(session: Session, family: str, n: int, period: int) -> bool:
 
 def top_k_query(family: str, k: int):  # noqa: ANN201 (a SQLAlchemy Select)
     return (select(CacheEntryRow.id).where(CacheEntryRow.family == family)
-            .order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.recency.desc(), CacheEntryRow.id).limit(k))
+            .order_by(CacheEntryRow.pinned.desc(), CacheEntryRow.frequency.desc(), CacheEntryRow.recency.desc(),
+                      CacheEntryRow.id).limit(k))
 
 
 class SqlStore(CacheStore):
@@ -97,10 +103,10 @@ class SqlStore(CacheStore):
         self.k_of = k_of
         self.hot = HotTable(redis_client, self._ranking, self._load) if redis_client is not None else None
 
-    def _ranking(self) -> Iterator[tuple[str, str, int, float]]:
+    def _ranking(self) -> Iterator[tuple[str, str, int, float, bool]]:
         with self.sessions() as s:
             for row in s.execute(select(CacheEntryRow)).scalars():
-                yield row.family, row.id, row.frequency, recency_of(row)
+                yield row.family, row.id, row.frequency, recency_of(row), bool(row.pinned)
 
     def _load(self, task_id: str) -> CachedTask | None:
         with self.sessions() as s:
@@ -227,6 +233,23 @@ class SqlStore(CacheStore):
         """The family's frequencies were halved in SQL: the hot ranking is rebuilt from SQL on next read."""
         self._hot("aged", lambda h: h.invalidate())
 
-    def bumped(self, task_id: str, family: str, frequency: int, recency: float) -> None:
+    def bumped(self, task_id: str, family: str, frequency: int, recency: float, pinned: bool = False) -> None:
         """Write a committed frequency through to the hot table."""
-        self._hot("bump", lambda h: h.bump(family, task_id, frequency, recency))
+        self._hot("bump", lambda h: h.bump(family, task_id, frequency, recency, pinned))
+
+    def pin(self, task_id: str, pinned: bool) -> CachedTask | None:
+        """Pin an entry in its family's cache table (or let it compete again); None if there is no such entry.
+        At most k entries of a family may be pinned, or a pinned one would fall out of the table: TooManyPins."""
+        with self.sessions.begin() as s:
+            row = s.get(CacheEntryRow, task_id, with_for_update=True)
+            if row is None:
+                return None
+            k = self.k_of(row.family)
+            if pinned and not row.pinned:
+                count = s.execute(select(func.count()).where(CacheEntryRow.family == row.family,
+                                                              CacheEntryRow.pinned)).scalar_one()
+                if count >= k:
+                    raise TooManyPins(f"{count} entries of {row.family} are pinned already, its k: unpin one first")
+            row.pinned = pinned
+        self._hot("pin", lambda h: (h.forget(task_id), h.invalidate()))
+        return self.get(task_id)
