@@ -7,6 +7,7 @@ import argparse
 import importlib
 import os
 import sys
+from pathlib import Path
 
 from sim.errors import UnknownName
 from worker.standin.config import LATENCY_FIXED_S, LATENCY_MODES, LATENCY_PER_TOKEN_S
@@ -175,6 +176,21 @@ def build_parser() -> argparse.ArgumentParser:
     kc = keys.add_parser("create", help="make a key and print it (it is stored hashed and shown only once)")
     kc.add_argument("--role", required=True, choices=["viewer", "submit", "admin"])
     kc.set_defaults(run="clients.commands.serve:keys_create")
+
+    cache = sub.add_parser("cache", help="move a cache between services (an admin key)").add_subparsers(
+        dest="cache_command", required=True)
+    for name, what in (("export", "write a family's entries to a file"),
+                       ("import", "add a file's entries, each re-validated in the service's twin")):
+        cmd = cache.add_parser(name, help=what)
+        cmd.add_argument("--url", default=os.environ.get("MECO_URL", "http://127.0.0.1:8000"),
+                         help="the service (or MECO_URL)")
+        cmd.add_argument("--key", default=os.environ.get("MECO_API_KEY"), help="an admin key (or MECO_API_KEY)")
+    cache.choices["export"].add_argument("--family", required=True)
+    cache.choices["export"].add_argument("--out", type=Path, required=True)
+    cache.choices["export"].set_defaults(run="clients.commands.cache:export")
+    cache.choices["import"].add_argument("file", type=Path)
+    cache.choices["import"].add_argument("--quiet", action="store_true", help="no progress bar")
+    cache.choices["import"].set_defaults(run="clients.commands.cache:import_")
 
     demo = sub.add_parser("demo", help="start the embedded service and send it a short run of tasks")
     demo.add_argument("--family", default=None, help="commas (default: every family the service has registered)")

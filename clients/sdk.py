@@ -10,10 +10,12 @@ from typing import Any
 import httpx
 
 from service.public import (
+    CacheExport,
     CacheStats,
     EntriesPublic,
     EntryDetail,
     EntryPublic,
+    ImportPublic,
     JobAccepted,
     ScenarioPublic,
     TaskPublic,
@@ -180,6 +182,19 @@ class MeCoClient:
 
     def unpin(self, entry_id: str) -> EntryPublic:
         return EntryPublic.model_validate(self._call("POST", f"/v1/cache/entries/{entry_id}/unpin").json())
+
+    def export_cache(self, family: str) -> CacheExport:
+        """The family's entries in the exchange format (admin), for `import_cache` on another service."""
+        return CacheExport.model_validate(self._call("GET", "/v1/cache/export", params={"family": family}).json())
+
+    def import_cache(self, document: CacheExport, wait_s: float = 0.0) -> str:
+        """Start an import (admin): its job id, for `import_job`; each entry is re-validated before it is added."""
+        r = self._call("POST", "/v1/cache/import", params={"wait": wait_s}, json=document.model_dump(mode="json"))
+        return r.json()["id"]
+
+    def import_job(self, job_id: str) -> ImportPublic:
+        """An import's progress (`checked` of `entries`) and, once done, what it added and refused."""
+        return ImportPublic.model_validate(self._call("GET", f"/v1/cache/imports/{job_id}").json())
 
     def delete_entry(self, entry_id: str) -> None:
         self._call("DELETE", f"/v1/cache/entries/{entry_id}")

@@ -12,9 +12,12 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from service.public import (
+    CacheExport,
     EntryDetail,
     EntryPublic,
     ErrorPublic,
+    ExportedEntry,
+    ImportPublic,
     PlanPublic,
     ScenarioPublic,
     ScenarioSimilarity,
@@ -24,6 +27,7 @@ from service.public import (
 )
 from service.schemas import ScenarioCreate, TaskCreate, ValidationCreate
 from sim.plan import public_step
+from worker.storage.exchange import digest
 from worker.storage.models import CacheEntryRow, JobRow, PlanRow
 from worker.storage.tallies import record_created
 
@@ -175,3 +179,36 @@ def get_entry(*, session: Session, entry_id: str, cached: set[str]) -> EntryDeta
         return None
     plan = session.get(PlanRow, row.plan_id)
     return EntryDetail(**entry_public(row, cached).model_dump(), plan=plan_public(plan.steps))
+
+
+def export_cache(*, session: Session, family: str) -> CacheExport:
+    """Every entry of the family's global table, most used first, each with its checksum."""
+    rows = session.execute(select(CacheEntryRow, PlanRow).join(PlanRow, PlanRow.id == CacheEntryRow.plan_id)
+                           .where(CacheEntryRow.family == family)
+                           .order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.id)).all()
+    entries = []
+    for row, plan in rows:
+        raw = ExportedEntry(id=row.id, spec=row.spec, plan=plan_public(plan.steps), frequency=row.frequency,
+                            pinned=bool(row.pinned), checksum="").model_dump(mode="json")
+        entries.append(ExportedEntry.model_validate({**raw, "checksum": digest(raw)}))
+    return CacheExport(family=family, exported_at=time.time(), entries=entries)
+
+
+def create_import(*, session: Session, body: CacheExport) -> JobRow:
+    """An import job: the worker checks every entry and adds the ones that pass."""
+    job = JobRow(id=uuid.uuid4().hex, kind="import", family=body.family, spec={"family": body.family}, planner="",
+                 memoize=False, search_cache=False, admit=False, status="queued", attempt=0, created_at=time.time(),
+                 payload={"entries": [e.model_dump(mode="json") for e in body.entries]})
+    session.add(job)
+    return job
+
+
+def get_import(*, session: Session, job_id: str) -> ImportPublic | None:
+    job = session.get(JobRow, job_id)
+    if job is None or job.kind != "import":
+        return None
+    out = job.result or {}
+    return ImportPublic(id=job.id, status=job.status, family=job.family, entries=len(job.payload["entries"]),
+                        checked=out.get("checked", 0), imported=out.get("imported", []),
+                        refused=out.get("refused", []), error=ErrorPublic.of(job.error, job.error_code),
+                        created_at=job.created_at, finished_at=job.finished_at)

@@ -354,6 +354,51 @@ class EntryDetail(EntryPublic):
     plan: PlanPublic
 
 
+class ExportedEntry(BaseModel):
+    """One cache entry as the exchange format carries it (worker/storage/exchange.py)."""
+
+    model_config = ConfigDict(extra="forbid")
+    id: Annotated[str, Field(min_length=1, max_length=64)]
+    spec: dict[str, Any] = Field(description="the task, as GET /v1/tasks/{id} returns it")
+    plan: PlanPublic
+    frequency: Annotated[int, Field(ge=0, le=2**31 - 1)] = 0
+    pinned: bool = False
+    checksum: str = Field(description="sha256 of the entry's other fields as canonical JSON (sorted keys, no "
+                                      "spaces): an entry changed after export is refused")
+
+
+class CacheExport(BaseModel):
+    """A family's cache entries, to import into another service: `meco cache export` / `import`."""
+
+    model_config = ConfigDict(extra="forbid")
+    format: Literal["meco-cache"] = "meco-cache"
+    version: Literal[1] = 1
+    family: str
+    exported_at: float
+    entries: Annotated[list[ExportedEntry], Field(max_length=10_000)]
+
+
+class RefusedEntry(BaseModel):
+    id: str
+    reason: str
+
+
+class ImportPublic(BaseModel):
+    """An import: every entry checked (its checksum, its plan re-validated in the running twin), the ones that
+    pass added with their frequency and pin, the others refused with why."""
+
+    id: str
+    status: Status
+    family: str
+    entries: int = Field(description="entries in the document")
+    checked: int = Field(0, description="entries checked so far")
+    imported: list[str] = Field(default_factory=list, description="the ids the imported entries have here")
+    refused: list[RefusedEntry] = Field(default_factory=list)
+    error: ErrorPublic | None = None
+    created_at: float
+    finished_at: float | None = None
+
+
 class EntriesPublic(BaseModel):
     data: list[EntryPublic]
     count: int

@@ -9,7 +9,17 @@ from fastapi import APIRouter, Depends, HTTPException, Path, Query, Response
 from service import crud
 from service.deps import OptionalRole, RuntimeDep, SessionDep, require_admin, require_viewer
 from service.families import families
-from service.public import CacheStats, EntriesPublic, EntryDetail, EntryPublic, Message
+from service.jobs import JobId, Wait, submit
+from service.public import (
+    CacheExport,
+    CacheStats,
+    EntriesPublic,
+    EntryDetail,
+    EntryPublic,
+    ImportPublic,
+    JobAccepted,
+    Message,
+)
 from service.schemas import FamilyName
 from service.stats import cache_stats
 from worker.storage.models import CacheEntryRow
@@ -75,6 +85,37 @@ def pin_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryPu
 def unpin_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryPublic:
     """Let a pinned entry compete by frequency again."""
     return _pin(entry_id, rt, session, False)
+
+
+def _read_import(session, job_id: str) -> ImportPublic | None:  # noqa: ANN001
+    return crud.get_import(session=session, job_id=job_id)
+
+
+@router.get("/export", response_model=CacheExport, dependencies=[Depends(require_admin)])
+def export_cache(session: SessionDep, family: FamilyName) -> CacheExport:
+    """The family's entries in the exchange format (versioned; each entry with its plan, frequency, pin and a
+    checksum), for `POST /v1/cache/import` on another service."""
+    return crud.export_cache(session=session, family=family)
+
+
+@router.post("/import", status_code=202, response_model=JobAccepted, dependencies=[Depends(require_admin)],
+             responses={200: {"model": ImportPublic, "description": "finished within ?wait"}})
+async def import_cache(body: CacheExport, rt: RuntimeDep, wait: Wait = 0):  # noqa: ANN201
+    """A job that checks every entry (its checksum, its plan re-validated in this service's twin) and adds the
+    ones that pass, with their frequency and pin; it reports what it refused and why."""
+    if body.family not in families():
+        raise HTTPException(422, f"family: {body.family} is not registered here")
+    return await submit(rt, lambda s: crud.create_import(session=s, body=body), _read_import, wait)
+
+
+@router.get("/imports/{job_id}", response_model=ImportPublic, dependencies=[Depends(require_admin)],
+            responses={404: {"model": Message}})
+def read_import(job_id: JobId, session: SessionDep) -> ImportPublic:
+    """An import's progress and, once done, what it added and what it refused."""
+    out = crud.get_import(session=session, job_id=job_id)
+    if out is None:
+        raise HTTPException(404, f"no import {job_id}")
+    return out
 
 
 @router.delete("/entries/{entry_id}", status_code=204, dependencies=[Depends(require_admin)],

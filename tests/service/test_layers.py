@@ -30,7 +30,8 @@ SDK = {"tasks-submit_task": "submit", "tasks-read_task": "get", "tasks-read_traj
        "plans-read_validation": "validation", "scenarios-make_scenario": "scenario",
        "scenarios-read_scenario": "scenario_job", "cache-read_stats": "stats", "cache-read_entries": "entries",
        "cache-read_entry": "entry", "cache-delete_entry": "delete_entry",
-       "cache-pin_entry": "pin", "cache-unpin_entry": "unpin", "ops-info": "info"}
+       "cache-pin_entry": "pin", "cache-unpin_entry": "unpin", "cache-export_cache": "export_cache",
+       "cache-import_cache": "import_cache", "cache-read_import": "import_job", "ops-info": "info"}
 NOT_FOR_THE_SDK = {"ops-healthz", "ops-readyz", "ops-metrics", "dashboard-dashboard"}  # for probes and people
 
 

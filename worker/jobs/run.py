@@ -23,6 +23,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from sim.errors import CodedError, ErrorCode, MecoError, UnknownName
 from sim.families import load
 from sim.render import png_bytes, render
+from sim.runner import Cell
 from sim.task import TaskSpec
 from sim.validate import PlanVerdict, StepReason, validate_plan
 from worker.engine.engine import Engine, Solution
@@ -34,10 +35,11 @@ from worker.jobs.lease import Lease, claim, fenced
 from worker.jobs.notify import publish
 from worker.llm.client import ChatClient, LLMError
 from worker.storage import thumbnails
+from worker.storage.exchange import digest
 from worker.storage.models import CacheEntryRow, JobRow
 from worker.storage.session import make_engine, redis_client, sessions
 from worker.storage.settings import Settings, get_settings
-from worker.storage.sqlstore import SqlStore, count_hits, increment_entry, insert_entry, insert_plan
+from worker.storage.sqlstore import SqlStore, TooManyPins, count_hits, increment_entry, insert_entry, insert_plan
 from worker.storage.tallies import record_credit, record_finished
 
 log = logging.getLogger(__name__)
@@ -267,7 +269,59 @@ def _thumbnail(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     return _finish(ctx, job, attempt, {"rendered": row is not None})
 
 
-KINDS = {"task": _task, "validate": _validate, "scenario": _scenario, "thumbnail": _thumbnail}
+def _imported(ctx: WorkerContext, cell: Cell, raw: dict) -> CachedTask | str:
+    """The entry as this service will cache it, or why it is refused: its checksum, its family's grammar, an
+    identical entry already here, or its plan re-validated in this twin."""
+    family = cell.family
+    if raw.get("checksum") != digest(raw):
+        return "checksum mismatch: the entry was changed after export"
+    try:
+        spec = family.stated(TaskSpec.from_dict(raw["spec"]))
+    except (KeyError, TypeError, ValueError, MecoError) as e:
+        return f"the spec does not read: {type(e).__name__}: {e}"
+    if spec.family != family.name:
+        return f"a {spec.family} task in a {family.name} export"
+    plan = plan_from_public(family, raw["plan"]["steps"])
+    if isinstance(plan, StepReason):
+        return f"the plan does not read: {plan.text()}"
+    task = replace(CachedTask.solved(family, spec, plan), frequency=raw["frequency"], pinned=raw["pinned"])
+    same = ctx.store.exact_ids(family.name, task.exact_key)
+    if same:
+        return f"identical to cached entry {same[0]}"
+    verdict = validate_plan(cell, spec, plan)
+    if not verdict.ok:
+        why = "; ".join(r.text() for r in verdict.reasons[:3]) or "the task is not complete after the last step"
+        return f"the plan fails in this twin: {why}"
+    if ctx.store.get(raw["id"]) is None:
+        task = replace(task, id=raw["id"])  # the exported id where it is free
+    return task
+
+
+def _import(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
+    """Each exported entry checked and, if it passes, added with its frequency and pin (a pin past the
+    family's k is dropped); progress is written as it goes, for the CLI's bar."""
+    cell = ctx.engine.cell(job.family)
+    imported, refused = [], []
+    for n, raw in enumerate(job.payload["entries"], 1):
+        out = _imported(ctx, cell, raw)
+        if isinstance(out, str):
+            refused.append({"id": raw.get("id", ""), "reason": out})
+        else:
+            ctx.store.add(replace(out, pinned=False))
+            if out.pinned:
+                try:
+                    ctx.store.pin(out.id, True)
+                except TooManyPins:
+                    pass  # the family has k pinned entries already: this one competes by frequency
+            imported.append(out.id)
+        with ctx.sessions.begin() as s:
+            s.execute(fenced(job.id, attempt).values(result={"checked": n, "imported": imported,
+                                                             "refused": refused}))
+    return _finish(ctx, job, attempt, {"checked": len(job.payload["entries"]), "imported": imported,
+                                       "refused": refused})
+
+
+KINDS = {"task": _task, "validate": _validate, "scenario": _scenario, "thumbnail": _thumbnail, "import": _import}
 
 
 def fail(ctx: WorkerContext, job_id: str, attempt: int, error: str, code: ErrorCode) -> None:

@@ -53,7 +53,7 @@ def insert_entry(session: Session, task: CachedTask, plan_id: str, job_id: str |
     row = CacheEntryRow(id=task.id, family=task.family, signature=task.signature, spec=task.spec.to_dict(),
                         plan_id=plan_id, steps=task.steps, frequency=task.frequency, created_at=now,
                         last_used_at=None, job_id=job_id, exact_key=task.exact_key or None, recency=now,
-                        context_key=task.context_key or None)
+                        context_key=task.context_key or None, pinned=task.pinned)
     session.add(row)
     return row
 
