@@ -180,7 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     cache = sub.add_parser("cache", help="move a cache between services (an admin key)").add_subparsers(
         dest="cache_command", required=True)
     for name, what in (("export", "write a family's entries to a file"),
-                       ("import", "add a file's entries, each re-validated in the service's twin")):
+                       ("import", "add a file's entries, each re-validated in the service's twin"),
+                       ("revalidate", "check stale entries (validated by another twin) again, keep those that pass")):
         cmd = cache.add_parser(name, help=what)
         cmd.add_argument("--url", default=os.environ.get("MECO_URL", "http://127.0.0.1:8000"),
                          help="the service (or MECO_URL)")
@@ -191,6 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
     cache.choices["import"].add_argument("file", type=Path)
     cache.choices["import"].add_argument("--quiet", action="store_true", help="no progress bar")
     cache.choices["import"].set_defaults(run="clients.commands.cache:import_")
+    cache.choices["revalidate"].add_argument("--family", default=None, help="default: every family")
+    cache.choices["revalidate"].add_argument("--quiet", action="store_true", help="no progress bar")
+    cache.choices["revalidate"].set_defaults(run="clients.commands.cache:revalidate")
 
     demo = sub.add_parser("demo", help="start the embedded service and send it a short run of tasks")
     demo.add_argument("--family", default=None, help="commas (default: every family the service has registered)")

@@ -17,6 +17,7 @@ from service.public import (
     EntryPublic,
     ImportPublic,
     JobAccepted,
+    RevalidationPublic,
     ScenarioPublic,
     TaskPublic,
     TrajectoriesPublic,
@@ -195,6 +196,13 @@ class MeCoClient:
     def import_job(self, job_id: str) -> ImportPublic:
         """An import's progress (`checked` of `entries`) and, once done, what it added and refused."""
         return ImportPublic.model_validate(self._call("GET", f"/v1/cache/imports/{job_id}").json())
+
+    def revalidate(self, family: str) -> str:
+        """Start re-validating the family's stale entries (admin): its job id, for `revalidation`."""
+        return self._call("POST", "/v1/cache/revalidate", params={"family": family}).json()["id"]
+
+    def revalidation(self, job_id: str) -> RevalidationPublic:
+        return RevalidationPublic.model_validate(self._call("GET", f"/v1/cache/revalidations/{job_id}").json())
 
     def delete_entry(self, entry_id: str) -> None:
         self._call("DELETE", f"/v1/cache/entries/{entry_id}")

@@ -163,7 +163,7 @@ def _search_s(engine: Engine, store: SqlStore, cell: Cell, spec: TaskSpec) -> fl
     """The search of one task as the engine does it, without the reset between its two halves."""
     cell.reset(spec)
     t0 = time.perf_counter()
-    assert engine.identical(store, cell.family, spec) is None
+    assert engine.identical(store, cell, spec) is None
     engine.rank_cache(store, cell, spec)
     return time.perf_counter() - t0
 

@@ -19,6 +19,7 @@ from service.public import (
     ExportedEntry,
     ImportPublic,
     PlanPublic,
+    RevalidationPublic,
     ScenarioPublic,
     ScenarioSimilarity,
     TaskPublic,
@@ -212,3 +213,21 @@ def get_import(*, session: Session, job_id: str) -> ImportPublic | None:
                         checked=out.get("checked", 0), imported=out.get("imported", []),
                         refused=out.get("refused", []), error=ErrorPublic.of(job.error, job.error_code),
                         created_at=job.created_at, finished_at=job.finished_at)
+
+
+def create_revalidation(*, session: Session, family: str) -> JobRow:
+    job = JobRow(id=uuid.uuid4().hex, kind="revalidate", family=family, spec={"family": family}, planner="",
+                 memoize=False, search_cache=False, admit=False, status="queued", attempt=0, created_at=time.time())
+    session.add(job)
+    return job
+
+
+def get_revalidation(*, session: Session, job_id: str) -> RevalidationPublic | None:
+    job = session.get(JobRow, job_id)
+    if job is None or job.kind != "revalidate":
+        return None
+    out = job.result or {}
+    return RevalidationPublic(id=job.id, status=job.status, family=job.family, stale=out.get("stale", 0),
+                              checked=out.get("checked", 0), kept=out.get("kept", []),
+                              removed=out.get("removed", []), error=ErrorPublic.of(job.error, job.error_code),
+                              created_at=job.created_at, finished_at=job.finished_at)

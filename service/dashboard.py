@@ -14,6 +14,7 @@ from service.public import CacheStats
 
 REFRESH_S = 5
 ROWS = (("entries", "cache table entries"), ("k", "k (bound)"), ("global_table", "global table"),
+        ("stale", "stale entries"),
         ("hits", "hits"), ("misses", "misses"), ("hit_rate", "hit rate"), ("llm_calls", "LLM calls"),
         ("tokens", "tokens spent"), ("tokens_saved_estimate", "tokens saved (est.)"),
         ("time_saved_estimate_s", "planning time saved (est.) [s]"))

@@ -25,6 +25,7 @@ class FamilyFacts:
     scene_params: dict[str, dict[str, float | bool]]  # name -> lo, hi, default, integer (sim.families.family)
     k: int  # the paper's bound of the family's cache table
     controller_joints: dict[str, dict[str, str]]  # per robot: a plan's joint name -> its controller's name
+    fingerprint: str  # of the workers' twin (sim/fingerprint.py): entries of another are stale
 
 
 @lru_cache(maxsize=1)

@@ -306,6 +306,8 @@ class FamilyStats(BaseModel):
     entries: int = Field(description="tasks in the cache table (at most k)")
     k: int
     global_table: int = Field(description="every admitted task, with its frequency")
+    stale: int = Field(0, description="entries validated by another twin (robot models, limits, family version, "
+                                      "validator): not served until `meco cache revalidate` checks them")
     frequency_sum: int
     hits: int = Field(description="tasks that succeeded with a cache-table reference")
     global_hits: int = Field(description="cache-table misses credited to a similar task further down the global table")
@@ -381,6 +383,21 @@ class CacheExport(BaseModel):
 class RefusedEntry(BaseModel):
     id: str
     reason: str
+
+
+class RevalidationPublic(BaseModel):
+    """A family's stale entries re-validated in the running twin: those that pass kept, the others removed."""
+
+    id: str
+    status: Status
+    family: str
+    stale: int = Field(0, description="stale entries when it started")
+    checked: int = 0
+    kept: list[str] = Field(default_factory=list)
+    removed: list[RefusedEntry] = Field(default_factory=list, description="each with why its plan failed")
+    error: ErrorPublic | None = None
+    created_at: float
+    finished_at: float | None = None
 
 
 class ImportPublic(BaseModel):

@@ -82,11 +82,21 @@ def job_counts(s: Session, read: dict[str, tallies.Tallies] | None = None) -> di
     return {f: v for f, v in out.items() if v}
 
 
+def stale_counts(s: Session) -> dict[str, int]:
+    """Per family, the entries whose twin fingerprint is not the workers' (one grouped count per family)."""
+    out = {}
+    for name, facts in families().items():
+        out[name] = s.execute(select(func.count()).where(
+            CacheEntryRow.family == name, CacheEntryRow.fingerprint.is_not(None),
+            CacheEntryRow.fingerprint != facts.fingerprint)).scalar_one()
+    return out
+
+
 def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True) -> CacheStats:
     """Every family's numbers from the tallies and the global table: O(families), whatever the jobs; `entries`:
     with the most used entries (ids a key holder may see), else aggregates only."""
     read = tallies.read(s.connection())
-    counts, statuses = entry_counts(s), job_counts(s, read)
+    counts, statuses, stale = entry_counts(s), job_counts(s, read), stale_counts(s)
     per_family, top = {}, {}
     for name in sorted(families()):
         n_entries, f_sum = counts.get(name, (0, 0))
@@ -94,7 +104,8 @@ def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True) ->
         t = totals_of(tally)
         k = k_of(name)
         per_family[name] = FamilyStats(
-            entries=min(k, n_entries), k=k, global_table=n_entries, frequency_sum=f_sum, hits=t.hits,
+            entries=min(k, n_entries), k=k, global_table=n_entries, stale=stale.get(name, 0), frequency_sum=f_sum,
+            hits=t.hits,
             global_hits=t.global_hits, misses=t.misses, failed_reuses=t.failed_reuses, near_misses=t.near_misses,
             hit_rate=round(t.hits / searched, 4) if (searched := t.hits + t.misses + t.failed_reuses) else None,
             jobs=dict(statuses.get(name, {})), llm_calls=t.llm_calls, prompt_tokens=t.prompt_tokens,

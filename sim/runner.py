@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, replace
 from sim.collision import CollisionChecker
 from sim.execution import ExecutionTrace
 from sim.families.family import Family
+from sim.fingerprint import fingerprint
 from sim.motion import SAFETY_S
 from sim.plan import Plan, Step
 from sim.seeds import EXPERT, Seeds
@@ -62,6 +63,8 @@ class Cell:
         self.timing = timing
         self.twin = Twin(family)
         self.checker = CollisionChecker(self.twin)
+        # What validation here depends on (sim/fingerprint.py); taken before any reset changes the model's state.
+        self.fingerprint = fingerprint(self.twin)
 
     def reset(self, task: TaskSpec) -> Settling:
         """The twin at the task's initial scene, settled; a given start state is checked for collisions there

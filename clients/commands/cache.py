@@ -51,3 +51,25 @@ def import_(args: argparse.Namespace) -> int:
     for r in out.refused:
         print(f"  refused {r.id}: {r.reason}")
     return 0
+
+
+def revalidate(args: argparse.Namespace) -> int:
+    with MeCoClient(args.url, args.key) as client:
+        families = [args.family] if args.family else sorted(client.info()["k"])
+        for family in families:
+            job = client.revalidate(family)
+            with tqdm(desc=f"revalidating {family}", unit="entry", disable=args.quiet) as bar:
+                while (out := client.revalidation(job)).status not in ("succeeded", "failed"):
+                    bar.total = out.stale
+                    bar.update(out.checked - bar.n)
+                    time.sleep(POLL_S)
+                bar.total = out.stale
+                bar.update(out.checked - bar.n)
+            if out.status == "failed":
+                print(f"meco: revalidating {family} failed: {out.error.message if out.error else ''}",
+                      file=sys.stderr)
+                return 1
+            print(f"{family}: {out.stale} stale, {len(out.kept)} kept, {len(out.removed)} removed")
+            for r in out.removed:
+                print(f"  removed {r.id}: {r.reason}")
+    return 0

@@ -19,6 +19,7 @@ from service.public import (
     ImportPublic,
     JobAccepted,
     Message,
+    RevalidationPublic,
 )
 from service.schemas import FamilyName
 from service.stats import cache_stats
@@ -115,6 +116,28 @@ def read_import(job_id: JobId, session: SessionDep) -> ImportPublic:
     out = crud.get_import(session=session, job_id=job_id)
     if out is None:
         raise HTTPException(404, f"no import {job_id}")
+    return out
+
+
+def _read_revalidation(session, job_id: str) -> RevalidationPublic | None:  # noqa: ANN001
+    return crud.get_revalidation(session=session, job_id=job_id)
+
+
+@router.post("/revalidate", status_code=202, response_model=JobAccepted, dependencies=[Depends(require_admin)],
+             responses={200: {"model": RevalidationPublic, "description": "finished within ?wait"}})
+async def revalidate_cache(rt: RuntimeDep, family: FamilyName, wait: Wait = 0):  # noqa: ANN201
+    """A job that re-validates every stale entry of the family (validated by another twin) in the running one:
+    the ones that pass are served again, the others leave the cache."""
+    return await submit(rt, lambda s: crud.create_revalidation(session=s, family=family), _read_revalidation, wait)
+
+
+@router.get("/revalidations/{job_id}", response_model=RevalidationPublic, dependencies=[Depends(require_admin)],
+            responses={404: {"model": Message}})
+def read_revalidation(job_id: JobId, session: SessionDep) -> RevalidationPublic:
+    """A revalidation's progress and, once done, what it kept and removed."""
+    out = crud.get_revalidation(session=session, job_id=job_id)
+    if out is None:
+        raise HTTPException(404, f"no revalidation {job_id}")
     return out
 
 

@@ -116,6 +116,9 @@ class Family(ABC):
     support_bodies: ClassVar[tuple[str, ...]] = ("table",)
     objects_may_touch: ClassVar[bool] = True
     max_steps: ClassVar[int] = 10
+    # Raised when the family's rules or scene change in a way its compiled model does not show (the twin's
+    # fingerprint covers the model, the robots' limits and the validator): entries validated before go stale.
+    version: ClassVar[int] = 1
     memo: ClassVar[MemoDefaults]
     texts: ClassVar[PromptTexts]
     # Where a submitted object's origin may be [m]: above the table top, inside its edges (facts 1.1).

@@ -10,7 +10,9 @@ from typing import Any
 
 from sim.families import ALL, load
 from sim.families.family import Family
+from sim.fingerprint import fingerprint
 from sim.robots import robot_model
+from sim.twin import Twin
 
 
 def facts(family: Family) -> dict[str, Any]:
@@ -20,7 +22,8 @@ def facts(family: Family) -> dict[str, Any]:
             "scene_params": {p.name: {"lo": p.lo, "hi": p.hi, "default": p.default, "integer": p.integer}
                              for p in family.scene_params},
             "k": family.memo.k, "controller_joints": {a.name: _controller_joints(a.prefix, a.robot, a.rail)
-                                                      for a in family.agents}}
+                                                      for a in family.agents},
+            "fingerprint": fingerprint(Twin(family))}
 
 
 def _controller_joints(prefix: str, robot: str, rail: bool) -> dict[str, str]:

@@ -31,7 +31,8 @@ SDK = {"tasks-submit_task": "submit", "tasks-read_task": "get", "tasks-read_traj
        "scenarios-read_scenario": "scenario_job", "cache-read_stats": "stats", "cache-read_entries": "entries",
        "cache-read_entry": "entry", "cache-delete_entry": "delete_entry",
        "cache-pin_entry": "pin", "cache-unpin_entry": "unpin", "cache-export_cache": "export_cache",
-       "cache-import_cache": "import_cache", "cache-read_import": "import_job", "ops-info": "info"}
+       "cache-import_cache": "import_cache", "cache-read_import": "import_job", "cache-revalidate_cache": "revalidate",
+       "cache-read_revalidation": "revalidation", "ops-info": "info"}
 NOT_FOR_THE_SDK = {"ops-healthz", "ops-readyz", "ops-metrics", "dashboard-dashboard"}  # for probes and people
 
 

@@ -59,6 +59,14 @@ def failure_code(loop: LoopResult | None) -> ErrorCode:
     return ErrorCode.PLANNING_FAILED
 
 
+def fresh(store: CacheStore, cell: Cell, ids: list[str]) -> list[str]:
+    """The entries validated in this cell's twin, in order; the others are stale (`meco cache revalidate`).
+    An entry that states no fingerprint (made by code that gives none: the tests' references, the search
+    bench's padding) is taken as this twin's; the engine and imports always state one."""
+    stamps = store.fingerprints(ids) if ids else {}
+    return [i for i in ids if stamps.get(i, "") in ("", cell.fingerprint)]
+
+
 def default_k(family: str) -> int:
     """The paper's k of the family (an operator overrides it through the settings)."""
     return load(family).memo.k
@@ -152,11 +160,13 @@ class Engine:
             store.set_keys(task.id, exact_key(task.spec), context_key(family, task.spec))
         self.keyed.add(family.name)
 
-    def identical(self, store: CacheStore, family: Family, spec: TaskSpec) -> CachedTask | None:
-        """The identical task anywhere in the global table, looked up by its exact key; its plan decoded once
-        per worker (a repeated task is served without reading its plan again)."""
+    def identical(self, store: CacheStore, cell: Cell, spec: TaskSpec) -> CachedTask | None:
+        """The identical task anywhere in the global table, looked up by its exact key, validated in this twin
+        (an entry of another twin is stale until validated again); its plan decoded once per worker (a
+        repeated task is served without reading its plan again)."""
+        family = cell.family
         self._keyed(store, family)
-        ids = store.exact_ids(family.name, exact_key(spec))
+        ids = fresh(store, cell, store.exact_ids(family.name, exact_key(spec)))
         scenes = store.specs(ids) if ids else {}
         same = next((i for i in ids if i in scenes and _same_task(family, scenes[i], spec)), None)
         return None if same is None else self.decoded.get(store, same)
@@ -169,7 +179,7 @@ class Engine:
         table = store.cache_ids(family.name)
         # Only the cache table's entries are asked for (by primary key): however many entries of the global
         # table share the task's layout (thousands do, in a fleet's cache), the lookup costs k.
-        ids = set(store.context_ids(family.name, context_key(family, spec), table))
+        ids = set(fresh(store, cell, store.context_ids(family.name, context_key(family, spec), table)))
         tasks = [t for t in (self.decoded.get(store, i) for i in sorted(ids)) if t is not None]
         ranking = rank(cell, tasks, spec, 1, self.traces)
         if not ranking.matches and not ranking.tested:
@@ -205,7 +215,7 @@ class Engine:
         m = Metrics()
         searching = memoize and search_cache
         if searching and ablation != "no-splanner":  # an identical task's plan is served by the S-Planner's path
-            same = self.identical(store, family, spec)
+            same = self.identical(store, cell, spec)
             m.search_time_s = time.perf_counter() - t0
             if same is not None:  # served before the twin is even reset
                 if admit_result:
@@ -277,7 +287,7 @@ class Engine:
             record_hit(store, credited, k)
         admission = None
         if memoize and admit_result:
-            solved = CachedTask.solved(family, spec, plan)
+            solved = CachedTask.solved(family, spec, plan, cell.fingerprint)
             admission = (admit_every(store, solved, k, success) if ablation == "no-selective"
                          else admit(store, solved, family.s_base(spec), k, success))
         return Solution(success, source, plan, m, match.task.id if match else None,
@@ -335,7 +345,7 @@ class Engine:
                                             GLOBAL_CANDIDATES + len(skip)) if i not in skip][:GLOBAL_CANDIDATES]
         if not ids:
             return None
-        specs = store.specs(ids)
+        specs = store.specs(fresh(store, cell, ids))
         order = sorted(specs, key=lambda i: (displacement(specs[i], spec), i))
         cell.reset(spec)
         deadline = time.perf_counter() + self.global_search_s

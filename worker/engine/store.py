@@ -49,6 +49,20 @@ class CacheStore(ABC):
         self.set_cache_ids(family, ids)
         return ids
 
+    def fingerprints(self, ids: Iterable[str]) -> dict[str, str]:
+        """Each entry's twin fingerprint as stored now (a worker's decoded copy may predate a revalidation)."""
+        return {i: t.fingerprint for i in ids if (t := self.get(i)) is not None}
+
+    def stale_ids(self, family: str, fingerprint: str) -> list[str]:
+        """Ids of the family's entries validated by another twin than the one with this fingerprint."""
+        return sorted(t.id for t in self.global_table(family) if t.fingerprint not in ("", fingerprint))
+
+    def restamp(self, task_id: str, fingerprint: str) -> None:
+        """The entry was validated again, in the twin with this fingerprint."""
+        task = self.get(task_id)
+        if task is not None:
+            task.fingerprint = fingerprint
+
     def exact_ids(self, family: str, key: str) -> list[str]:
         """Ids of global-table tasks with this exact key (where an identical task would be), in id order."""
         return sorted(t.id for t in self.global_table(family) if t.exact_key == key)

@@ -93,12 +93,13 @@ class CachedTask:
     exact_key: str = ""  # see exact_key(); empty for an entry written before the keys existed
     context_key: str = ""  # see context_key()
     pinned: bool = False  # an operator's trusted entry: in the cache table whatever its frequency
+    fingerprint: str = ""  # of the twin that validated it (sim/fingerprint.py); "": not stated (engine.fresh)
 
     @classmethod
-    def solved(cls, family: Family, spec: TaskSpec, plan: Plan) -> CachedTask:
-        """A solved task as the engine offers it to the cache, with its keys."""
+    def solved(cls, family: Family, spec: TaskSpec, plan: Plan, fingerprint: str = "") -> CachedTask:
+        """A solved task as the engine offers it to the cache, with its keys and its twin's fingerprint."""
         return cls(family.name, spec, plan, len(plan.steps), signature(family, spec),
-                   exact_key=exact_key(spec), context_key=context_key(family, spec))
+                   exact_key=exact_key(spec), context_key=context_key(family, spec), fingerprint=fingerprint)
 
     def touch(self) -> None:
         self.last_used = next(_clock)
@@ -111,10 +112,12 @@ class CachedTask:
         return {"id": self.id, "family": self.family, "spec": self.spec.to_dict(), "plan": self.plan.to_dict(),
                 "steps": self.steps, "signature": self.signature, "frequency": self.frequency,
                 "created": self.created, "last_used": self.last_used, "created_at": self.created_at,
-                "exact_key": self.exact_key, "context_key": self.context_key, "pinned": self.pinned}
+                "exact_key": self.exact_key, "context_key": self.context_key, "pinned": self.pinned,
+                "fingerprint": self.fingerprint}
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any]) -> CachedTask:
         return cls(raw["family"], TaskSpec.from_dict(raw["spec"]), Plan.from_dict(raw["plan"]), raw["steps"],
                    raw["signature"], raw["frequency"], raw["id"], raw["created"], raw["last_used"], raw["created_at"],
-                   raw.get("exact_key", ""), raw.get("context_key", ""), raw.get("pinned", False))
+                   raw.get("exact_key", ""), raw.get("context_key", ""), raw.get("pinned", False),
+                   raw.get("fingerprint", ""))

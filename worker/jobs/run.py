@@ -28,6 +28,7 @@ from sim.task import TaskSpec
 from sim.validate import PlanVerdict, StepReason, validate_plan
 from worker.engine.engine import Engine, Solution
 from worker.engine.plans import plan_from_public, verdict_public
+from worker.engine.revalidation import revalidate
 from worker.engine.scenarios import scenario
 from worker.engine.store import CacheStore
 from worker.engine.task_model import CachedTask
@@ -284,7 +285,8 @@ def _imported(ctx: WorkerContext, cell: Cell, raw: dict) -> CachedTask | str:
     plan = plan_from_public(family, raw["plan"]["steps"])
     if isinstance(plan, StepReason):
         return f"the plan does not read: {plan.text()}"
-    task = replace(CachedTask.solved(family, spec, plan), frequency=raw["frequency"], pinned=raw["pinned"])
+    task = replace(CachedTask.solved(family, spec, plan, cell.fingerprint), frequency=raw["frequency"],
+                   pinned=raw["pinned"])
     same = ctx.store.exact_ids(family.name, task.exact_key)
     if same:
         return f"identical to cached entry {same[0]}"
@@ -321,7 +323,27 @@ def _import(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
                                        "refused": refused})
 
 
-KINDS = {"task": _task, "validate": _validate, "scenario": _scenario, "thumbnail": _thumbnail, "import": _import}
+def _revalidate(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
+    """Every stale entry of the family re-validated in this twin: kept and stamped if it passes, removed if
+    not; progress is written as it goes, for the CLI's bar."""
+    cell = ctx.engine.cell(job.family)
+    stale = ctx.store.stale_ids(job.family, cell.fingerprint)
+    kept, removed = [], []
+    for n, task_id in enumerate(stale, 1):
+        why = revalidate(ctx.store, cell, task_id)
+        if why is None:
+            kept.append(task_id)
+        else:
+            removed.append({"id": task_id, "reason": why})
+        with ctx.sessions.begin() as s:
+            s.execute(fenced(job.id, attempt).values(result={"stale": len(stale), "checked": n, "kept": kept,
+                                                             "removed": removed}))
+    return _finish(ctx, job, attempt, {"stale": len(stale), "checked": len(stale), "kept": kept,
+                                       "removed": removed})
+
+
+KINDS = {"task": _task, "validate": _validate, "scenario": _scenario, "thumbnail": _thumbnail, "import": _import,
+         "revalidate": _revalidate}
 
 
 def fail(ctx: WorkerContext, job_id: str, attempt: int, error: str, code: ErrorCode) -> None:

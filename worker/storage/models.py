@@ -91,6 +91,8 @@ class CacheEntryRow(Base):
     recency: Mapped[float | None] = mapped_column(Float, nullable=True)  # last use, else creation: LFU's tie-break
     # An operator's trusted entry: in the cache table whatever its frequency, never evicted by LFU
     pinned: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
+    # The twin that validated it (sim/fingerprint.py); another twin serves it only once it is validated again
+    fingerprint: Mapped[str | None] = mapped_column(String(24), nullable=True)
 
     __table_args__ = (Index("ix_cache_entries_family_frequency", "family", "frequency"),
                       Index("ix_cache_entries_family_rank", "family", "pinned", "frequency", "recency"),

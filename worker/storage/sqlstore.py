@@ -38,7 +38,8 @@ def task_of(row: CacheEntryRow, plan: PlanRow) -> CachedTask:
     last = -1 if row.last_used_at is None else int(row.last_used_at * 1e6)
     return CachedTask(row.family, TaskSpec.from_dict(row.spec), Plan.from_dict({"steps": plan.steps}), row.steps,
                       row.signature, row.frequency, row.id, int(row.created_at * 1e6), last, row.created_at,
-                      row.exact_key or "", row.context_key or "", bool(row.pinned))
+                      row.exact_key or "", row.context_key or "", bool(row.pinned),
+                      row.fingerprint or "")
 
 
 def insert_plan(session: Session, family: str, plan: Plan) -> PlanRow:
@@ -53,7 +54,8 @@ def insert_entry(session: Session, task: CachedTask, plan_id: str, job_id: str |
     row = CacheEntryRow(id=task.id, family=task.family, signature=task.signature, spec=task.spec.to_dict(),
                         plan_id=plan_id, steps=task.steps, frequency=task.frequency, created_at=now,
                         last_used_at=None, job_id=job_id, exact_key=task.exact_key or None, recency=now,
-                        context_key=task.context_key or None, pinned=task.pinned)
+                        context_key=task.context_key or None, pinned=task.pinned,
+                        fingerprint=task.fingerprint or None)
     session.add(row)
     return row
 
@@ -195,6 +197,16 @@ class SqlStore(CacheStore):
                     select(CacheEntryRow.id, CacheEntryRow.spec).where(CacheEntryRow.id.in_(ids[i:i + SPEC_BATCH]))))
         return out
 
+    def fingerprints(self, ids: Iterable[str]) -> dict[str, str]:
+        ids = list(ids)
+        out: dict[str, str] = {}
+        with self.sessions() as s:
+            for i in range(0, len(ids), SPEC_BATCH):
+                out.update((i_, fp or "") for i_, fp in s.execute(
+                    select(CacheEntryRow.id, CacheEntryRow.fingerprint)
+                    .where(CacheEntryRow.id.in_(ids[i:i + SPEC_BATCH]))))
+        return out
+
     def keyless(self, family: str) -> list[CachedTask]:
         with self.sessions() as s:
             rows = s.execute(select(CacheEntryRow, PlanRow).join(PlanRow, PlanRow.id == CacheEntryRow.plan_id)
@@ -236,6 +248,17 @@ class SqlStore(CacheStore):
     def bumped(self, task_id: str, family: str, frequency: int, recency: float, pinned: bool = False) -> None:
         """Write a committed frequency through to the hot table."""
         self._hot("bump", lambda h: h.bump(family, task_id, frequency, recency, pinned))
+
+    def stale_ids(self, family: str, fingerprint: str) -> list[str]:
+        with self.sessions() as s:
+            return list(s.execute(select(CacheEntryRow.id).where(
+                CacheEntryRow.family == family, CacheEntryRow.fingerprint.is_not(None),
+                CacheEntryRow.fingerprint != fingerprint).order_by(CacheEntryRow.id)).scalars())
+
+    def restamp(self, task_id: str, fingerprint: str) -> None:
+        with self.sessions.begin() as s:
+            s.execute(update(CacheEntryRow).where(CacheEntryRow.id == task_id).values(fingerprint=fingerprint))
+        self._hot("forget", lambda h: h.forget(task_id))
 
     def pin(self, task_id: str, pinned: bool) -> CachedTask | None:
         """Pin an entry in its family's cache table (or let it compete again); None if there is no such entry.
