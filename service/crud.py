@@ -60,19 +60,22 @@ def create_validation(*, session: Session, body: ValidationCreate) -> JobRow:
         steps = plan_public(plan.steps).model_dump(mode="json")
     else:
         steps = body.plan.model_dump(mode="json")
-    job = JobRow(id=uuid.uuid4().hex, kind="validate", family=body.family, spec=body.spec_dict(), planner="",
-                 memoize=False, search_cache=False, admit=False, status="queued", attempt=0, created_at=time.time(),
-                 payload={"plan": steps, "task_id": body.task_id})
+    return _queued(session, "validate", body.family, body.spec_dict(), {"plan": steps, "task_id": body.task_id})
+
+
+def _queued(session: Session, kind: str, family: str, spec: dict[str, Any] | None = None,
+            payload: dict[str, Any] | None = None, seed: int = 0) -> JobRow:
+    """A queued job that is not a task (a validation, scenario, import, revalidation): nothing planned, cached
+    or admitted."""
+    job = JobRow(id=uuid.uuid4().hex, kind=kind, family=family, spec=spec or {"family": family}, planner="",
+                 memoize=False, search_cache=False, admit=False, seed=seed, status="queued", attempt=0,
+                 created_at=time.time(), payload=payload)
     session.add(job)
     return job
 
 
 def create_scenario(*, session: Session, body: ScenarioCreate) -> JobRow:
-    job = JobRow(id=uuid.uuid4().hex, kind="scenario", family=body.family, spec={"family": body.family},
-                 planner="", memoize=False, search_cache=False, admit=False, seed=body.seed, status="queued",
-                 attempt=0, created_at=time.time(), payload={"mode": body.mode, "seed": body.seed})
-    session.add(job)
-    return job
+    return _queued(session, "scenario", body.family, payload={"mode": body.mode, "seed": body.seed}, seed=body.seed)
 
 
 def get_scenario(*, session: Session, job_id: str) -> ScenarioPublic | None:
@@ -197,11 +200,8 @@ def export_cache(*, session: Session, family: str) -> CacheExport:
 
 def create_import(*, session: Session, body: CacheExport) -> JobRow:
     """An import job: the worker checks every entry and adds the ones that pass."""
-    job = JobRow(id=uuid.uuid4().hex, kind="import", family=body.family, spec={"family": body.family}, planner="",
-                 memoize=False, search_cache=False, admit=False, status="queued", attempt=0, created_at=time.time(),
-                 payload={"entries": [e.model_dump(mode="json") for e in body.entries]})
-    session.add(job)
-    return job
+    return _queued(session, "import", body.family, payload={"entries": [e.model_dump(mode="json")
+                                                                         for e in body.entries]})
 
 
 def get_import(*, session: Session, job_id: str) -> ImportPublic | None:
@@ -216,10 +216,7 @@ def get_import(*, session: Session, job_id: str) -> ImportPublic | None:
 
 
 def create_revalidation(*, session: Session, family: str) -> JobRow:
-    job = JobRow(id=uuid.uuid4().hex, kind="revalidate", family=family, spec={"family": family}, planner="",
-                 memoize=False, search_cache=False, admit=False, status="queued", attempt=0, created_at=time.time())
-    session.add(job)
-    return job
+    return _queued(session, "revalidate", family)
 
 
 def get_revalidation(*, session: Session, job_id: str) -> RevalidationPublic | None:

@@ -59,14 +59,6 @@ def failure_code(loop: LoopResult | None) -> ErrorCode:
     return ErrorCode.PLANNING_FAILED
 
 
-def fresh(store: CacheStore, cell: Cell, ids: list[str]) -> list[str]:
-    """The entries validated in this cell's twin, in order; the others are stale (`meco cache revalidate`).
-    An entry that states no fingerprint (made by code that gives none: the tests' references, the search
-    bench's padding) is taken as this twin's; the engine and imports always state one."""
-    stamps = store.fingerprints(ids) if ids else {}
-    return [i for i in ids if stamps.get(i, "") in ("", cell.fingerprint)]
-
-
 def default_k(family: str) -> int:
     """The paper's k of the family (an operator overrides it through the settings)."""
     return load(family).memo.k
@@ -160,13 +152,29 @@ class Engine:
             store.set_keys(task.id, exact_key(task.spec), context_key(family, task.spec))
         self.keyed.add(family.name)
 
+    def fresh(self, store: CacheStore, cell: Cell, ids: list[str]) -> list[str]:
+        """The entries validated in this cell's twin, in order; the others are stale (`meco cache revalidate`).
+        A copy this worker decoded with this twin's stamp is fresh as it is (a revalidation only ever stamps an
+        entry anew, its plan unchanged); the store is asked only of the others. An entry that states no
+        fingerprint (made by code that gives none: the tests' references, the search bench's padding) is taken
+        as this twin's; the engine and imports always state one."""
+        mine = ("", cell.fingerprint)
+        ask = {i for i in ids if (t := self.decoded.peek(i)) is None or t.fingerprint not in mine}
+        if not ask:
+            return ids
+        stamps = store.fingerprints(sorted(ask))
+        for i, stamp in stamps.items():
+            if (t := self.decoded.peek(i)) is not None:
+                t.fingerprint = stamp  # revalidated since it was decoded: no need to ask again
+        return [i for i in ids if i not in ask or stamps.get(i) in mine]
+
     def identical(self, store: CacheStore, cell: Cell, spec: TaskSpec) -> CachedTask | None:
         """The identical task anywhere in the global table, looked up by its exact key, validated in this twin
         (an entry of another twin is stale until validated again); its plan decoded once per worker (a
         repeated task is served without reading its plan again)."""
         family = cell.family
         self._keyed(store, family)
-        ids = fresh(store, cell, store.exact_ids(family.name, exact_key(spec)))
+        ids = self.fresh(store, cell, store.exact_ids(family.name, exact_key(spec)))
         scenes = store.specs(ids) if ids else {}
         same = next((i for i in ids if i in scenes and _same_task(family, scenes[i], spec)), None)
         return None if same is None else self.decoded.get(store, same)
@@ -179,7 +187,7 @@ class Engine:
         table = store.cache_ids(family.name)
         # Only the cache table's entries are asked for (by primary key): however many entries of the global
         # table share the task's layout (thousands do, in a fleet's cache), the lookup costs k.
-        ids = set(fresh(store, cell, store.context_ids(family.name, context_key(family, spec), table)))
+        ids = set(self.fresh(store, cell, store.context_ids(family.name, context_key(family, spec), table)))
         tasks = [t for t in (self.decoded.get(store, i) for i in sorted(ids)) if t is not None]
         ranking = rank(cell, tasks, spec, 1, self.traces)
         if not ranking.matches and not ranking.tested:
@@ -345,7 +353,7 @@ class Engine:
                                             GLOBAL_CANDIDATES + len(skip)) if i not in skip][:GLOBAL_CANDIDATES]
         if not ids:
             return None
-        specs = store.specs(fresh(store, cell, ids))
+        specs = store.specs(self.fresh(store, cell, ids))
         order = sorted(specs, key=lambda i: (displacement(specs[i], spec), i))
         cell.reset(spec)
         deadline = time.perf_counter() + self.global_search_s

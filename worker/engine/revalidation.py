@@ -20,4 +20,4 @@ def revalidate(store: CacheStore, cell: Cell, task_id: str) -> str | None:
         store.restamp(task_id, cell.fingerprint)
         return None
     store.remove(task_id)
-    return "; ".join(r.text() for r in verdict.reasons[:3]) or "the task is not complete after the last step"
+    return verdict.summary()

@@ -138,6 +138,10 @@ class DecodedTasks:
         self.size = size
         self._tasks: OrderedDict[str, CachedTask] = OrderedDict()
 
+    def peek(self, task_id: str) -> CachedTask | None:
+        """The decoded copy, if this worker holds one (the store is not asked)."""
+        return self._tasks.get(task_id)
+
     def get(self, store: CacheStore, task_id: str) -> CachedTask | None:
         if task_id in self._tasks:
             self._tasks.move_to_end(task_id)

@@ -270,6 +270,12 @@ def _thumbnail(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     return _finish(ctx, job, attempt, {"rendered": row is not None})
 
 
+def _progress(ctx: WorkerContext, job: JobRow, attempt: int, result: dict) -> None:
+    """A long job's result so far, for the CLI's progress bar (its last write is the finished result)."""
+    with ctx.sessions.begin() as s:
+        s.execute(fenced(job.id, attempt).values(result=result))
+
+
 def _imported(ctx: WorkerContext, cell: Cell, raw: dict) -> CachedTask | str:
     """The entry as this service will cache it, or why it is refused: its checksum, its family's grammar, an
     identical entry already here, or its plan re-validated in this twin."""
@@ -292,8 +298,7 @@ def _imported(ctx: WorkerContext, cell: Cell, raw: dict) -> CachedTask | str:
         return f"identical to cached entry {same[0]}"
     verdict = validate_plan(cell, spec, plan)
     if not verdict.ok:
-        why = "; ".join(r.text() for r in verdict.reasons[:3]) or "the task is not complete after the last step"
-        return f"the plan fails in this twin: {why}"
+        return f"the plan fails in this twin: {verdict.summary()}"
     if ctx.store.get(raw["id"]) is None:
         task = replace(task, id=raw["id"])  # the exported id where it is free
     return task
@@ -316,9 +321,7 @@ def _import(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
                 except TooManyPins:
                     pass  # the family has k pinned entries already: this one competes by frequency
             imported.append(out.id)
-        with ctx.sessions.begin() as s:
-            s.execute(fenced(job.id, attempt).values(result={"checked": n, "imported": imported,
-                                                             "refused": refused}))
+        _progress(ctx, job, attempt, {"checked": n, "imported": imported, "refused": refused})
     return _finish(ctx, job, attempt, {"checked": len(job.payload["entries"]), "imported": imported,
                                        "refused": refused})
 
@@ -335,9 +338,7 @@ def _revalidate(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
             kept.append(task_id)
         else:
             removed.append({"id": task_id, "reason": why})
-        with ctx.sessions.begin() as s:
-            s.execute(fenced(job.id, attempt).values(result={"stale": len(stale), "checked": n, "kept": kept,
-                                                             "removed": removed}))
+        _progress(ctx, job, attempt, {"stale": len(stale), "checked": n, "kept": kept, "removed": removed})
     return _finish(ctx, job, attempt, {"stale": len(stale), "checked": len(stale), "kept": kept,
                                        "removed": removed})
 

@@ -8,6 +8,7 @@ import logging
 import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator
+from typing import Any
 
 import redis
 from sqlalchemy import delete, func, select, update
@@ -188,24 +189,19 @@ class SqlStore(CacheStore):
                                   .order_by(CacheEntryRow.id).limit(limit - len(first))).scalars())
         return first + rest
 
-    def specs(self, ids: Iterable[str]) -> dict[str, TaskSpec]:
+    def _column(self, column: Any, ids: Iterable[str]) -> Iterator[tuple[str, Any]]:
+        """(id, value of `column`) of these entries, read SPEC_BATCH ids at a time."""
         ids = list(ids)
-        out: dict[str, TaskSpec] = {}
         with self.sessions() as s:
             for i in range(0, len(ids), SPEC_BATCH):
-                out.update((i_, TaskSpec.from_dict(spec)) for i_, spec in s.execute(
-                    select(CacheEntryRow.id, CacheEntryRow.spec).where(CacheEntryRow.id.in_(ids[i:i + SPEC_BATCH]))))
-        return out
+                batch = ids[i:i + SPEC_BATCH]
+                yield from s.execute(select(CacheEntryRow.id, column).where(CacheEntryRow.id.in_(batch)))
+
+    def specs(self, ids: Iterable[str]) -> dict[str, TaskSpec]:
+        return {i: TaskSpec.from_dict(spec) for i, spec in self._column(CacheEntryRow.spec, ids)}
 
     def fingerprints(self, ids: Iterable[str]) -> dict[str, str]:
-        ids = list(ids)
-        out: dict[str, str] = {}
-        with self.sessions() as s:
-            for i in range(0, len(ids), SPEC_BATCH):
-                out.update((i_, fp or "") for i_, fp in s.execute(
-                    select(CacheEntryRow.id, CacheEntryRow.fingerprint)
-                    .where(CacheEntryRow.id.in_(ids[i:i + SPEC_BATCH]))))
-        return out
+        return {i: fp or "" for i, fp in self._column(CacheEntryRow.fingerprint, ids)}
 
     def keyless(self, family: str) -> list[CachedTask]:
         with self.sessions() as s:
