@@ -174,7 +174,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     keys = sub.add_parser("keys", help="API keys").add_subparsers(dest="keys_command", required=True)
     kc = keys.add_parser("create", help="make a key and print it (it is stored hashed and shown only once)")
-    kc.add_argument("--role", required=True, choices=["viewer", "submit", "admin"])
+    kc.add_argument("--role", required=True, choices=["viewer", "submit", "admin", "operator"],
+                    help="viewer reads, submit plans, admin also manages the tenant's cache, operator is an admin "
+                         "who reads every tenant")
+    kc.add_argument("--tenant", default="default", help="whose key it is: a tenant's tasks, cache and stats are "
+                                                        "its own (default: %(default)s, the embedded one)")
     kc.set_defaults(run="clients.commands.serve:keys_create")
 
     cache = sub.add_parser("cache", help="move a cache between services (an admin key)").add_subparsers(

@@ -4,14 +4,13 @@ read is O(families) or a bounded, indexed slice of the jobs."""
 
 from __future__ import annotations
 
-import time
-import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from sqlalchemy import select
 from sqlalchemy.orm import Session, sessionmaker
 
+from service.crud import queued
 from service.public import CacheStats
 from service.stats import cache_stats
 from worker.storage import tallies, thumbnails
@@ -66,38 +65,40 @@ def _why(job: JobRow) -> str | None:
     return (job.search or {}).get("summary") or NO_RECORD
 
 
-def recent_tasks(s: Session, limit: int = RECENT) -> list[RecentTask]:
-    """The last tasks submitted, newest first (through the index on kind and creation time)."""
-    rows = s.execute(select(JobRow).where(JobRow.kind == "task").order_by(JobRow.created_at.desc()).limit(limit))
+def recent_tasks(s: Session, limit: int = RECENT, tenant: str | None = None) -> list[RecentTask]:
+    """The tenant's (None: anyone's) last tasks, newest first (through the index on tenant, kind and creation
+    time)."""
+    q = select(JobRow).where(JobRow.kind == "task")
+    if tenant is not None:
+        q = q.where(JobRow.tenant == tenant)
+    rows = s.execute(q.order_by(JobRow.created_at.desc()).limit(limit))
     return [RecentTask(j.id, j.family, j.status, j.source, j.planning_time_s, j.reference_task, _why(j),
                        j.created_at) for j in rows.scalars()]
 
 
-def read_board(s: Session, k_of: Callable[[str], int], entries: bool = True) -> Board:
-    """`entries`: with what names a cell's contents (top entries and their pictures, the last tasks), which only a
-    key holder sees; else the aggregates."""
-    stats = cache_stats(s, k_of, entries)
+def read_board(s: Session, k_of: Callable[[str], int], entries: bool = True, tenant: str | None = None) -> Board:
+    """The tenant's board (None: every tenant's); `entries`: with what names a cell's contents (top entries and
+    their pictures, the last tasks), which only a key holder sees; else the aggregates."""
+    stats = cache_stats(s, k_of, entries, tenant)
     conn = s.connection()
     series = {}
     for family, st in stats.families.items():
         per_hit = st.tokens_saved_estimate / st.hits if st.hits else 0.0
         series[family] = [Point(m.minute, m.hits, m.misses, m.near_misses, round(m.hits * per_hit))
-                          for m in tallies.minutes(conn, family, MINUTES)]
+                          for m in tallies.minutes(conn, family, MINUTES, tenant)]
     top = [e.id for entries in stats.top_entries.values() for e in entries]
-    return Board(stats, series, recent_tasks(s) if entries else [], thumbnails.rendered(conn, top), entries)
+    return Board(stats, series, recent_tasks(s, tenant=tenant) if entries else [], thumbnails.rendered(conn, top),
+                 entries)
 
 
-def ask_for_pictures(sm: sessionmaker[Session], entries: dict[str, str], offer: Callable[[str], None]) -> int:
-    """Queue a render job for each of these entries (id -> family) that has no picture and none coming."""
+def ask_for_pictures(sm: sessionmaker[Session], entries: dict[str, str], offer: Callable[[str], None],
+                     tenant: str) -> int:
+    """Queue a render job (the reader's tenant's) for each of these entries (id -> family) that has no picture
+    and none coming."""
     jobs = []
     with sm.begin() as s:
         for entry_id in thumbnails.wanted(s.connection(), sorted(entries)):
-            job = JobRow(id=uuid.uuid4().hex, kind="thumbnail", family=entries[entry_id],
-                         spec={"family": entries[entry_id]}, planner="", memoize=False, search_cache=False,
-                         admit=False, status="queued", attempt=0, created_at=time.time(),
-                         payload={"entry_id": entry_id})
-            s.add(job)
-            jobs.append(job.id)
+            jobs.append(queued(s, "thumbnail", tenant, entries[entry_id], payload={"entry_id": entry_id}).id)
     for job_id in jobs:
         offer(job_id)
     return len(jobs)

@@ -27,32 +27,40 @@ from service.public import (
     ValidationPublic,
 )
 from service.schemas import ScenarioCreate, TaskCreate, ValidationCreate
+from service.security import Caller
 from sim.plan import public_step
 from worker.storage.exchange import digest
 from worker.storage.models import CacheEntryRow, JobRow, PlanRow
 from worker.storage.tallies import record_created
 
 
-def create_job(*, session: Session, task: TaskCreate) -> JobRow:
-    job = JobRow(id=uuid.uuid4().hex, family=task.family, spec=task.spec_dict(), planner=task.planner,
+def create_job(*, session: Session, task: TaskCreate, tenant: str) -> JobRow:
+    job = JobRow(id=uuid.uuid4().hex, tenant=tenant, family=task.family, spec=task.spec_dict(), planner=task.planner,
                  memoize=task.memoize, search_cache=task.search_cache, admit=task.admit, seed=task.seed,
                  status="queued", attempt=0, created_at=time.time(),
                  payload={k: v for k, v in (("ablation", task.ablation),
                                             ("allowed_planning_time", task.allowed_planning_time)) if v} or None)
     session.add(job)
-    record_created(session.connection(), task.family)
+    record_created(session.connection(), tenant, task.family)
     return job
+
+
+def _job(session: Session, job_id: str, kind: str, caller: Caller) -> JobRow | None:
+    """The job of that id and kind if the caller may see it (its tenant's, or any for an operator): another
+    tenant's job is as absent as one that never was."""
+    job = session.get(JobRow, job_id)
+    return job if job is not None and job.kind == kind and caller.sees(job.tenant) else None
 
 
 class NoPlan(LookupError):
     """A validation names a task that does not exist or has no plan."""
 
 
-def create_validation(*, session: Session, body: ValidationCreate) -> JobRow:
+def create_validation(*, session: Session, body: ValidationCreate, caller: Caller) -> JobRow:
     """A validation job: the scene as a task's, the plan as GET /v1/tasks/{id} gives it (copied from the task)."""
     if body.task_id is not None:
-        task = session.get(JobRow, body.task_id)
-        if task is None or task.kind != "task":
+        task = _job(session, body.task_id, "task", caller)
+        if task is None:
             raise NoPlan(f"task_id: no task {body.task_id}")
         plan = session.get(PlanRow, task.plan_id) if task.plan_id else None
         if plan is None or not plan.steps:
@@ -60,27 +68,29 @@ def create_validation(*, session: Session, body: ValidationCreate) -> JobRow:
         steps = plan_public(plan.steps).model_dump(mode="json")
     else:
         steps = body.plan.model_dump(mode="json")
-    return _queued(session, "validate", body.family, body.spec_dict(), {"plan": steps, "task_id": body.task_id})
+    return queued(session, "validate", caller.tenant, body.family, body.spec_dict(),
+                   {"plan": steps, "task_id": body.task_id})
 
 
-def _queued(session: Session, kind: str, family: str, spec: dict[str, Any] | None = None,
+def queued(session: Session, kind: str, tenant: str, family: str, spec: dict[str, Any] | None = None,
             payload: dict[str, Any] | None = None, seed: int = 0) -> JobRow:
-    """A queued job that is not a task (a validation, scenario, import, revalidation): nothing planned, cached
-    or admitted."""
-    job = JobRow(id=uuid.uuid4().hex, kind=kind, family=family, spec=spec or {"family": family}, planner="",
-                 memoize=False, search_cache=False, admit=False, seed=seed, status="queued", attempt=0,
+    """A queued job of the tenant that is not a task (a validation, scenario, import, revalidation, picture):
+    nothing planned, cached or admitted."""
+    job = JobRow(id=uuid.uuid4().hex, tenant=tenant, kind=kind, family=family, spec=spec or {"family": family},
+                 planner="", memoize=False, search_cache=False, admit=False, seed=seed, status="queued", attempt=0,
                  created_at=time.time(), payload=payload)
     session.add(job)
     return job
 
 
-def create_scenario(*, session: Session, body: ScenarioCreate) -> JobRow:
-    return _queued(session, "scenario", body.family, payload={"mode": body.mode, "seed": body.seed}, seed=body.seed)
+def create_scenario(*, session: Session, body: ScenarioCreate, tenant: str) -> JobRow:
+    return queued(session, "scenario", tenant, body.family, payload={"mode": body.mode, "seed": body.seed},
+                   seed=body.seed)
 
 
-def get_scenario(*, session: Session, job_id: str) -> ScenarioPublic | None:
-    job = session.get(JobRow, job_id)
-    if job is None or job.kind != "scenario":
+def get_scenario(*, session: Session, job_id: str, caller: Caller) -> ScenarioPublic | None:
+    job = _job(session, job_id, "scenario", caller)
+    if job is None:
         return None
     task, sim = (job.result or {}).get("task"), (job.result or {}).get("similarity")
     return ScenarioPublic(id=job.id, status=job.status, family=job.family, mode=job.payload["mode"], seed=job.seed,
@@ -99,9 +109,9 @@ def validation_public(job: JobRow) -> ValidationPublic:
                             created_at=job.created_at, finished_at=job.finished_at)
 
 
-def get_validation(*, session: Session, job_id: str) -> ValidationPublic | None:
-    job = session.get(JobRow, job_id)
-    return None if job is None or job.kind != "validate" else validation_public(job)
+def get_validation(*, session: Session, job_id: str, caller: Caller) -> ValidationPublic | None:
+    job = _job(session, job_id, "validate", caller)
+    return None if job is None else validation_public(job)
 
 
 def plan_public(steps: list[dict[str, Any]]) -> PlanPublic:
@@ -128,10 +138,10 @@ def plan_json(*, session: Session, plan_id: str) -> bytes:
     return body
 
 
-def task_json(*, session: Session, job_id: str) -> tuple[str, bytes] | None:
+def task_json(*, session: Session, job_id: str, caller: Caller) -> tuple[str, bytes] | None:
     """A task's status and public form as JSON, its plan from plan_json: what ?wait and GET answer."""
-    job = session.get(JobRow, job_id)
-    if job is None or job.kind != "task":
+    job = _job(session, job_id, "task", caller)
+    if job is None:
         return None
     head = task_public(session=session, job=job, with_plan=False)
     if job.plan_id is None:
@@ -144,8 +154,9 @@ def task_public(*, session: Session, job: JobRow, with_plan: bool = True) -> Tas
     plan = session.get(PlanRow, job.plan_id) if job.plan_id and with_plan else None
     legacy = "cache" if job.source == "identical" or (
         job.source == "s_planner" and job.metrics and not job.metrics.get("replanned_phases", 1)) else job.source
-    return TaskPublic(id=job.id, status=job.status, family=job.family, planner=job.planner, memoize=job.memoize,
-                      search_cache=job.search_cache, admit=job.admit, ablation=(job.payload or {}).get("ablation"),
+    return TaskPublic(id=job.id, status=job.status, tenant=job.tenant, family=job.family, planner=job.planner,
+                      memoize=job.memoize, search_cache=job.search_cache, admit=job.admit,
+                      ablation=(job.payload or {}).get("ablation"),
                       spec=job.spec, source=job.source,
                       legacy_source=legacy, settled=job.settled or {}, reference_task=job.reference_task,
                       similarity=job.similarity, admitted=job.admitted,
@@ -155,21 +166,23 @@ def task_public(*, session: Session, job: JobRow, with_plan: bool = True) -> Tas
                       attempt=job.attempt, created_at=job.created_at, finished_at=job.finished_at)
 
 
-def get_task(*, session: Session, job_id: str) -> TaskPublic | None:
-    job = session.get(JobRow, job_id)
-    return None if job is None or job.kind != "task" else task_public(session=session, job=job)
+def get_task(*, session: Session, job_id: str, caller: Caller) -> TaskPublic | None:
+    job = _job(session, job_id, "task", caller)
+    return None if job is None else task_public(session=session, job=job)
 
 
 def entry_public(row: CacheEntryRow, cached: set[str]) -> EntryPublic:
-    return EntryPublic(id=row.id, family=row.family, signature=row.signature, steps=row.steps,
+    return EntryPublic(id=row.id, tenant=row.tenant, family=row.family, signature=row.signature, steps=row.steps,
                        frequency=row.frequency, created_at=row.created_at, last_used_at=row.last_used_at,
                        job_id=row.job_id, in_cache_table=row.id in cached, pinned=bool(row.pinned), spec=row.spec)
 
 
-def list_entries(*, session: Session, family: str | None, limit: int, offset: int,
+def list_entries(*, session: Session, caller: Caller, family: str | None, limit: int, offset: int,
                  cached: set[str]) -> tuple[list[EntryPublic], int]:
     q = select(CacheEntryRow)
     n = select(func.count()).select_from(CacheEntryRow)
+    if caller.scope is not None:
+        q, n = q.where(CacheEntryRow.tenant == caller.scope), n.where(CacheEntryRow.tenant == caller.scope)
     if family:
         q, n = q.where(CacheEntryRow.family == family), n.where(CacheEntryRow.family == family)
     rows = session.execute(q.order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.id).offset(offset)
@@ -177,18 +190,31 @@ def list_entries(*, session: Session, family: str | None, limit: int, offset: in
     return [entry_public(r, cached) for r in rows], session.execute(n).scalar_one()
 
 
-def get_entry(*, session: Session, entry_id: str, cached: set[str]) -> EntryDetail | None:
+def tenants_of(session: Session, caller: Caller) -> list[str]:
+    """The tenants whose cache the caller reads: its own, or (an operator) every one that has entries."""
+    if caller.scope is not None:
+        return [caller.scope]
+    return sorted(session.execute(select(CacheEntryRow.tenant).distinct()).scalars())
+
+
+def entry_row(session: Session, entry_id: str, caller: Caller) -> CacheEntryRow | None:
+    """The entry if the caller may see it (another tenant's is as absent as one that never was)."""
     row = session.get(CacheEntryRow, entry_id)
+    return row if row is not None and caller.sees(row.tenant) else None
+
+
+def get_entry(*, session: Session, entry_id: str, caller: Caller, cached: set[str]) -> EntryDetail | None:
+    row = entry_row(session, entry_id, caller)
     if row is None:
         return None
     plan = session.get(PlanRow, row.plan_id)
     return EntryDetail(**entry_public(row, cached).model_dump(), plan=plan_public(plan.steps))
 
 
-def export_cache(*, session: Session, family: str) -> CacheExport:
-    """Every entry of the family's global table, most used first, each with its checksum."""
+def export_cache(*, session: Session, family: str, tenant: str) -> CacheExport:
+    """Every entry of the tenant's family's global table, most used first, each with its checksum."""
     rows = session.execute(select(CacheEntryRow, PlanRow).join(PlanRow, PlanRow.id == CacheEntryRow.plan_id)
-                           .where(CacheEntryRow.family == family)
+                           .where(CacheEntryRow.tenant == tenant, CacheEntryRow.family == family)
                            .order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.id)).all()
     entries = []
     for row, plan in rows:
@@ -198,15 +224,15 @@ def export_cache(*, session: Session, family: str) -> CacheExport:
     return CacheExport(family=family, exported_at=time.time(), entries=entries)
 
 
-def create_import(*, session: Session, body: CacheExport) -> JobRow:
-    """An import job: the worker checks every entry and adds the ones that pass."""
-    return _queued(session, "import", body.family, payload={"entries": [e.model_dump(mode="json")
+def create_import(*, session: Session, body: CacheExport, tenant: str) -> JobRow:
+    """An import job: the worker checks every entry and adds the ones that pass to the tenant's cache."""
+    return queued(session, "import", tenant, body.family, payload={"entries": [e.model_dump(mode="json")
                                                                          for e in body.entries]})
 
 
-def get_import(*, session: Session, job_id: str) -> ImportPublic | None:
-    job = session.get(JobRow, job_id)
-    if job is None or job.kind != "import":
+def get_import(*, session: Session, job_id: str, caller: Caller) -> ImportPublic | None:
+    job = _job(session, job_id, "import", caller)
+    if job is None:
         return None
     out = job.result or {}
     return ImportPublic(id=job.id, status=job.status, family=job.family, entries=len(job.payload["entries"]),
@@ -215,13 +241,13 @@ def get_import(*, session: Session, job_id: str) -> ImportPublic | None:
                         created_at=job.created_at, finished_at=job.finished_at)
 
 
-def create_revalidation(*, session: Session, family: str) -> JobRow:
-    return _queued(session, "revalidate", family)
+def create_revalidation(*, session: Session, family: str, tenant: str) -> JobRow:
+    return queued(session, "revalidate", tenant, family)
 
 
-def get_revalidation(*, session: Session, job_id: str) -> RevalidationPublic | None:
-    job = session.get(JobRow, job_id)
-    if job is None or job.kind != "revalidate":
+def get_revalidation(*, session: Session, job_id: str, caller: Caller) -> RevalidationPublic | None:
+    job = _job(session, job_id, "revalidate", caller)
+    if job is None:
         return None
     out = job.result or {}
     return RevalidationPublic(id=job.id, status=job.status, family=job.family, stale=out.get("stale", 0),

@@ -209,6 +209,7 @@ class ErrorPublic(BaseModel):
 class TaskPublic(BaseModel):
     id: str
     status: Status
+    tenant: str = Field("default", description="whose task it is: its cache is the tenant's")
     family: str
     planner: str
     memoize: bool
@@ -340,6 +341,7 @@ class CacheStats(BaseModel):
 
 class EntryPublic(BaseModel):
     id: str
+    tenant: str = Field(description="whose cache it is in (an operator sees every tenant's)")
     family: str
     signature: str
     steps: int

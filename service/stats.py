@@ -1,6 +1,7 @@
-"""Cache statistics per family, read from SQL (the truth for every process): what the cache holds, how often it
-hits, what the LLM cost, and planning time by source. Task numbers come from the tallies the workers keep as
-jobs commit (worker/storage/tallies.py), so a call costs O(families), not O(jobs)."""
+"""Cache statistics per family of one tenant (or of all, for an operator), read from SQL (the truth for every
+process): what the cache holds, how often it hits, what the LLM cost, and planning time by source. Task numbers
+come from the tallies the workers keep as jobs commit (worker/storage/tallies.py), so a call costs
+O(families), not O(jobs)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from sqlalchemy.orm import Session
 from service.families import families
 from service.public import CacheStats, FamilyStats, Percentiles, TopEntry
 from worker.storage import tallies
-from worker.storage.models import ACTIVE_JOBS, CacheEntryRow, JobRow
+from worker.storage.models import ACTIVE_JOBS, ApiKeyRow, CacheEntryRow, JobRow, StatCounterRow
 
 TOP = 5
 QUANTILES = (0.5, 0.95)
@@ -59,19 +60,32 @@ def totals_of(t: tallies.Tallies) -> Totals:
                   hit_time_mean_s=t.counters.get("hit_time_s", 0.0) / hits if hits else 0.0)
 
 
-def entry_counts(s: Session) -> dict[str, tuple[int, int]]:
-    """Per family: entries in the global table and the sum of their frequencies."""
-    return {f: (n, int(fs or 0)) for f, n, fs in s.execute(
-        select(CacheEntryRow.family, func.count(), func.sum(CacheEntryRow.frequency)).group_by(CacheEntryRow.family))}
+def tenant_names(s: Session) -> list[str]:
+    """Every tenant that has a key, an entry or a counted task."""
+    return sorted({t for table in (ApiKeyRow, CacheEntryRow, StatCounterRow)
+                   for t in s.execute(select(table.tenant).distinct()).scalars()})
 
 
-def job_counts(s: Session, read: dict[str, tallies.Tallies] | None = None) -> dict[str, dict[str, int]]:
-    """Per family: tasks by status. Queued and running ones are counted in the jobs table (an index on status
-    keeps that to the live jobs); succeeded from the tallies, and failed is what remains of the tasks created."""
-    read = tallies.read(s.connection()) if read is None else read
+def entry_counts(s: Session, tenant: str | None = None) -> dict[str, tuple[int, int]]:
+    """Per family: entries in the tenant's (None: every tenant's) global table and the sum of their
+    frequencies."""
+    q = select(CacheEntryRow.family, func.count(), func.sum(CacheEntryRow.frequency))
+    if tenant is not None:
+        q = q.where(CacheEntryRow.tenant == tenant)
+    return {f: (n, int(fs or 0)) for f, n, fs in s.execute(q.group_by(CacheEntryRow.family))}
+
+
+def job_counts(s: Session, read: dict[str, tallies.Tallies] | None = None,
+               tenant: str | None = None) -> dict[str, dict[str, int]]:
+    """Per family: the tenant's (None: every tenant's) tasks by status. Queued and running ones are counted in
+    the jobs table (an index on status keeps that to the live jobs); succeeded from the tallies, and failed is
+    what remains of the tasks created."""
+    read = tallies.read(s.connection(), tenant) if read is None else read
     out: dict[str, dict[str, int]] = defaultdict(dict)
-    for f, status, kind, n in s.execute(select(JobRow.family, JobRow.status, JobRow.kind, func.count())
-                                        .where(ACTIVE_JOBS)  # as the partial index says it; kind is not
+    live = select(JobRow.family, JobRow.status, JobRow.kind, func.count()).where(ACTIVE_JOBS)
+    if tenant is not None:
+        live = live.where(JobRow.tenant == tenant)
+    for f, status, kind, n in s.execute(live  # ACTIVE_JOBS as the partial index says it; kind is not
                                         .group_by(JobRow.family, JobRow.status, JobRow.kind)):  # filtered in SQL,
         if kind == "task":  # so that no planner prefers the index on kind, which holds every job
             out[f][status] = n
@@ -82,21 +96,37 @@ def job_counts(s: Session, read: dict[str, tallies.Tallies] | None = None) -> di
     return {f: v for f, v in out.items() if v}
 
 
-def stale_counts(s: Session) -> dict[str, int]:
-    """Per family, the entries whose twin fingerprint is not the workers' (one grouped count per family)."""
-    out = {}
-    for name, facts in families().items():
-        out[name] = s.execute(select(func.count()).where(
-            CacheEntryRow.family == name, CacheEntryRow.fingerprint.is_not(None),
-            CacheEntryRow.fingerprint != facts.fingerprint)).scalar_one()
+def cache_table_sizes(s: Session, k_of: Callable[[str], int], tenant: str | None = None) -> dict[str, int]:
+    """Per family, the entries in the cache tables (each tenant has its own top k) of the tenant or of all."""
+    q = select(CacheEntryRow.family, func.count())
+    if tenant is not None:
+        q = q.where(CacheEntryRow.tenant == tenant)
+    out: dict[str, int] = defaultdict(int)
+    for f, n in s.execute(q.where(CacheEntryRow.family.in_(sorted(families())))
+                          .group_by(CacheEntryRow.tenant, CacheEntryRow.family)):
+        out[f] += min(k_of(f), n)
     return out
 
 
-def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True) -> CacheStats:
-    """Every family's numbers from the tallies and the global table: O(families), whatever the jobs; `entries`:
-    with the most used entries (ids a key holder may see), else aggregates only."""
-    read = tallies.read(s.connection())
-    counts, statuses, stale = entry_counts(s), job_counts(s, read), stale_counts(s)
+def stale_counts(s: Session, tenant: str | None = None) -> dict[str, int]:
+    """Per family, the tenant's (None: every tenant's) entries whose twin fingerprint is not the workers' (one
+    count per family)."""
+    out = {}
+    for name, facts in families().items():
+        q = select(func.count()).where(CacheEntryRow.family == name, CacheEntryRow.fingerprint.is_not(None),
+                                       CacheEntryRow.fingerprint != facts.fingerprint)
+        out[name] = s.execute(q if tenant is None else q.where(CacheEntryRow.tenant == tenant)).scalar_one()
+    return out
+
+
+def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True,
+                tenant: str | None = None) -> CacheStats:
+    """Every family's numbers of the tenant (None: of every tenant, summed) from the tallies and the global
+    table: O(families), whatever the jobs; `entries`: with the most used entries (ids a key holder may see),
+    else aggregates only. The cache table's size is the tenant's top k (summed over tenants for None)."""
+    read = tallies.read(s.connection(), tenant)
+    counts, statuses, stale = entry_counts(s, tenant), job_counts(s, read, tenant), stale_counts(s, tenant)
+    tables = cache_table_sizes(s, k_of, tenant)
     per_family, top = {}, {}
     for name in sorted(families()):
         n_entries, f_sum = counts.get(name, (0, 0))
@@ -104,8 +134,8 @@ def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True) ->
         t = totals_of(tally)
         k = k_of(name)
         per_family[name] = FamilyStats(
-            entries=min(k, n_entries), k=k, global_table=n_entries, stale=stale.get(name, 0), frequency_sum=f_sum,
-            hits=t.hits,
+            entries=tables.get(name, 0), k=k, global_table=n_entries, stale=stale.get(name, 0),
+            frequency_sum=f_sum, hits=t.hits,
             global_hits=t.global_hits, misses=t.misses, failed_reuses=t.failed_reuses, near_misses=t.near_misses,
             hit_rate=round(t.hits / searched, 4) if (searched := t.hits + t.misses + t.failed_reuses) else None,
             jobs=dict(statuses.get(name, {})), llm_calls=t.llm_calls, prompt_tokens=t.prompt_tokens,
@@ -115,8 +145,9 @@ def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True) ->
             planning_time_s={src: _percentiles(tally, src) for src in sorted(tally.buckets)})
         if not entries:
             continue
+        mine = () if tenant is None else (CacheEntryRow.tenant == tenant,)
         top[name] = [TopEntry(id=i, frequency=f, steps=st, pinned=pin) for i, f, st, pin in s.execute(
             select(CacheEntryRow.id, CacheEntryRow.frequency, CacheEntryRow.steps, CacheEntryRow.pinned)
-            .where(CacheEntryRow.family == name)
+            .where(CacheEntryRow.family == name, *mine)
             .order_by(CacheEntryRow.pinned.desc(), CacheEntryRow.frequency.desc(), CacheEntryRow.id).limit(TOP))]
     return CacheStats(families=per_family, top_entries=top)

@@ -22,5 +22,8 @@ def serve(args: argparse.Namespace) -> int:
 def keys_create(args: argparse.Namespace) -> int:
     url = get_settings().sql_url
     migrate(url)
-    print(create_key(sessions(make_engine(url)), args.role))
+    try:
+        print(create_key(sessions(make_engine(url)), args.role, args.tenant))
+    except ValueError as e:
+        raise SystemExit(f"meco keys create: {e}") from None
     return 0

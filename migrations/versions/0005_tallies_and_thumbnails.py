@@ -1,10 +1,11 @@
 """stat_counters, stat_minutes: running tallies of the tasks; entry_thumbnails; jobs by kind and age
 
 The cache stats and /metrics read running totals kept as jobs commit (counters, a planning-time histogram by
-source, a per-minute series) instead of scanning every finished job; this revision tallies the jobs that
-finished before it, once. The dashboard shows each top entry's scene as a picture a worker rendered
-(entry_thumbnails) and the last tasks (an index on jobs' kind and creation time); the live jobs are
-counted through a partial index on them.
+source, a per-minute series) instead of scanning every finished job; the jobs that finished before it are
+tallied by revision 0010, which keeps the tallies per tenant (the code that counts writes that revision's
+rows). The dashboard shows each top entry's scene as a picture a worker rendered (entry_thumbnails) and the
+last tasks (an index on jobs' kind and creation time); the live jobs are counted through a partial index on
+them.
 
 Revision ID: 0005
 Revises: 0004
@@ -17,7 +18,6 @@ import sqlalchemy as sa
 from alembic import op
 
 from worker.storage.models import ACTIVE_JOBS
-from worker.storage.tallies import backfill
 
 revision = '0005'
 down_revision = '0004'
@@ -47,7 +47,6 @@ def upgrade() -> None:
     op.create_index('ix_jobs_kind_created_at', 'jobs', ['kind', 'created_at'], unique=False)
     op.create_index('ix_jobs_active', 'jobs', ['family', 'status', 'kind'], unique=False,
                     sqlite_where=ACTIVE_JOBS, postgresql_where=ACTIVE_JOBS)
-    backfill(op.get_bind())
 
 
 def downgrade() -> None:

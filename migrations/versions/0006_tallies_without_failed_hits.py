@@ -1,7 +1,8 @@
 """stat_counters, stat_minutes recounted: a reuse that failed is no hit
 
 Until this revision a task that found a reference counted as a hit whatever its outcome; it is now a hit only
-when it succeeded, and a failed one counts as a failed reuse. The tallies are counted again from the jobs.
+when it succeeded, and a failed one counts as a failed reuse. The tallies are counted again from the jobs,
+by revision 0010 (which counts them per tenant).
 
 Revision ID: 0006
 Revises: 0005
@@ -14,7 +15,6 @@ from alembic import op
 from sqlalchemy import delete
 
 from worker.storage.models import StatCounterRow, StatMinuteRow
-from worker.storage.tallies import backfill
 
 revision = '0006'
 down_revision = '0005'
@@ -26,7 +26,6 @@ def upgrade() -> None:
     conn = op.get_bind()
     conn.execute(delete(StatCounterRow.__table__))
     conn.execute(delete(StatMinuteRow.__table__))
-    backfill(conn)
 
 
 def downgrade() -> None:

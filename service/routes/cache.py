@@ -1,13 +1,14 @@
-"""The cache as operators see it: statistics, entries, and removing an entry (admin)."""
+"""The cache as operators see it: statistics, entries, and removing an entry (admin). Each key sees its tenant's
+cache; an operator's sees every tenant's, and its writes (export, import, revalidate) act on its own tenant."""
 
 from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, HTTPException, Path, Query, Response
+from fastapi import APIRouter, HTTPException, Path, Query, Response
 
 from service import crud
-from service.deps import OptionalRole, RuntimeDep, SessionDep, require_admin, require_viewer
+from service.deps import Admin, OptionalCaller, RuntimeDep, SessionDep, Viewer, reader
 from service.families import families
 from service.jobs import JobId, Wait, submit
 from service.public import (
@@ -22,6 +23,7 @@ from service.public import (
     RevalidationPublic,
 )
 from service.schemas import FamilyName
+from service.security import Caller
 from service.stats import cache_stats
 from worker.storage.models import CacheEntryRow
 from worker.storage.sqlstore import TooManyPins
@@ -30,121 +32,121 @@ router = APIRouter(prefix="/v1/cache", tags=["cache"])
 EntryId = Annotated[str, Path(min_length=1, max_length=64)]
 
 
-def cached_ids(rt: RuntimeDep, family: str | None) -> set[str]:
-    return {i for f in ([family] if family else sorted(families())) for i in rt.store.cache_ids(f)}
+def cached_ids(rt: RuntimeDep, session: SessionDep, caller: Caller, family: str | None) -> set[str]:
+    """The ids in the cache tables (the top k of each family) of the tenants the caller sees."""
+    names = [family] if family else sorted(families())
+    return {i for tenant in crud.tenants_of(session, caller) for f in names
+            for i in rt.store.scoped(tenant).cache_ids(f)}
 
 
 @router.get("/stats", response_model=CacheStats)
-def read_stats(rt: RuntimeDep, session: SessionDep, role: OptionalRole) -> CacheStats:
-    """Per family: entries, k, global table, hits, misses, hit rate, LLM cost, planning time by source; the most
-    used entries (their ids) only with a key: a cache's contents are a customer's cell layouts."""
-    return cache_stats(session, rt.k_of, entries=role is not None)
+def read_stats(rt: RuntimeDep, session: SessionDep, caller: OptionalCaller) -> CacheStats:
+    """Per family: entries, k, global table, hits, misses, hit rate, LLM cost, planning time by source, of the
+    key's tenant (an operator: of every tenant; no key: of the default tenant); the most used entries (their
+    ids) only with a key: a cache's contents are a customer's cell layouts."""
+    return cache_stats(session, rt.k_of, entries=caller is not None, tenant=reader(caller).scope)
 
 
-@router.get("/entries", response_model=EntriesPublic, dependencies=[Depends(require_viewer)])
-def read_entries(rt: RuntimeDep, session: SessionDep, family: FamilyName | None = None,
+@router.get("/entries", response_model=EntriesPublic)
+def read_entries(rt: RuntimeDep, session: SessionDep, caller: Viewer, family: FamilyName | None = None,
                  limit: Annotated[int, Query(ge=1, le=500)] = 50,
                  offset: Annotated[int, Query(ge=0, le=10**9)] = 0) -> EntriesPublic:
-    """The global table, most used first; `in_cache_table` marks the top k."""
-    data, count = crud.list_entries(session=session, family=family, limit=limit, offset=offset,
-                                    cached=cached_ids(rt, family))
+    """The tenant's global table, most used first; `in_cache_table` marks the top k."""
+    data, count = crud.list_entries(session=session, caller=caller, family=family, limit=limit, offset=offset,
+                                    cached=cached_ids(rt, session, caller, family))
     return EntriesPublic(data=data, count=count)
 
 
-@router.get("/entries/{entry_id}", response_model=EntryDetail, dependencies=[Depends(require_viewer)],
-            responses={404: {"model": Message}})
-def read_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryDetail:
-    """One cached task with its plan."""
-    out = crud.get_entry(session=session, entry_id=entry_id, cached=cached_ids(rt, None))
-    if out is None:
+def _entry(session: SessionDep, caller: Caller, entry_id: str) -> CacheEntryRow:
+    row = crud.entry_row(session, entry_id, caller)
+    if row is None:
         raise HTTPException(404, f"no cache entry {entry_id}")
-    return out
+    return row
 
 
-def _pin(entry_id: str, rt: RuntimeDep, session: SessionDep, pinned: bool) -> EntryPublic:
+@router.get("/entries/{entry_id}", response_model=EntryDetail, responses={404: {"model": Message}})
+def read_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep, caller: Viewer) -> EntryDetail:
+    """One cached task with its plan (404 for another tenant's)."""
+    row = _entry(session, caller, entry_id)
+    return crud.get_entry(session=session, entry_id=entry_id, caller=caller,
+                          cached=set(rt.store.scoped(row.tenant).cache_ids(row.family)))
+
+
+def _pin(entry_id: str, rt: RuntimeDep, session: SessionDep, caller: Caller, pinned: bool) -> EntryPublic:
+    store = rt.store.scoped(_entry(session, caller, entry_id).tenant)
     try:
-        task = rt.store.pin(entry_id, pinned)
+        task = store.pin(entry_id, pinned)
     except TooManyPins as e:
         raise HTTPException(409, str(e)) from e
     if task is None:
         raise HTTPException(404, f"no cache entry {entry_id}")
     row = session.get(CacheEntryRow, entry_id)
     session.refresh(row)
-    return crud.entry_public(row, cached_ids(rt, row.family))
+    return crud.entry_public(row, set(store.cache_ids(row.family)))
 
 
-@router.post("/entries/{entry_id}/pin", response_model=EntryPublic, dependencies=[Depends(require_admin)],
+@router.post("/entries/{entry_id}/pin", response_model=EntryPublic,
              responses={404: {"model": Message}, 409: {"model": Message}})
-def pin_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryPublic:
+def pin_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep, caller: Admin) -> EntryPublic:
     """Keep an entry an operator trusts in its family's cache table whatever its frequency (never evicted by
-    LFU); at most k per family (409 beyond)."""
-    return _pin(entry_id, rt, session, True)
+    LFU); at most k per family and tenant (409 beyond)."""
+    return _pin(entry_id, rt, session, caller, True)
 
 
-@router.post("/entries/{entry_id}/unpin", response_model=EntryPublic, dependencies=[Depends(require_admin)],
-             responses={404: {"model": Message}})
-def unpin_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep) -> EntryPublic:
+@router.post("/entries/{entry_id}/unpin", response_model=EntryPublic, responses={404: {"model": Message}})
+def unpin_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep, caller: Admin) -> EntryPublic:
     """Let a pinned entry compete by frequency again."""
-    return _pin(entry_id, rt, session, False)
+    return _pin(entry_id, rt, session, caller, False)
 
 
-def _read_import(session, job_id: str) -> ImportPublic | None:  # noqa: ANN001
-    return crud.get_import(session=session, job_id=job_id)
+@router.get("/export", response_model=CacheExport)
+def export_cache(session: SessionDep, caller: Admin, family: FamilyName) -> CacheExport:
+    """The tenant's entries of the family in the exchange format (versioned; each entry with its plan,
+    frequency, pin and a checksum), for `POST /v1/cache/import` on another service."""
+    return crud.export_cache(session=session, family=family, tenant=caller.tenant)
 
 
-@router.get("/export", response_model=CacheExport, dependencies=[Depends(require_admin)])
-def export_cache(session: SessionDep, family: FamilyName) -> CacheExport:
-    """The family's entries in the exchange format (versioned; each entry with its plan, frequency, pin and a
-    checksum), for `POST /v1/cache/import` on another service."""
-    return crud.export_cache(session=session, family=family)
-
-
-@router.post("/import", status_code=202, response_model=JobAccepted, dependencies=[Depends(require_admin)],
+@router.post("/import", status_code=202, response_model=JobAccepted,
              responses={200: {"model": ImportPublic, "description": "finished within ?wait"}})
-async def import_cache(body: CacheExport, rt: RuntimeDep, wait: Wait = 0):  # noqa: ANN201
+async def import_cache(body: CacheExport, rt: RuntimeDep, caller: Admin, wait: Wait = 0):  # noqa: ANN201
     """A job that checks every entry (its checksum, its plan re-validated in this service's twin) and adds the
-    ones that pass, with their frequency and pin; it reports what it refused and why."""
+    ones that pass to the key's tenant, with their frequency and pin; it reports what it refused and why."""
     if body.family not in families():
         raise HTTPException(422, f"family: {body.family} is not registered here")
-    return await submit(rt, lambda s: crud.create_import(session=s, body=body), _read_import, wait)
+    return await submit(rt, lambda s: crud.create_import(session=s, body=body, tenant=caller.tenant),
+                        lambda s, i: crud.get_import(session=s, job_id=i, caller=caller), wait)
 
 
-@router.get("/imports/{job_id}", response_model=ImportPublic, dependencies=[Depends(require_admin)],
-            responses={404: {"model": Message}})
-def read_import(job_id: JobId, session: SessionDep) -> ImportPublic:
+@router.get("/imports/{job_id}", response_model=ImportPublic, responses={404: {"model": Message}})
+def read_import(job_id: JobId, session: SessionDep, caller: Admin) -> ImportPublic:
     """An import's progress and, once done, what it added and what it refused."""
-    out = crud.get_import(session=session, job_id=job_id)
+    out = crud.get_import(session=session, job_id=job_id, caller=caller)
     if out is None:
         raise HTTPException(404, f"no import {job_id}")
     return out
 
 
-def _read_revalidation(session, job_id: str) -> RevalidationPublic | None:  # noqa: ANN001
-    return crud.get_revalidation(session=session, job_id=job_id)
-
-
-@router.post("/revalidate", status_code=202, response_model=JobAccepted, dependencies=[Depends(require_admin)],
+@router.post("/revalidate", status_code=202, response_model=JobAccepted,
              responses={200: {"model": RevalidationPublic, "description": "finished within ?wait"}})
-async def revalidate_cache(rt: RuntimeDep, family: FamilyName, wait: Wait = 0):  # noqa: ANN201
-    """A job that re-validates every stale entry of the family (validated by another twin) in the running one:
-    the ones that pass are served again, the others leave the cache."""
-    return await submit(rt, lambda s: crud.create_revalidation(session=s, family=family), _read_revalidation, wait)
+async def revalidate_cache(rt: RuntimeDep, caller: Admin, family: FamilyName, wait: Wait = 0):  # noqa: ANN201
+    """A job that re-validates every stale entry of the tenant's family (validated by another twin) in the
+    running one: the ones that pass are served again, the others leave the cache."""
+    return await submit(rt, lambda s: crud.create_revalidation(session=s, family=family, tenant=caller.tenant),
+                        lambda s, i: crud.get_revalidation(session=s, job_id=i, caller=caller), wait)
 
 
-@router.get("/revalidations/{job_id}", response_model=RevalidationPublic, dependencies=[Depends(require_admin)],
-            responses={404: {"model": Message}})
-def read_revalidation(job_id: JobId, session: SessionDep) -> RevalidationPublic:
+@router.get("/revalidations/{job_id}", response_model=RevalidationPublic, responses={404: {"model": Message}})
+def read_revalidation(job_id: JobId, session: SessionDep, caller: Admin) -> RevalidationPublic:
     """A revalidation's progress and, once done, what it kept and removed."""
-    out = crud.get_revalidation(session=session, job_id=job_id)
+    out = crud.get_revalidation(session=session, job_id=job_id, caller=caller)
     if out is None:
         raise HTTPException(404, f"no revalidation {job_id}")
     return out
 
 
-@router.delete("/entries/{entry_id}", status_code=204, dependencies=[Depends(require_admin)],
-               responses={404: {"model": Message}})
-def delete_entry(entry_id: EntryId, rt: RuntimeDep) -> Response:
+@router.delete("/entries/{entry_id}", status_code=204, responses={404: {"model": Message}})
+def delete_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep, caller: Admin) -> Response:
     """Remove a task from the global table (and so from the cache table)."""
-    if not rt.store.delete(entry_id):
+    if not rt.store.scoped(_entry(session, caller, entry_id).tenant).delete(entry_id):
         raise HTTPException(404, f"no cache entry {entry_id}")
     return Response(status_code=204)

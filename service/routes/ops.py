@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 from fastapi import APIRouter, Response
 from fastapi.responses import JSONResponse
 from prometheus_client import CollectorRegistry, generate_latest
@@ -9,10 +11,11 @@ from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily, Histo
 from prometheus_client.exposition import CONTENT_TYPE_LATEST
 from sqlalchemy import text
 
-from service.deps import RuntimeDep
+from service.deps import OptionalCaller, RuntimeDep, reader
 from service.families import families
 from service.public import Health, Info
-from service.stats import Totals, entry_counts, job_counts, totals_of
+from service.security import Caller
+from service.stats import Totals, entry_counts, job_counts, tenant_names, totals_of
 from worker.storage import tallies
 
 router = APIRouter(tags=["ops"])
@@ -55,58 +58,66 @@ def readyz(rt: RuntimeDep) -> JSONResponse:
 
 class _CacheCollector:
     """Reads the numbers from SQL at scrape time, so every worker's work is counted, not just this process's: the
-    tallies the workers keep as jobs commit and the global table's size, O(families) rows whatever the jobs."""
+    tallies the workers keep as jobs commit and the global table's size, O(tenants x families) rows whatever the
+    jobs. Every series is labelled with its tenant; a key sees its own tenant's, an operator's every one."""
 
-    def __init__(self, rt: RuntimeDep) -> None:
+    def __init__(self, rt: RuntimeDep, caller: Caller) -> None:
         self.rt = rt
+        self.caller = caller
 
     def collect(self):  # noqa: ANN201 (a generator of metric families)
+        by_tenant = {}
         with self.rt.sessions() as s:
-            read = tallies.read(s.connection())
-            entries, statuses = entry_counts(s), job_counts(s, read)
-        totals = {f: totals_of(t) for f, t in read.items()}
-        gauges = {n: GaugeMetricFamily(f"meco_cache_{n}", d, labels=["family"]) for n, d in (
+            names = tenant_names(s) if self.caller.scope is None else [self.caller.scope]
+            for tenant in names:
+                read = tallies.read(s.connection(), tenant)
+                by_tenant[tenant] = read, entry_counts(s, tenant), job_counts(s, read, tenant)
+        labels = ["tenant", "family"]
+        gauges = {n: GaugeMetricFamily(f"meco_cache_{n}", d, labels=labels) for n, d in (
             ("entries", "tasks in the cache table"), ("global_table", "tasks in the global table"),
             ("k", "size bound of the cache table"))}
-        counters = {n: CounterMetricFamily(f"meco_{n}", d, labels=["family"]) for n, d in (
+        counters = {n: CounterMetricFamily(f"meco_{n}", d, labels=labels) for n, d in (
             ("cache_hits", "tasks that succeeded with a cached reference"), ("cache_misses", "tasks with no reference"),
             ("cache_global_hits", "misses credited to a similar entry further down the global table"),
             ("cache_near_misses", "misses whose search found a candidate that came close"),
             ("llm_calls", "LLM calls made by finished tasks"), ("prompt_tokens", "prompt tokens sent"),
             ("completion_tokens", "completion tokens received"))}
         requests = CounterMetricFamily("meco_cache_requests", "finished tasks that searched the cache, by result",
-                                       labels=["family", "result"])
-        tokens = CounterMetricFamily("meco_llm_tokens", "LLM tokens of finished tasks", labels=["family", "kind"])
+                                       labels=[*labels, "result"])
+        tokens = CounterMetricFamily("meco_llm_tokens", "LLM tokens of finished tasks", labels=[*labels, "kind"])
         planning = HistogramMetricFamily("meco_planning_seconds", "planning time of finished tasks by source",
-                                         labels=["family", "source"])
-        jobs = GaugeMetricFamily("meco_jobs", "jobs by status", labels=["family", "status"])
-        for fam in sorted(families()):
-            n_entries, k, t = entries.get(fam, (0, 0))[0], self.rt.k_of(fam), totals.get(fam, Totals())
-            gauges["entries"].add_metric([fam], min(k, n_entries))
-            gauges["global_table"].add_metric([fam], n_entries)
-            gauges["k"].add_metric([fam], k)
+                                         labels=[*labels, "source"])
+        jobs = GaugeMetricFamily("meco_jobs", "jobs by status", labels=[*labels, "status"])
+        for (tenant, (read, entries, statuses)), fam in itertools.product(by_tenant.items(), sorted(families())):
+            at = [tenant, fam]
+            n_entries, k = entries.get(fam, (0, 0))[0], self.rt.k_of(fam)
+            t = totals_of(read[fam]) if fam in read else Totals()
+            gauges["entries"].add_metric(at, min(k, n_entries))
+            gauges["global_table"].add_metric(at, n_entries)
+            gauges["k"].add_metric(at, k)
             for n, v in (("cache_hits", t.hits), ("cache_misses", t.misses), ("cache_global_hits", t.global_hits),
                          ("cache_near_misses", t.near_misses), ("llm_calls", t.llm_calls),
                          ("prompt_tokens", t.prompt_tokens), ("completion_tokens", t.completion_tokens)):
-                counters[n].add_metric([fam], v)
-            requests.add_metric([fam, "hit"], t.hits)
-            requests.add_metric([fam, "miss"], t.misses)
-            requests.add_metric([fam, "failed_reuse"], t.failed_reuses)
-            tokens.add_metric([fam, "prompt"], t.prompt_tokens)
-            tokens.add_metric([fam, "completion"], t.completion_tokens)
+                counters[n].add_metric(at, v)
+            requests.add_metric([*at, "hit"], t.hits)
+            requests.add_metric([*at, "miss"], t.misses)
+            requests.add_metric([*at, "failed_reuse"], t.failed_reuses)
+            tokens.add_metric([*at, "prompt"], t.prompt_tokens)
+            tokens.add_metric([*at, "completion"], t.completion_tokens)
             tally = read.get(fam, tallies.Tallies())
             for source in sorted(tally.buckets):
-                planning.add_metric([fam, source], tally.cumulative(source), tally.sums.get(source, 0.0))
+                planning.add_metric([*at, source], tally.cumulative(source), tally.sums.get(source, 0.0))
             for status, n in statuses.get(fam, {}).items():
-                jobs.add_metric([fam, status], n)
+                jobs.add_metric([*at, status], n)
         yield from gauges.values()
         yield from counters.values()
         yield from (requests, tokens, planning, jobs)
 
 
 @router.get("/metrics", response_class=Response, responses={200: {"content": {"text/plain": {}}}})
-def metrics(rt: RuntimeDep) -> Response:
-    """Prometheus text format."""
+def metrics(rt: RuntimeDep, caller: OptionalCaller) -> Response:
+    """Prometheus text format, labelled by tenant: the key's tenant's series (an operator key: every tenant's;
+    no key: the default tenant's)."""
     registry = CollectorRegistry()
-    registry.register(_CacheCollector(rt))
+    registry.register(_CacheCollector(rt, reader(caller)))
     return Response(generate_latest(registry), media_type=CONTENT_TYPE_LATEST)

@@ -8,7 +8,7 @@ from fastapi import APIRouter, Depends, HTTPException, Query
 from fastapi.responses import Response
 
 from service import crud
-from service.deps import RuntimeDep, SessionDep, require_submit
+from service.deps import RuntimeDep, SessionDep, Submitter, require_submit
 from service.families import families
 from service.jobs import JobId, Wait, submit
 from service.public import JobAccepted, Message, TaskPublic, TrajectoriesPublic
@@ -18,21 +18,19 @@ from service.trajectories import joint_trajectories
 router = APIRouter(prefix="/v1/tasks", tags=["tasks"], dependencies=[Depends(require_submit)])
 
 
-def _read(session, job_id: str) -> tuple[str, bytes] | None:  # noqa: ANN001
-    return crud.task_json(session=session, job_id=job_id)
-
-
 @router.post("", status_code=202, response_model=JobAccepted,
              responses={200: {"model": TaskPublic, "description": "finished within ?wait"}})
-async def submit_task(task: TaskCreate, rt: RuntimeDep, wait: Wait = 0):
-    """Queue a task; with ?wait=S answer 200 with the finished task if it is done within S seconds."""
-    return await submit(rt, lambda s: crud.create_job(session=s, task=task), _read, wait)
+async def submit_task(task: TaskCreate, rt: RuntimeDep, caller: Submitter, wait: Wait = 0):
+    """Queue a task in the key's tenant (its cache is the tenant's); with ?wait=S answer 200 with the finished
+    task if it is done within S seconds."""
+    return await submit(rt, lambda s: crud.create_job(session=s, task=task, tenant=caller.tenant),
+                        lambda s, i: crud.task_json(session=s, job_id=i, caller=caller), wait)
 
 
 @router.get("/{job_id}", response_model=TaskPublic, responses={404: {"model": Message}})
-def read_task(job_id: JobId, session: SessionDep) -> Response:
-    """The task's status and, once finished, its plan, source, reference and metrics."""
-    out = crud.task_json(session=session, job_id=job_id)
+def read_task(job_id: JobId, session: SessionDep, caller: Submitter) -> Response:
+    """The task's status and, once finished, its plan, source, reference and metrics (404 for another tenant's)."""
+    out = crud.task_json(session=session, job_id=job_id, caller=caller)
     if out is None:
         raise HTTPException(404, f"no task {job_id}")
     return Response(out[1], media_type="application/json")
@@ -40,13 +38,13 @@ def read_task(job_id: JobId, session: SessionDep) -> Response:
 
 @router.get("/{job_id}/trajectories", response_model=TrajectoriesPublic,
             responses={404: {"model": Message}, 409: {"model": Message}})
-def read_trajectories(job_id: JobId, session: SessionDep,
+def read_trajectories(job_id: JobId, session: SessionDep, caller: Submitter,
                       format: Annotated[Literal["joint_trajectory"], Query(
                           description="joint_trajectory: trajectory_msgs/JointTrajectory per robot and step")]
                       = "joint_trajectory") -> TrajectoriesPublic:
     """The task's plan per robot and step, with its controller's joint names, velocities, accelerations and
     grasp times: what a ROS 2 joint trajectory controller takes. Only a succeeded task's plan: 409 before that."""
-    task = crud.get_task(session=session, job_id=job_id)
+    task = crud.get_task(session=session, job_id=job_id, caller=caller)
     if task is None:
         raise HTTPException(404, f"no task {job_id}")
     if task.status != "succeeded" or task.plan is None:

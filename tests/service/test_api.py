@@ -144,14 +144,16 @@ def test_cache_entries_stats_and_admin_delete(embedded) -> None:
         assert stats["frequency_sum"] == stats["hits"] + stats["global_hits"]
         assert stats["planning_time_s"]["identical"]["count"] >= 1
         metrics = c.get("/metrics").text  # summed in SQL, not from the stats: the two must agree
-        assert f'meco_cache_hits_total{{family="sort_cubes"}} {float(stats["hits"])}' in metrics
-        assert f'meco_llm_calls_total{{family="sort_cubes"}} {float(stats["llm_calls"])}' in metrics
-        assert f'meco_cache_global_table{{family="sort_cubes"}} {float(stats["global_table"])}' in metrics
+        at = 'family="sort_cubes",tenant="default"'
+        assert f'meco_cache_hits_total{{{at}}} {float(stats["hits"])}' in metrics
+        assert f'meco_llm_calls_total{{{at}}} {float(stats["llm_calls"])}' in metrics
+        assert f'meco_cache_global_table{{{at}}} {float(stats["global_table"])}' in metrics
         for result in ("hit", "miss"):
             want = float(stats[f"{result}es" if result == "miss" else "hits"])
-            assert f'meco_cache_requests_total{{family="sort_cubes",result="{result}"}} {want}' in metrics
+            labels = f'family="sort_cubes",result="{result}",tenant="default"'
+            assert f'meco_cache_requests_total{{{labels}}} {want}' in metrics
         identical = stats["planning_time_s"]["identical"]
-        assert (f'meco_planning_seconds_count{{family="sort_cubes",source="identical"}} '
+        assert (f'meco_planning_seconds_count{{family="sort_cubes",source="identical",tenant="default"}} '
                 f'{float(identical["count"])}') in metrics
         assert identical["p50"] <= identical["p95"] and stats["near_misses"] >= 0
         other_entry = next(i for i in ids if i != again["reference_task"])
@@ -196,7 +198,7 @@ def test_health_readiness_and_metrics(embedded) -> None:
         ready = c.get("/readyz")
         assert ready.status_code == 200 and ready.json()["checks"] == {"database": "ok", "workers": "ok"}
         text = c.get("/metrics").text
-    assert 'meco_cache_k{family="sort_cubes"} 50.0' in text and "meco_cache_hits_total" in text
+    assert 'meco_cache_k{family="sort_cubes",tenant="default"} 50.0' in text and "meco_cache_hits_total" in text
 
 
 def test_openapi_lists_the_routes(embedded) -> None:

@@ -23,7 +23,7 @@ def test_a_queued_job_without_a_message_is_sent_later(tmp_path, standin_url) -> 
         first = c.post("/v1/tasks", json=TASK).json()["id"]
         assert wait_status(c, first, timeout=120)["status"] == "succeeded"
         with svc.runtime.sessions.begin() as s:  # as if the request died between its commit and the send
-            orphan = crud.create_job(session=s, task=TaskCreate(**TASK)).id
+            orphan = crud.create_job(session=s, task=TaskCreate(**TASK), tenant="default").id
         task = wait_status(c, orphan, timeout=60)
         assert task["status"] == "succeeded" and task["attempt"] == 1
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from sqlalchemy import inspect
 
 from service.runtime import start
-from service.security import key_count, role_of
+from service.security import caller_of, key_count
 from tests.service.procs import admin_key
 from worker.storage.session import make_engine
 from worker.storage.settings import Settings
@@ -18,7 +18,7 @@ def test_first_start_migrates_prints_a_key_and_starts_the_standin(tmp_path, caps
         err = capsys.readouterr().err
         assert "no LLM endpoint configured (MECO_LLM_BASE_URL): started the offline stand-in" in err
         key = admin_key(err)
-        assert role_of(rt.sessions, key) == "admin"
+        assert caller_of(rt.sessions, key).role == "admin"
         assert {"jobs", "plans", "cache_entries", "api_keys", "alembic_version"} <= set(
             inspect(make_engine(settings.sql_url)).get_table_names())
     finally:

@@ -13,7 +13,6 @@ from sim.plan import Action, GraspEvent, Plan, Step, Trajectory
 from sim.task import ObjectPose, TaskSpec
 from tests.servers import PostgresServer, RedisServer
 from worker.engine.task_model import CachedTask
-from worker.storage.hotcache import READY
 from worker.storage.session import make_engine, migrate, redis_client, sessions
 from worker.storage.sqlstore import SqlStore, TooManyPins, count_hits
 
@@ -115,15 +114,15 @@ def test_the_hot_table_follows_sql_and_is_rebuilt_when_redis_comes_back_empty(ho
         store.add(_task(i, frequency=f))
     assert store.cache_ids("fam_a") == ["t01", "t03", "t02"]
     r = store.hot.r
-    assert r.exists(READY) and r.zcard("meco:hot:rank:fam_a") == 4
+    assert r.exists(store.hot.ready) and r.zcard(store.hot.rank_key("fam_a")) == 4
     store.increment("t00")
     store.increment("t00")
     store.increment("t00")  # f 4: t00 ties t01 and is the more recently used
     assert store.cache_ids("fam_a")[:2] == ["t00", "t01"]
     assert store.get("t00").frequency == 4
     r.flushall()  # Redis restarted empty
-    assert store.cache_ids("fam_a")[:2] == ["t00", "t01"] and r.exists(READY)
-    assert r.zcard("meco:hot:rank:fam_a") == 4
+    assert store.cache_ids("fam_a")[:2] == ["t00", "t01"] and r.exists(store.hot.ready)
+    assert r.zcard(store.hot.rank_key("fam_a")) == 4
 
 
 def test_a_redis_outage_sends_reads_to_sql(hot) -> None:  # noqa: ANN001
@@ -141,14 +140,14 @@ def test_lfu_aging_halves_a_familys_frequencies_every_period_of_hits(store: SqlS
     store.add(_task(2, frequency=3))
     store.add(_task(3, family="fam_b", frequency=8))
     with store.sessions.begin() as s:
-        assert not count_hits(s, "fam_a", 3, period=0)  # the paper's plain LFU: never
-        assert not count_hits(s, "fam_a", 3, period=4)
+        assert not count_hits(s, "default", "fam_a", 3, period=0)  # the paper's plain LFU: never
+        assert not count_hits(s, "default", "fam_a", 3, period=4)
     assert store.get("t01").frequency == 9
     with store.sessions.begin() as s:
-        assert count_hits(s, "fam_a", 2, period=4)  # the 4th hit of fam_a
+        assert count_hits(s, "default", "fam_a", 2, period=4)  # the 4th hit of fam_a
     assert [store.get(i).frequency for i in ("t01", "t02", "t03")] == [4, 1, 8]
     with store.sessions.begin() as s:
-        assert not count_hits(s, "fam_a", 2, period=4) and count_hits(s, "fam_a", 1, period=4)
+        assert not count_hits(s, "default", "fam_a", 2, period=4) and count_hits(s, "default", "fam_a", 1, period=4)
     assert [store.get(i).frequency for i in ("t01", "t02")] == [2, 0]
 
 
@@ -171,3 +170,20 @@ def test_a_pinned_entry_stays_in_the_cache_table_whatever_its_frequency(store: S
     assert store.pin("t00", False).pinned is False
     ids = store.cache_ids("fam_a")  # the pinned first (their order among them does not matter), then by f
     assert sorted(ids[:2]) == ["t01", "t02"] and ids[2] == "t04"
+
+
+def test_a_tenant_sees_only_its_own_entries_in_sql_and_in_redis(hot) -> None:  # noqa: ANN001
+    """Two tenants on one database and one Redis: the same task cached by each is two entries, and neither's
+    reads, frequencies, pins or deletes reach the other's."""
+    a, _ = hot
+    b = a.scoped("b")
+    a.add(_task(1, frequency=5))
+    b.add(CachedTask(**{**vars(_task(1)), "id": "b01"}))
+    assert a.exact_ids("fam_a", "x1") == ["t01"] and b.exact_ids("fam_a", "x1") == ["b01"]
+    assert a.cache_ids("fam_a") == ["t01"] and b.cache_ids("fam_a") == ["b01"]
+    assert b.get("t01") is None and b.context_ids("fam_a", "c1", ["t01", "b01"]) == ["b01"]
+    assert b.increment("t01") == 0 and a.get("t01").frequency == 5
+    assert b.pin("t01", True) is None and not b.delete("t01") and a.get("t01") is not None
+    a.hot.r.flushall()  # rebuilt per tenant from SQL
+    assert a.cache_ids("fam_a") == ["t01"] and b.cache_ids("fam_a") == ["b01"]
+    assert [t.id for t in b.global_table("fam_a")] == ["b01"]

@@ -1,5 +1,6 @@
 """The running tallies of finished tasks (SQLite and a real PostgreSQL): every concurrent commit counted, the
-migration's backfill equal to counting each job as it commits, and percentiles read from the histogram."""
+migration's backfill equal to counting each job as it commits, and percentiles read from the histogram; the
+migrations that move rows (error codes, tenants)."""
 
 from __future__ import annotations
 
@@ -10,14 +11,15 @@ import uuid
 import pytest
 from alembic import command
 from alembic.config import Config
-from sqlalchemy import insert, select
+from sqlalchemy import func, insert, select, text
 
 from sim.plan import Plan
 from tests.servers import PostgresServer
 from worker.engine.engine import Metrics, Solution
 from worker.storage import tallies
-from worker.storage.models import JobRow
+from worker.storage.models import ApiKeyRow, CacheEntryRow, JobRow, LfuClockRow, PlanRow
 from worker.storage.session import MIGRATIONS, make_engine, migrate, sessions
+from worker.storage.sqlstore import SqlStore
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +50,7 @@ def _solution(row: dict) -> tuple[JobRow, Solution]:
                 prompt_tokens=row["prompt_tokens"], completion_tokens=row["completion_tokens"])
     sol = Solution(row["status"] == "succeeded", row["source"], Plan([]), m, reference_task=row["reference_task"])
     sol.search = row["search"]  # the search record the engine attaches
-    return JobRow(family=row["family"], memoize=row["memoize"]), sol
+    return JobRow(tenant="default", family=row["family"], memoize=row["memoize"]), sol
 
 
 def test_concurrent_commits_are_all_counted(url: str) -> None:
@@ -132,3 +134,36 @@ def test_the_migration_gives_failed_jobs_the_code_their_message_says(url: str) -
     with engine.connect() as conn:
         got = dict(conn.execute(select(JobRow.error, JobRow.error_code)).all())
     assert got == {**said, None: None}  # the succeeded job has none
+
+
+def test_the_tenant_migration_moves_every_row_to_the_default_tenant(url: str) -> None:
+    cfg = Config()
+    cfg.set_main_option("script_location", str(MIGRATIONS))
+    cfg.set_main_option("sqlalchemy.url", url.replace("%", "%%"))
+    command.upgrade(cfg, "0009")
+    engine = make_engine(url)
+    rows = [_job(i) for i in range(12)]
+    entry = {"id": "e1", "family": "fam_a", "signature": "s", "spec": {"family": "fam_a", "objects": {}},
+             "plan_id": "p1", "steps": 1, "frequency": 3, "created_at": 1.0, "fingerprint": "f"}
+    with engine.begin() as conn:
+        conn.execute(insert(JobRow.__table__), rows)
+        conn.execute(insert(PlanRow.__table__), [{"id": "p1", "family": "fam_a", "steps": [], "step_count": 0,
+                                                  "created_at": 1.0}])
+        conn.execute(insert(CacheEntryRow.__table__), [entry])
+        conn.execute(insert(ApiKeyRow.__table__), [{"id": "k1", "prefix": "meco_x", "digest": "d" * 64,
+                                                    "role": "admin", "created_at": 1.0}])
+        conn.execute(text("INSERT INTO lfu_clocks (family, hits) VALUES ('fam_a', 7)"))  # its key: the family
+    command.upgrade(cfg, "head")
+    with engine.connect() as conn:
+        for table in (JobRow, CacheEntryRow, ApiKeyRow, LfuClockRow):
+            assert set(conn.execute(select(table.tenant)).scalars()) == {"default"}, table.__tablename__
+        assert conn.execute(select(LfuClockRow.hits)).scalar_one() == 7
+        counted = tallies.read_by_tenant(conn)
+    assert set(counted) == {("default", "fam_a")} and counted["default", "fam_a"].n("tasks") == 12
+    store = SqlStore(sessions(engine), lambda family: 3)
+    assert store.exact_ids("fam_a", "") == [] and [t.id for t in store.global_table("fam_a")] == ["e1"]
+    assert store.scoped("other").global_table("fam_a") == []
+    command.downgrade(cfg, "0009")  # and back: every row kept, the tallies merged by family
+    with engine.connect() as conn:
+        assert conn.execute(select(func.count()).select_from(CacheEntryRow.__table__)).scalar_one() == 1
+        assert conn.execute(text("SELECT SUM(value) FROM stat_counters WHERE name = 'tasks'")).scalar_one() == 12

@@ -135,7 +135,7 @@ class Engine:
     cells: dict[str, Cell] = field(default_factory=dict)
     traces: TraceCache = field(default_factory=TraceCache)
     decoded: DecodedTasks = field(default_factory=DecodedTasks)
-    keyed: set[str] = field(default_factory=set)  # families whose entries all have keys
+    keyed: set[tuple[str, str]] = field(default_factory=set)  # (store scope, family): all its entries have keys
     regions: dict[str, dict[str, str | None]] = field(default_factory=dict)  # cached task -> its objects' regions
 
     def cell(self, family: str) -> Cell:
@@ -145,12 +145,12 @@ class Engine:
 
     def _keyed(self, store: CacheStore, family: Family) -> None:
         """Entries stored before the keys existed get them (computing a region needs the family), once per
-        family by each worker: every entry written since carries its keys."""
-        if family.name in self.keyed:
+        family and cache by each worker: every entry written since carries its keys."""
+        if (store.scope, family.name) in self.keyed:
             return
         for task in store.keyless(family.name):
             store.set_keys(task.id, exact_key(task.spec), context_key(family, task.spec))
-        self.keyed.add(family.name)
+        self.keyed.add((store.scope, family.name))
 
     def fresh(self, store: CacheStore, cell: Cell, ids: list[str]) -> list[str]:
         """The entries validated in this cell's twin, in order; the others are stale (`meco cache revalidate`).

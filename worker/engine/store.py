@@ -21,6 +21,8 @@ def top_k(tasks: list[CachedTask], k: int) -> list[str]:
 class CacheStore(ABC):
     """The global table (every admitted task with its f) and, per family, the cache table (a list of ids)."""
 
+    scope = ""  # whose cache this is (a tenant's, in SQL): what a solver keeps about a cache is kept per scope
+
     @abstractmethod
     def add(self, task: CachedTask) -> None: ...
 

@@ -51,6 +51,7 @@ class JobEffects(CacheStore):
 
     def __init__(self, base: SqlStore) -> None:
         self.base = base
+        self.scope = base.scope
         self.hits: list[str] = []
         self.added: list[CachedTask] = []
         self.removed: list[str] = []  # entries FIFO eviction drops (the ablation without selective caching)
@@ -98,7 +99,7 @@ class JobEffects(CacheStore):
         """The frequency the hit will give, read without loading the entry's plan."""
         self.hits.append(task_id)
         with self.base.sessions() as s:
-            f = s.execute(select(CacheEntryRow.frequency).where(CacheEntryRow.id == task_id)).scalar()
+            f = s.execute(select(CacheEntryRow.frequency).where(self.base.mine, CacheEntryRow.id == task_id)).scalar()
         return (f or 0) + self.hits.count(task_id)
 
 
@@ -108,7 +109,7 @@ class WorkerContext:
 
     settings: Settings
     sessions: sessionmaker[Session]
-    store: SqlStore
+    store: SqlStore  # the default tenant's view; a job's is `store.scoped(job.tenant)`
     engine: Engine
     redis: redis.Redis | None = None  # where the end of each job is announced (deployment); None: embedded
 
@@ -152,6 +153,7 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
            effects: JobEffects) -> bool:
     """Result, hits and admission in one transaction; False if another attempt owns the job now."""
     m = sol.metrics
+    store = effects.base
     bumps: list[tuple[str, str, int, float]] = []
     with ctx.sessions.begin() as s:
         plan_id = None
@@ -174,39 +176,40 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
             return False
         record_finished(s.connection(), job, sol)
         for task_id in sorted(effects.hits):
-            out = increment_entry(s, task_id)
+            out = increment_entry(s, job.tenant, task_id)
             if out is not None:
                 bumps.append((task_id, *out))
-        aged = count_hits(s, job.family, len(bumps), ctx.settings.lfu_aging_hits)
+        aged = count_hits(s, job.tenant, job.family, len(bumps), ctx.settings.lfu_aging_hits)
         for task in effects.added:
-            insert_entry(s, task, plan_id, job_id=job.id)
+            insert_entry(s, task, plan_id, job.tenant, job_id=job.id)
         if effects.removed:
-            s.execute(delete(CacheEntryRow).where(CacheEntryRow.id.in_(effects.removed)))
+            s.execute(delete(CacheEntryRow).where(store.mine, CacheEntryRow.id.in_(effects.removed)))
     for b in bumps:
-        ctx.store.bumped(*b)
+        store.bumped(*b)
     if aged:
-        ctx.store.aged(job.family)
+        store.aged(job.family)
     for task in effects.added:
-        ctx.store.publish(task)
+        store.publish(task)
     for task_id in effects.removed:
-        ctx.store.forget(job.family, task_id)
+        store.forget(job.family, task_id)
     return True
 
 
 def credit_global(ctx: WorkerContext, job: JobRow, spec: TaskSpec, own: set[str]) -> None:
     """The asynchronous global search of a miss: run once the task's answer is committed, so it never delays it."""
-    credited = ctx.engine.credit_global(JobEffects(ctx.store), spec, own)
+    store = ctx.store.scoped(job.tenant)
+    credited = ctx.engine.credit_global(JobEffects(store), spec, own)
     if credited is None:
         return
     with ctx.sessions.begin() as s:
-        out = increment_entry(s, credited)
+        out = increment_entry(s, job.tenant, credited)
         s.execute(update(JobRow).where(JobRow.id == job.id).values(credited_task=credited))
-        aged = out is not None and count_hits(s, job.family, 1, ctx.settings.lfu_aging_hits)
-        record_credit(s.connection(), job.family)
+        aged = out is not None and count_hits(s, job.tenant, job.family, 1, ctx.settings.lfu_aging_hits)
+        record_credit(s.connection(), job.tenant, job.family)
     if out is not None:
-        ctx.store.bumped(credited, *out)
+        store.bumped(credited, *out)
     if aged:
-        ctx.store.aged(job.family)
+        store.aged(job.family)
 
 
 def deadline(job: JobRow) -> float | None:
@@ -217,7 +220,7 @@ def deadline(job: JobRow) -> float | None:
 
 def _task(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     spec = _spec(job)
-    effects = JobEffects(ctx.store)
+    effects = JobEffects(ctx.store.scoped(job.tenant))
     sol = ctx.engine.solve(effects, spec, memoize=job.memoize, planner=job.planner, seed=job.seed,
                            search_cache=job.search_cache, admit_result=job.admit,
                            ablation=(job.payload or {}).get("ablation"), deadline=deadline(job))
@@ -248,9 +251,10 @@ def _validate(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
 
 
 def _scenario(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
-    """A MeCoBench task of the payload's mode, made against the live cache; the task is the job's result."""
-    made = scenario(ctx.engine.cell(job.family), ctx.store, job.payload["mode"], int(job.payload["seed"]),
-                    traces=ctx.engine.traces)
+    """A MeCoBench task of the payload's mode, made against the tenant's live cache; the task is the job's
+    result."""
+    made = scenario(ctx.engine.cell(job.family), ctx.store.scoped(job.tenant), job.payload["mode"],
+                    int(job.payload["seed"]), traces=ctx.engine.traces)
     raw = made.spec.to_dict()
     raw.pop("scene_seed", None)
     return _finish(ctx, job, attempt, {"task": raw, "similarity": made.to_dict()})
@@ -276,9 +280,9 @@ def _progress(ctx: WorkerContext, job: JobRow, attempt: int, result: dict) -> No
         s.execute(fenced(job.id, attempt).values(result=result))
 
 
-def _imported(ctx: WorkerContext, cell: Cell, raw: dict) -> CachedTask | str:
-    """The entry as this service will cache it, or why it is refused: its checksum, its family's grammar, an
-    identical entry already here, or its plan re-validated in this twin."""
+def _imported(ctx: WorkerContext, store: SqlStore, cell: Cell, raw: dict) -> CachedTask | str:
+    """The entry as this service will cache it for the store's tenant, or why it is refused: its checksum, its
+    family's grammar, an identical entry of the tenant already here, or its plan re-validated in this twin."""
     family = cell.family
     if raw.get("checksum") != digest(raw):
         return "checksum mismatch: the entry was changed after export"
@@ -293,31 +297,33 @@ def _imported(ctx: WorkerContext, cell: Cell, raw: dict) -> CachedTask | str:
         return f"the plan does not read: {plan.text()}"
     task = replace(CachedTask.solved(family, spec, plan, cell.fingerprint), frequency=raw["frequency"],
                    pinned=raw["pinned"])
-    same = ctx.store.exact_ids(family.name, task.exact_key)
+    same = store.exact_ids(family.name, task.exact_key)
     if same:
         return f"identical to cached entry {same[0]}"
     verdict = validate_plan(cell, spec, plan)
     if not verdict.ok:
         return f"the plan fails in this twin: {verdict.summary()}"
-    if ctx.store.get(raw["id"]) is None:
+    with ctx.sessions() as s:
+        taken = s.get(CacheEntryRow, raw["id"]) is not None  # by any tenant: ids are the table's key
+    if not taken:
         task = replace(task, id=raw["id"])  # the exported id where it is free
     return task
 
 
 def _import(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
-    """Each exported entry checked and, if it passes, added with its frequency and pin (a pin past the
-    family's k is dropped); progress is written as it goes, for the CLI's bar."""
-    cell = ctx.engine.cell(job.family)
+    """Each exported entry checked and, if it passes, added to the job's tenant with its frequency and pin (a
+    pin past the family's k is dropped); progress is written as it goes, for the CLI's bar."""
+    cell, store = ctx.engine.cell(job.family), ctx.store.scoped(job.tenant)
     imported, refused = [], []
     for n, raw in enumerate(job.payload["entries"], 1):
-        out = _imported(ctx, cell, raw)
+        out = _imported(ctx, store, cell, raw)
         if isinstance(out, str):
             refused.append({"id": raw.get("id", ""), "reason": out})
         else:
-            ctx.store.add(replace(out, pinned=False))
+            store.add(replace(out, pinned=False))
             if out.pinned:
                 try:
-                    ctx.store.pin(out.id, True)
+                    store.pin(out.id, True)
                 except TooManyPins:
                     pass  # the family has k pinned entries already: this one competes by frequency
             imported.append(out.id)
@@ -327,13 +333,13 @@ def _import(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
 
 
 def _revalidate(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
-    """Every stale entry of the family re-validated in this twin: kept and stamped if it passes, removed if
+    """Every stale entry of the tenant's family re-validated in this twin: kept and stamped if it passes, removed if
     not; progress is written as it goes, for the CLI's bar."""
-    cell = ctx.engine.cell(job.family)
-    stale = ctx.store.stale_ids(job.family, cell.fingerprint)
+    cell, store = ctx.engine.cell(job.family), ctx.store.scoped(job.tenant)
+    stale = store.stale_ids(job.family, cell.fingerprint)
     kept, removed = [], []
     for n, task_id in enumerate(stale, 1):
-        why = revalidate(ctx.store, cell, task_id)
+        why = revalidate(store, cell, task_id)
         if why is None:
             kept.append(task_id)
         else:

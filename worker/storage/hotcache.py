@@ -1,4 +1,4 @@
-"""The hot cache table in Redis: per family a sorted set of entry ids scored by frequency (ties by recency)
+"""The hot cache table in Redis: per tenant and family a sorted set of entry ids scored by frequency (ties by recency)
 and each entry's task as JSON, so workers read the cache table without SQL. SQL stays the truth: the table
 is rebuilt from it whenever Redis comes back empty, and a Redis outage only sends reads to SQL."""
 
@@ -13,9 +13,7 @@ import redis
 from worker.engine.task_model import CachedTask
 
 log = logging.getLogger(__name__)
-PREFIX = "meco:hot:"
-READY = PREFIX + "ready"  # absent after Redis restarts empty: the next reader rebuilds
-LOCK = PREFIX + "rebuilding"
+PREFIX = "meco:hot:"  # then the tenant (names have no colon): a tenant's keys are its own
 
 
 PINNED = 1e9  # added to a pinned entry's score: above every f, so pinned entries rank first
@@ -34,44 +32,48 @@ def frequency_of(s: float) -> int:
 
 class HotTable:
     def __init__(self, client: redis.Redis, ranking: Callable[[], Iterable[tuple[str, str, int, float, bool]]],
-                 load: Callable[[str], CachedTask | None]) -> None:
-        """`ranking` yields (family, id, f, recency, pinned) of every SQL entry; `load` reads one from SQL."""
+                 load: Callable[[str], CachedTask | None], tenant: str) -> None:
+        """`ranking` yields (family, id, f, recency, pinned) of every SQL entry of the tenant; `load` reads one of
+        its entries from SQL."""
         self.r = client
         self._ranking = ranking
         self._load = load
+        self.prefix = f"{PREFIX}{tenant}:"
+        self.ready = self.prefix + "ready"  # absent after Redis restarts empty: the next reader rebuilds
+        self.lock = self.prefix + "rebuilding"
 
-    def _zkey(self, family: str) -> str:
-        return f"{PREFIX}rank:{family}"
+    def rank_key(self, family: str) -> str:
+        return f"{self.prefix}rank:{family}"
 
     def _ekey(self, task_id: str) -> str:
-        return f"{PREFIX}entry:{task_id}"
+        return f"{self.prefix}entry:{task_id}"
 
     def ensure(self) -> None:
-        if self.r.exists(READY):
+        if self.r.exists(self.ready):
             return
-        if not self.r.set(LOCK, "1", nx=True, ex=30):
+        if not self.r.set(self.lock, "1", nx=True, ex=30):
             return  # another process is rebuilding; readers meanwhile see what is there
         try:
             self.rebuild()
         finally:
-            self.r.delete(LOCK)
+            self.r.delete(self.lock)
 
     def rebuild(self) -> int:
         """Load every entry's rank from SQL; task payloads are filled lazily on first read."""
         rows = list(self._ranking())
         pipe = self.r.pipeline()
-        for key in self.r.scan_iter(f"{PREFIX}rank:*"):
+        for key in self.r.scan_iter(f"{self.prefix}rank:*"):
             pipe.delete(key)
         for family, task_id, f, recency, pinned in rows:
-            pipe.zadd(self._zkey(family), {task_id: score(f, recency, pinned)})
-        pipe.set(READY, "1")
+            pipe.zadd(self.rank_key(family), {task_id: score(f, recency, pinned)})
+        pipe.set(self.ready, "1")
         pipe.execute()
         log.info("hot cache table rebuilt from SQL: %d entries", len(rows))
         return len(rows)
 
     def top(self, family: str, k: int) -> list[str]:
         self.ensure()
-        return [i.decode() for i in self.r.zrevrange(self._zkey(family), 0, k - 1)]
+        return [i.decode() for i in self.r.zrevrange(self.rank_key(family), 0, k - 1)]
 
     def get(self, task_id: str) -> CachedTask | None:
         raw = self.r.get(self._ekey(task_id))
@@ -82,24 +84,24 @@ class HotTable:
             if task is None:
                 return None
             self.r.set(self._ekey(task_id), json.dumps(task.to_dict()))
-        s = self.r.zscore(self._zkey(task.family), task_id)
+        s = self.r.zscore(self.rank_key(task.family), task_id)
         if s is not None:
             task.frequency = max(task.frequency, frequency_of(s))
         return task
 
     def put(self, task: CachedTask, recency_s: float) -> None:
         pipe = self.r.pipeline()
-        pipe.zadd(self._zkey(task.family), {task.id: score(task.frequency, recency_s, task.pinned)}, gt=True)
+        pipe.zadd(self.rank_key(task.family), {task.id: score(task.frequency, recency_s, task.pinned)}, gt=True)
         pipe.set(self._ekey(task.id), json.dumps(task.to_dict()))
         pipe.execute()
 
     def bump(self, family: str, task_id: str, frequency: int, recency_s: float, pinned: bool = False) -> None:
-        if self.r.exists(READY):
-            self.r.zadd(self._zkey(family), {task_id: score(frequency, recency_s, pinned)}, gt=True)
+        if self.r.exists(self.ready):
+            self.r.zadd(self.rank_key(family), {task_id: score(frequency, recency_s, pinned)}, gt=True)
 
     def invalidate(self) -> None:
         """SQL changed many ranks at once: rebuild the ranking from it."""
-        self.r.delete(READY)
+        self.r.delete(self.ready)
         self.ensure()
 
     def forget(self, task_id: str) -> None:
@@ -107,5 +109,5 @@ class HotTable:
         self.r.delete(self._ekey(task_id))
 
     def remove(self, family: str, task_id: str) -> None:
-        self.r.zrem(self._zkey(family), task_id)
+        self.r.zrem(self.rank_key(family), task_id)
         self.r.delete(self._ekey(task_id))

@@ -9,6 +9,14 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 # The live jobs: a partial index on them keeps counting them O(live jobs), however many have finished.
 ACTIVE_JOBS = text("status IN ('queued', 'running')")
+DEFAULT_TENANT = "default"  # the embedded default's one tenant, and the owner of every row from before tenants
+
+
+def tenant_column() -> Mapped[str]:
+    """Whose row it is (service/security.py): set by the code that makes the row; the server default is for
+    rows from before tenants and for inserts that do not name one (no Python default, so an insert written for
+    an older revision's table still runs)."""
+    return mapped_column(String(64), server_default=DEFAULT_TENANT)
 
 
 class Base(DeclarativeBase):
@@ -34,6 +42,7 @@ class JobRow(Base):
 
     __tablename__ = "jobs"
     id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    tenant: Mapped[str] = tenant_column()
     kind: Mapped[str] = mapped_column(String(16), default="task", server_default="task")
     family: Mapped[str] = mapped_column(String(64))
     spec: Mapped[dict[str, Any]] = mapped_column(JSON)
@@ -68,15 +77,18 @@ class JobRow(Base):
 
     __table_args__ = (Index("ix_jobs_status", "status"), Index("ix_jobs_family_status", "family", "status"),
                       Index("ix_jobs_kind_created_at", "kind", "created_at"),
+                      Index("ix_jobs_tenant_kind_created_at", "tenant", "kind", "created_at"),
                       Index("ix_jobs_active", "family", "status", "kind", sqlite_where=ACTIVE_JOBS,
                             postgresql_where=ACTIVE_JOBS))
 
 
 class CacheEntryRow(Base):
-    """The global table: every admitted task with its frequency f(T); the cache table is its top k per family."""
+    """The global table: every admitted task with its frequency f(T); the cache table is its top k per tenant and
+    family (a tenant's tasks never see another's entries)."""
 
     __tablename__ = "cache_entries"
     id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    tenant: Mapped[str] = tenant_column()
     family: Mapped[str] = mapped_column(String(64))
     signature: Mapped[str] = mapped_column(String(32))
     spec: Mapped[dict[str, Any]] = mapped_column(JSON)
@@ -94,25 +106,29 @@ class CacheEntryRow(Base):
     # The twin that validated it (sim/fingerprint.py); another twin serves it only once it is validated again
     fingerprint: Mapped[str | None] = mapped_column(String(24), nullable=True)
 
-    __table_args__ = (Index("ix_cache_entries_family_frequency", "family", "frequency"),
-                      Index("ix_cache_entries_family_rank", "family", "pinned", "frequency", "recency"),
-                      Index("ix_cache_entries_family_exact_key", "family", "exact_key"),
-                      Index("ix_cache_entries_family_context_key", "family", "context_key"))
+    __table_args__ = (Index("ix_cache_entries_tenant_family_frequency", "tenant", "family", "frequency"),
+                      Index("ix_cache_entries_tenant_family_rank", "tenant", "family", "pinned", "frequency",
+                            "recency"),
+                      Index("ix_cache_entries_tenant_family_exact_key", "tenant", "family", "exact_key"),
+                      Index("ix_cache_entries_tenant_family_context_key", "tenant", "family", "context_key"))
 
 
 class LfuClockRow(Base):
-    """Per family, the hits counted so far: with LFU aging on, every `lfu_aging_hits`-th hit halves every f."""
+    """Per tenant and family, the hits counted so far: with LFU aging on, every `lfu_aging_hits`-th hit halves
+    every f."""
 
     __tablename__ = "lfu_clocks"
+    tenant: Mapped[str] = mapped_column(String(64), primary_key=True)
     family: Mapped[str] = mapped_column(String(64), primary_key=True)
     hits: Mapped[int] = mapped_column(Integer, default=0)
 
 
 class ApiKeyRow(Base):
-    """An API key, stored as its SHA-256 (keys are 32 random bytes, so a fast hash is enough)."""
+    """An API key, stored as its SHA-256 (keys are 32 random bytes, so a fast hash is enough), and its tenant."""
 
     __tablename__ = "api_keys"
     id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    tenant: Mapped[str] = tenant_column()
     prefix: Mapped[str] = mapped_column(String(16))
     digest: Mapped[str] = mapped_column(String(64), unique=True)
     role: Mapped[str] = mapped_column(String(16))
@@ -120,10 +136,11 @@ class ApiKeyRow(Base):
 
 
 class StatCounterRow(Base):
-    """A family's running total of one quantity, kept as jobs commit (worker/storage/tallies.py): counters
-    (`source`, `le` empty) and planning-time histogram buckets (by source; `le` the bucket's upper bound)."""
+    """A tenant's family's running total of one quantity, kept as jobs commit (worker/storage/tallies.py):
+    counters (`source`, `le` empty) and planning-time histogram buckets (by source; `le` the bucket's bound)."""
 
     __tablename__ = "stat_counters"
+    tenant: Mapped[str] = mapped_column(String(64), primary_key=True)
     family: Mapped[str] = mapped_column(String(64), primary_key=True)
     name: Mapped[str] = mapped_column(String(32), primary_key=True)
     source: Mapped[str] = mapped_column(String(16), primary_key=True, default="")
@@ -132,9 +149,10 @@ class StatCounterRow(Base):
 
 
 class StatMinuteRow(Base):
-    """A family's finished tasks per minute (minute = unix time // 60): the dashboard's series over time."""
+    """A tenant's family's finished tasks per minute (minute = unix time // 60): the dashboard's series."""
 
     __tablename__ = "stat_minutes"
+    tenant: Mapped[str] = mapped_column(String(64), primary_key=True)
     family: Mapped[str] = mapped_column(String(64), primary_key=True)
     minute: Mapped[int] = mapped_column(Integer, primary_key=True)
     hits: Mapped[int] = mapped_column(Integer, default=0)

@@ -1,4 +1,4 @@
-"""Running totals of the tasks per family, kept as jobs are created and commit, so that the cache stats and
+"""Running totals of the tasks per tenant and family, kept as jobs are created and commit, so that the cache stats and
 /metrics read O(families) rows whatever the number of jobs: counters, a planning-time histogram by source
 (Prometheus buckets; percentiles are read from it) and a per-minute series for the dashboard. Every write is
 one upsert that adds (`value = value + excluded.value`), so concurrent workers on SQLite and PostgreSQL lose
@@ -12,7 +12,7 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 from typing import Any
 
-from sqlalchemy import Connection, Row, Table, select
+from sqlalchemy import Connection, Table, func, select
 
 from worker.storage.models import JobRow, StatCounterRow, StatMinuteRow
 from worker.storage.session import upsert
@@ -38,6 +38,7 @@ def bucket_of(seconds: float) -> str:
 class Finished:
     """What the tallies need of one finished task."""
 
+    tenant: str
     family: str
     memoize: bool
     source: str | None  # None: the scene was refused, nothing was planned
@@ -87,13 +88,15 @@ def _upsert(conn: Connection, table: Table, keys: list[str], rows: list[dict[str
                                             set_={c: table.c[c] + stmt.excluded[c] for c in add}))
 
 
-def apply(conn: Connection, counters: dict[Key, float], minutes: dict[tuple[str, int], dict[str, int]]) -> None:
-    """Add these increments to the tallies (one statement per table)."""
-    _upsert(conn, StatCounterRow.__table__, ["family", "name", "source", "le"],
-            [{"family": f, "name": n, "source": s, "le": le, "value": v}
+def apply(conn: Connection, tenant: str, counters: dict[Key, float],
+          minutes: dict[tuple[str, int], dict[str, int]]) -> None:
+    """Add these increments to the tenant's tallies (one statement per table)."""
+    _upsert(conn, StatCounterRow.__table__, ["tenant", "family", "name", "source", "le"],
+            [{"tenant": tenant, "family": f, "name": n, "source": s, "le": le, "value": v}
              for (f, n, s, le), v in counters.items() if v], ["value"])
-    _upsert(conn, StatMinuteRow.__table__, ["family", "minute"],
-            [{"family": f, "minute": m, **{c: v.get(c, 0) for c in ("hits", "misses", "near_misses", "tokens")}}
+    _upsert(conn, StatMinuteRow.__table__, ["tenant", "family", "minute"],
+            [{"tenant": tenant, "family": f, "minute": m,
+              **{c: v.get(c, 0) for c in ("hits", "misses", "near_misses", "tokens")}}
              for (f, m), v in minutes.items()], ["hits", "misses", "near_misses", "tokens"])
 
 
@@ -111,36 +114,37 @@ def finished_of(job: JobRow | Any, sol: Any = None) -> Finished:
     search = (getattr(sol, "search", None) if sol is not None else job.search) or {}
     if sol is not None:
         m = sol.metrics
-        return Finished(job.family, job.memoize, sol.source, sol.reference_task, sol.success, m.planning_time_s or 0.0,
-                        m.llm_calls or 0, m.prompt_tokens or 0, m.completion_tokens or 0,
+        return Finished(job.tenant, job.family, job.memoize, sol.source, sol.reference_task, sol.success,
+                        m.planning_time_s or 0.0, m.llm_calls or 0, m.prompt_tokens or 0, m.completion_tokens or 0,
                         bool(search.get("near_miss")), time.time())
-    return Finished(job.family, job.memoize, job.source, job.reference_task, job.status == "succeeded",
+    return Finished(job.tenant, job.family, job.memoize, job.source, job.reference_task, job.status == "succeeded",
                     job.planning_time_s or 0.0, job.llm_calls or 0, job.prompt_tokens or 0,
                     job.completion_tokens or 0, bool(search.get("near_miss")), job.finished_at or job.created_at)
 
 
 def record_finished(conn: Connection, job: JobRow, sol: Any) -> None:
     """Count a task whose outcome is being committed, in the same transaction (worker/jobs/run.py `commit`)."""
-    apply(conn, *increments(finished_of(job, sol)))
+    apply(conn, job.tenant, *increments(finished_of(job, sol)))
 
 
-def record_created(conn: Connection, family: str) -> None:
+def record_created(conn: Connection, tenant: str, family: str) -> None:
     """Count a new task, in the transaction that inserts its row (tasks - succeeded - queued - running = failed)."""
-    apply(conn, {(family, "tasks", "", ""): 1.0}, {})
+    apply(conn, tenant, {(family, "tasks", "", ""): 1.0}, {})
 
 
-def record_credit(conn: Connection, family: str) -> None:
+def record_credit(conn: Connection, tenant: str, family: str) -> None:
     """Count a miss that the global-table search credited to an entry further down (a global hit)."""
-    apply(conn, {(family, "global_hits", "", ""): 1.0}, {})
+    apply(conn, tenant, {(family, "global_hits", "", ""): 1.0}, {})
 
 
 def backfill(conn: Connection, batch: int = 5000) -> None:
     """Tally every task row in one pass (jobs finished before the tallies existed; the migration runs it once)."""
-    total: tuple[dict, dict] = ({}, {})
-    cols = [JobRow.family, JobRow.memoize, JobRow.source, JobRow.reference_task, JobRow.status,
+    totals: dict[str, tuple[dict, dict]] = defaultdict(lambda: ({}, {}))
+    cols = [JobRow.tenant, JobRow.family, JobRow.memoize, JobRow.source, JobRow.reference_task, JobRow.status,
             JobRow.planning_time_s, JobRow.llm_calls, JobRow.prompt_tokens, JobRow.completion_tokens,
             JobRow.search, JobRow.finished_at, JobRow.created_at, JobRow.credited_task]
     for row in conn.execute(select(*cols).where(JobRow.kind == "task").execution_options(yield_per=batch)):
+        total = totals[row.tenant]
         key = (row.family, "tasks", "", "")
         total[0][key] = total[0].get(key, 0.0) + 1
         if row.credited_task is not None:
@@ -148,7 +152,8 @@ def backfill(conn: Connection, batch: int = 5000) -> None:
             total[0][key] = total[0].get(key, 0.0) + 1
         if row.status in FINISHED:
             _merge(total, increments(finished_of(row)))
-    apply(conn, *total)
+    for tenant, total in sorted(totals.items()):
+        apply(conn, tenant, *total)
 
 
 @dataclass
@@ -186,26 +191,49 @@ class Tallies:
         return lower
 
 
-def read(conn: Connection) -> dict[str, Tallies]:
-    """Every family's tallies: one query over O(families x (counters + sources x buckets)) rows."""
-    out: dict[str, Tallies] = defaultdict(Tallies)
-    for f, name, source, le, value in conn.execute(select(StatCounterRow.family, StatCounterRow.name,
-                                                          StatCounterRow.source, StatCounterRow.le,
-                                                          StatCounterRow.value)):
-        t = out[f]
+def read(conn: Connection, tenant: str | None = None) -> dict[str, Tallies]:
+    """Every family's tallies of the tenant (None: of all tenants, summed): one query over O(families x
+    (counters + sources x buckets)) rows per tenant."""
+    return {f: t for (_, f), t in read_by_tenant(conn, tenant, merged=True).items()}
+
+
+def read_by_tenant(conn: Connection, tenant: str | None = None,
+                   merged: bool = False) -> dict[tuple[str, str], Tallies]:
+    """(tenant, family) -> its tallies, of one tenant or (None) every one; `merged`: all tenants under ""."""
+    out: dict[tuple[str, str], Tallies] = defaultdict(Tallies)
+    q = select(StatCounterRow.tenant, StatCounterRow.family, StatCounterRow.name, StatCounterRow.source,
+               StatCounterRow.le, StatCounterRow.value)
+    if tenant is not None:
+        q = q.where(StatCounterRow.tenant == tenant)
+    for who, f, name, source, le, value in conn.execute(q):
+        t = out["" if merged else who, f]
         if name == HISTOGRAM:
-            t.buckets[source][le] = value
+            t.buckets[source][le] = t.buckets[source].get(le, 0.0) + value
         elif name == SUM:
-            t.sums[source] = value
+            t.sums[source] = t.sums.get(source, 0.0) + value
         else:
-            t.counters[name] = value
+            t.counters[name] = t.counters.get(name, 0.0) + value
     return out
 
 
-def minutes(conn: Connection, family: str, last: int = 60) -> list[Row]:
-    """The family's last `last` minutes that saw a finished task, oldest first: (minute, hits, misses,
-    near_misses, tokens)."""
-    rows = conn.execute(select(StatMinuteRow.minute, StatMinuteRow.hits, StatMinuteRow.misses,
-                               StatMinuteRow.near_misses, StatMinuteRow.tokens)
-                        .where(StatMinuteRow.family == family).order_by(StatMinuteRow.minute.desc()).limit(last))
-    return list(reversed(rows.all()))
+@dataclass(frozen=True)
+class Minute:
+    """One minute of a family's finished tasks, as the dashboard charts it."""
+
+    minute: int
+    hits: int
+    misses: int
+    near_misses: int
+    tokens: int
+
+
+def minutes(conn: Connection, family: str, last: int = 60, tenant: str | None = None) -> list[Minute]:
+    """The family's last `last` minutes that saw a finished task of the tenant (None: any), oldest first:
+    (minute, hits, misses, near_misses, tokens)."""
+    q = select(StatMinuteRow.minute, func.sum(StatMinuteRow.hits), func.sum(StatMinuteRow.misses),
+               func.sum(StatMinuteRow.near_misses), func.sum(StatMinuteRow.tokens)).where(
+        StatMinuteRow.family == family)
+    if tenant is not None:
+        q = q.where(StatMinuteRow.tenant == tenant)
+    rows = conn.execute(q.group_by(StatMinuteRow.minute).order_by(StatMinuteRow.minute.desc()).limit(last))
+    return [Minute(*(int(v or 0) for v in r)) for r in reversed(rows.all())]
