@@ -131,17 +131,17 @@ def test_redis_restarted_empty_loses_no_job_and_the_hot_table_comes_back(cluster
     r = redis.Redis.from_url(cluster.rd.url)
     with cluster.http() as http:
         family_entries = stats(http, "sort_cubes")["global_table"]
-        assert family_entries >= 1 and r.exists("meco:hot:ready")
+        assert family_entries >= 1 and r.exists("meco:hot:default:ready")
         for name in list(cluster.workers):
             cluster.workers.pop(name).kill()
         queued = http.post("/v1/tasks", json={"family": "sort_cubes", "scene_seed": 11}).json()["id"]
         cluster.rd.restart(empty=True)  # the queued message and the hot table are gone
-        assert not r.exists("meco:hot:ready") and not r.keys("meco:hot:rank:*")
+        assert not r.exists("meco:hot:default:ready") and not r.keys("meco:hot:default:rank:*")
         cluster.start_worker("w5")
         cluster.start_worker("w6")
         task = wait_status(http, queued)
         assert task["status"] == "succeeded" and task["source"] == "identical" and task["reference_task"]
-        assert r.exists("meco:hot:ready") and r.zcard("meco:hot:rank:sort_cubes") == family_entries
+        assert r.exists("meco:hot:default:ready") and r.zcard("meco:hot:default:rank:sort_cubes") == family_entries
         similar = http.post("/v1/scenarios", params={"wait": 60},
                             json={"family": "sort_cubes", "mode": "near", "seed": 5}).json()["task"]
         hit = submit(http, similar)

@@ -11,6 +11,7 @@ from sqlalchemy import update
 
 from service.crud import create_job, create_scenario, create_validation
 from service.schemas import ScenarioCreate, TaskCreate, ValidationCreate
+from service.security import Caller
 from worker.jobs.lease import claim, fenced
 from worker.jobs.run import build_context, llm_client, run_job
 from worker.standin.server import start_in_thread
@@ -38,7 +39,7 @@ def ctx(tmp_path, standin, cells):  # noqa: ANN001
 
 def _job(ctx, make, body) -> str:  # noqa: ANN001
     with ctx.sessions.begin() as s:
-        return make(session=s, **body).id
+        return make(session=s, tenant="default", **body).id
 
 
 def _row(ctx, job_id: str) -> JobRow:  # noqa: ANN001
@@ -102,7 +103,7 @@ def test_validation_and_scenario_jobs_leave_their_result(ctx) -> None:
     assert run_job(task, ctx) == "succeeded"
     with ctx.sessions.begin() as s:
         check = create_validation(session=s, body=ValidationCreate(family="pack_grocery", scene_seed=0,
-                                                                    task_id=task)).id
+                                                                    task_id=task), caller=Caller("submit")).id
     assert run_job(check, ctx) == "succeeded"
     result = _row(ctx, check).result
     assert (result["valid"], result["success"], result["reasons"]) == (True, True, [])
