@@ -23,9 +23,11 @@ WARM_TRIES = 6  # warm-up seeds tried per wanted cache entry: at the paper's rat
 TSTD_TAU = 5.0  # the paper's truncated std: drop values more than 5 std from the mean
 ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}
 MODES = ("random", "similar", "dissimilar", "near")
-ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective")  # worker/engine/ablations.py
-# no-selective changes what the warm-up admits, so it runs against a cache of its own (see run_bench)
-SAME_CACHE = ("no-similarity", "no-splanner", "no-continuous")
+# worker/engine/ablations.py: the paper's, then our own variants (reported under their own names)
+ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective", "no-splanner-example",
+             "no-selective-fifo")
+# the no-selective ablations change what the warm-up admits, so each runs against a cache of its own (run_bench)
+SAME_CACHE = ("no-similarity", "no-splanner", "no-continuous", "no-splanner-example")
 ALPHA_BANDS = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # the reference's score by band (Figure 2 tests alpha by interval)
 
 
@@ -192,9 +194,9 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
               planner: str = "central", concurrency: int = 2, progress: bool | None = None,
               ablations: tuple[str, ...] = (), own_cache: Callable[[], Any] | None = None) -> dict[str, Any]:
     """Per family: warm once, then per scenario `tasks` scenario tasks, each with MeCo, plain planning and
-    every ablation of `ablations` that reads the same cache. `no-selective` changes what the warm-up admits:
-    `own_cache()` gives a context manager of a client of an empty service, warmed with that ablation, which
-    then runs the same scenario tasks."""
+    every ablation of `ablations` that reads the same cache. A no-selective ablation changes what the warm-up
+    admits: `own_cache()` gives a context manager of a client of an empty service, warmed with that ablation,
+    which then runs the same scenario tasks (one service per such ablation)."""
     show = sys.stderr.isatty() if progress is None else progress
     scenarios = [ALIASES.get(s, s) for s in scenarios]
     bad = [s for s in scenarios if s not in MODES]
@@ -204,7 +206,8 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
     if bad:
         raise ValueError(f"unknown ablation {', '.join(bad)}; valid: {', '.join(ABLATIONS)}")
     methods = ("meco", "plain", *(a for a in ablations if a in SAME_CACHE))
-    selective = "no-selective" in ablations
+    own = tuple(a for a in ablations if a not in SAME_CACHE) if own_cache is not None else ()
+    selective = len(own)
     results, records, warmed, bands, missing = [], [], {}, [], {}
     made_by: dict[tuple[str, str], list[ScenarioPublic]] = {}
     per_task = len(methods) + selective
@@ -221,16 +224,16 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
                     missing[f"{family} {mode}"] = why
                     bar.update(per_task * len(why))
                 records += run_pairs(client, made, mode, planner, concurrency, bar, methods)
-        if selective and own_cache is not None:
+        for ablation in own:
             with own_cache() as other:
                 for family in families:
-                    bar.set_postfix_str(f"{family} warm-up without selective caching")
-                    warmed[f"{family} no-selective"] = warm_up(other, family, warm, planner, concurrency, bar,
-                                                               "no-selective")
+                    bar.set_postfix_str(f"{family} warm-up, {ablation}")
+                    warmed[f"{family} {ablation}"] = warm_up(other, family, warm, planner, concurrency, bar,
+                                                             ablation)
                     for mode in scenarios:
                         records += run_pairs(other, made_by[family, mode], mode, planner, concurrency, bar,
-                                             ("no-selective",))
-    methods += ("no-selective",) if selective and own_cache is not None else ()
+                                             (ablation,))
+    methods += own
     for family in families:
         for mode in scenarios:
             recs = [r for r in records if (r.family, r.scenario) == (family, mode)]

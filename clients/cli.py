@@ -48,9 +48,13 @@ def build_parser() -> argparse.ArgumentParser:
     mbench.add_argument("--planner", default="central", choices=["central", "roco", "hmas2", "react"])
     mbench.add_argument("--concurrency", type=int, default=2, help="submissions in flight")
     mbench.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
+    mbench.add_argument("--extensions", action="store_true",
+                        help="run MeCo with our mechanisms beyond the paper (more references after an S-Planner "
+                             "failure, the settings' LFU aging); default: the paper's MeCo (embedded service)")
     mbench.add_argument("--ablations", default="",
                         help="MeCo without one mechanism, beside full MeCo and plain: no-similarity, no-splanner, "
-                             "no-continuous, no-selective (commas; the paper's Table 1 and appendix)")
+                             "no-continuous, no-selective (commas; the paper's Table 1 and appendix), or our own "
+                             "variants no-splanner-example, no-selective-fifo")
     mbench.add_argument("--llm-latency", choices=LATENCY_MODES, default="model",
                         help="the embedded stand-in's latency model: model (counted as LLM time, not waited), "
                              "sleep (really waited), off")
@@ -74,6 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
                                          "the paper's published numbers")
     pap.add_argument("--families", "--family", default=None, help="commas (default: every registered family)")
     pap.add_argument("--tasks", type=int, default=30, help="tasks per family and scenario (the paper: 30)")
+    pap.add_argument("--extensions", action="store_true",
+                        help="run MeCo with our mechanisms beyond the paper (more references after an S-Planner "
+                             "failure, the settings' LFU aging); default: the paper's MeCo (embedded service)")
     pap.add_argument("--warm", type=int, default=10)
     pap.add_argument("--planners", default="roco", help="commas: central, roco, hmas2, react (Table 1 used roco)")
     pap.add_argument("--concurrency", type=int, default=2)

@@ -26,7 +26,9 @@ LABEL = {"random": "S1 random", "similar": "S2 similar", "dissimilar": "S3 dissi
 COLOURS = {"meco": "#2c7fb8", "plain": "#bdbdbd"}
 METHOD_LABEL = {"meco": "MeCo", "plain": "plain", "no-similarity": "MeCo w/o similarity testing",
                 "no-splanner": "MeCo w/o S-Planner", "no-continuous": "MeCo w/o continuous planning",
-                "no-selective": "MeCo w/o selective caching"}
+                "no-selective": "MeCo w/o selective caching",
+                "no-splanner-example": "ours: w/o S-Planner, the reference as the LLM's example",
+                "no-selective-fifo": "ours: w/o selective caching, FIFO at k"}
 
 
 def machine() -> dict[str, Any]:
@@ -36,7 +38,17 @@ def machine() -> dict[str, Any]:
 
 def header(info: dict[str, Any], url: str) -> dict[str, Any]:
     return {"date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"), "machine": machine(), "service": url,
-            "llm_backend": info["llm_backend"], "database": info["database"], "queue": info["queue"], "k": info["k"]}
+            "llm_backend": info["llm_backend"], "database": info["database"], "queue": info["queue"], "k": info["k"],
+            "extensions": info.get("extensions", {})}
+
+
+def extensions_line(h: dict[str, Any]) -> str:
+    """Which of our mechanisms beyond the paper's MeCo the service ran with."""
+    on = {k: v for k, v in (h.get("extensions") or {}).items() if v}
+    if not on:
+        return "MeCo as the paper has it: none of our extensions (more references after an S-Planner failure, " \
+               "LFU aging) on"
+    return "our extensions on, beyond the paper's MeCo: " + ", ".join(f"{k} {v:g}" for k, v in sorted(on.items()))
 
 
 def _refused(warm: dict[str, Any]) -> str:
@@ -54,6 +66,7 @@ def markdown(report: dict[str, Any]) -> str:
     lines = [f"# MeCoBench: MeCo beside plain LLM planning ({report['planner']} planner)", "",
              f"- LLM backend: **{h['llm_backend']}**",
              f"- service: {h['service']} (database {h['database']}; {h['queue']}; k {h['k']})",
+             f"- {extensions_line(h)}",
              f"- machine: {m['host']}, {m['platform']}, {m['cpus']} CPUs, Python {m['python']}",
              f"- date: {h['date']}",
              f"- {report['tasks_per_scenario']} tasks per scenario, each with every method "

@@ -12,8 +12,8 @@ from sim.errors import CODE_MEANINGS, ErrorCode
 Status = Literal["queued", "running", "succeeded", "failed"]
 # identical: a solved task's plan served as it is; s_planner: a similar task's plan adapted without the LLM;
 # s_planner+llm: adapted, then the LLM continued from the step that broke; llm: planned by the LLM.
-Source = Literal["identical", "s_planner", "llm", "s_planner+llm"]
-LegacySource = Literal["cache", "s_planner", "llm", "s_planner+llm"]
+Source = Literal["identical", "s_planner", "llm", "s_planner+llm", "replay", "replay+llm"]
+LegacySource = Literal["cache", "s_planner", "llm", "s_planner+llm", "replay", "replay+llm"]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 
 
@@ -440,3 +440,6 @@ class Info(BaseModel):
     database: str
     queue: str
     k: dict[str, int]
+    extensions: dict[str, float] = Field(default_factory=dict, description="our mechanisms beyond the paper's "
+                                         "MeCo and their settings (0: off): more_references (further similar "
+                                         "references tried after an S-Planner failure), lfu_aging_hits")

@@ -125,11 +125,14 @@ class TaskCreate(SceneCreate):
                                                  "(warming a cache)")
     admit: bool = Field(True, description="false: use the cache but do not offer this task to it (a benchmark "
                                           "keeps its warm cache as it was)")
-    ablation: Literal["no-similarity", "no-splanner", "no-continuous", "no-selective"] | None = Field(
+    ablation: Literal["no-similarity", "no-splanner", "no-continuous", "no-selective", "no-splanner-example",
+                      "no-selective-fifo"] | None = Field(
         None, description="leave one MeCo mechanism out (the paper's ablations): no-similarity (the nearest cached "
-                          "task is the reference, untested), no-splanner (a hit goes to the LLM with the reference "
-                          "plan as an example), no-continuous (after an S-Planner failure the LLM starts over), "
-                          "no-selective (every success admitted, FIFO at k)")
+                          "task is the reference, untested), no-splanner (the reference's plan replayed as it is, "
+                          "the LLM continuing where a step fails), no-continuous (after an S-Planner failure the "
+                          "LLM starts over), no-selective (every success admitted, no S <= S_base test and no "
+                          "de-duplication); our own variants: no-splanner-example (a hit goes to the LLM with the "
+                          "reference plan as an example), no-selective-fifo (every success admitted, FIFO at k)")
     allowed_planning_time: Annotated[float, Field(gt=0, le=86_400, allow_inf_nan=False)] | None = Field(
         None, description="seconds from submission after which the task ends failed with TIMED_OUT, whatever "
                           "stage it is in (MoveIt's allowed_planning_time); none: no limit but the service's own")

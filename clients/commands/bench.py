@@ -48,12 +48,12 @@ def bench(args: argparse.Namespace) -> int:
     def own_cache() -> contextlib.AbstractContextManager[MeCoClient]:
         """An empty embedded service of its own (the ablation without selective caching warms it)."""
         args.data_dir = tempfile.mkdtemp(prefix="meco-bench-no-selective-")
-        return _service(args, None, standin_latency=args.llm_latency)
+        return _service(args, None, standin_latency=args.llm_latency, **meco_as(args))
 
-    if "no-selective" in ablations and args.url:
-        print("meco bench: no-selective needs a cache of its own, so it runs on the embedded service only; "
-              "skipped with --url", file=sys.stderr)
-    with _service(args, None, standin_latency=args.llm_latency) as client:
+    if any(a.startswith("no-selective") for a in ablations) and args.url:
+        print("meco bench: the no-selective ablations need a cache of their own, so they run on the embedded "
+              "service only; skipped with --url", file=sys.stderr)
+    with _service(args, None, standin_latency=args.llm_latency, **meco_as(args)) as client:
         info = client.info()
         meta = header(info, client.url)
         families = args.families.split(",") if args.families else sorted(info["k"])  # every family it serves
@@ -92,7 +92,7 @@ def paper(args: argparse.Namespace) -> int:
 
     def service() -> contextlib.AbstractContextManager[MeCoClient]:
         args.data_dir = tempfile.mkdtemp(prefix="meco-paper-")
-        return _service(args, None, standin_latency=args.llm_latency)
+        return _service(args, None, standin_latency=args.llm_latency, **meco_as(args))
 
     families = args.families.split(",") if args.families else sorted(ALL)
     t0 = time.monotonic()
@@ -172,6 +172,12 @@ def stats(args: argparse.Namespace) -> int:
 
 
 @contextlib.contextmanager
+def meco_as(args: argparse.Namespace) -> dict[str, Any]:
+    """The embedded service's settings for MeCo as the paper has it (no more references after an S-Planner
+    failure, no LFU aging), unless --extensions asks for ours; the report says which (Info.extensions)."""
+    return {} if getattr(args, "extensions", False) else {"more_references": 0, "lfu_aging_hits": 0}
+
+
 def _service(args: argparse.Namespace, cache_k: dict[str, int] | None, **settings_update: Any) -> Iterator[MeCoClient]:
     """A client of the service at --url, or of the embedded service in a data dir kept for this run (with
     `settings_update` on top of the environment's settings)."""

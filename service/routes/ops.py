@@ -31,7 +31,9 @@ def healthz() -> Health:
 def info(rt: RuntimeDep) -> Info:
     """The LLM backend, database and queue this service runs on (no secrets: hosts only)."""
     return Info(version=rt.version, llm_backend=rt.backend, database=rt.settings.database_label,
-                queue=rt.settings.queue_label, k={f: rt.k_of(f) for f in sorted(families())})
+                queue=rt.settings.queue_label, k={f: rt.k_of(f) for f in sorted(families())},
+                extensions={"more_references": rt.settings.more_references,
+                            "lfu_aging_hits": rt.settings.lfu_aging_hits})
 
 
 @router.get("/readyz", response_model=Health, responses={503: {"model": Health}})

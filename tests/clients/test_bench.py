@@ -3,6 +3,7 @@ tasks' own metrics (GET /v1/tasks/{id}), the Markdown carries the JSON's numbers
 
 from __future__ import annotations
 
+import argparse
 import json
 import re
 import statistics
@@ -12,7 +13,8 @@ import png
 import pytest
 
 from clients.bench import run_bench
-from clients.report import header, write
+from clients.commands.bench import meco_as
+from clients.report import extensions_line, header, write
 from clients.sdk import MeCoClient
 from clients.sweep import run_sweep
 from clients.sweep import write as write_sweep
@@ -68,6 +70,8 @@ def test_report_files(report, tmp_path) -> None:
     assert json.loads((tmp_path / "report.json").read_text()) == json.loads(json.dumps(rep))
     md = (tmp_path / "report.md").read_text()
     assert rep["meta"]["llm_backend"] in md and rep["meta"]["date"] in md
+    assert rep["meta"]["extensions"] == {"more_references": 2, "lfu_aging_hits": 0}  # the test service's settings
+    assert "our extensions on, beyond the paper's MeCo: more_references 2" in md
     for row in rep["results"]:
         t = row["planning_time_s"]
         cells = f"| {row['success_rate']:.2f} | {t['mean']:.2f} / {t['tstd']:.2f} / {t['p50']:.2f} / {t['p95']:.2f} |"
@@ -94,3 +98,10 @@ def test_sweep_runs_and_plots(tmp_path, standin_url) -> None:
     paths = write_sweep(tmp_path / "out", sweep)
     assert [p.name for p in paths] == ["sweep.json", "sweep.md", "sweep.png"]
     assert _png_size(paths[2])[0] > 1000
+
+
+def test_meco_bench_runs_the_papers_meco_unless_asked_for_our_extensions() -> None:
+    assert meco_as(argparse.Namespace(extensions=False)) == {"more_references": 0, "lfu_aging_hits": 0}
+    assert meco_as(argparse.Namespace(extensions=True)) == {}
+    assert extensions_line({"extensions": {"more_references": 0, "lfu_aging_hits": 0}}).startswith(
+        "MeCo as the paper has it")

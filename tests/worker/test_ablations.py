@@ -8,7 +8,7 @@ from sim.families import load
 from sim.plan import Plan
 from tests.worker.rig import Rig
 from tests.worker.test_engine import Recording, _expert_reference, _nudged, broken_at_step_two
-from worker.engine.caching import admit_every
+from worker.engine.caching import admit, admit_fifo
 from worker.engine.engine import Engine
 from worker.engine.similarity import point_mapping
 from worker.engine.store import InMemoryStore
@@ -45,15 +45,33 @@ def test_without_similarity_testing_the_nearest_cached_task_is_the_reference_unt
     assert "no similarity testing" in ablated.search["candidates"][0]["reason"]
 
 
-def test_without_the_splanner_a_hit_goes_to_the_llm_with_the_reference_as_an_example(engine) -> None:
+def test_without_the_splanner_the_reference_plan_is_replayed_as_it_is_and_the_llm_continues_where_it_breaks(
+        engine) -> None:
+    ref = _expert_reference(engine, "sort_cubes", 1)
+    _cache(engine, ref)
+    same = engine.solve(ref.spec, seed=1, admit_result=False, ablation="no-splanner")  # no identical shortcut
+    assert (same.source, same.reference_task, same.success, same.metrics.llm_calls) == ("replay", ref.id, True, 0)
+    assert [s.trajectory for s in same.plan.steps] == [s.trajectory for s in ref.plan.steps]
+    assert same.metrics.sim_time_s > 0 and same.metrics.reused_phases == 0  # run, not adapted
+    engine.store = InMemoryStore()
+    engine.engine.keyed.clear()  # a new store: its keyless entries get their keys again
+    _cache(engine, broken_at_step_two(ref))
+    engine.client.prompts.clear()
+    broken = engine.solve(ref.spec, seed=1, admit_result=False, ablation="no-splanner")
+    assert (broken.source, broken.reference_task) == ("replay+llm", "broken2") and broken.success
+    assert broken.plan.steps[0].trajectory is ref.plan.steps[0].trajectory  # the reference's first step, as it was
+    assert "== Round#1 ==" in engine.client.prompts[0] and "[Environment Feedback]:\n" in engine.client.prompts[0]
+
+
+def test_our_variant_without_the_splanner_sends_a_hit_to_the_llm_with_the_reference_as_an_example(engine) -> None:
     ref = _expert_reference(engine, "sort_cubes", 1)
     _cache(engine, ref)
     engine.client.prompts.clear()
-    ablated = engine.solve(_nudged(ref.spec), seed=1, admit_result=False, ablation="no-splanner")
+    ablated = engine.solve(_nudged(ref.spec), seed=1, admit_result=False, ablation="no-splanner-example")
     assert ablated.source == "llm" and ablated.reference_task == ref.id and ablated.metrics.llm_calls > 0
     assert EXAMPLE_HEADING.split("\n")[0] in engine.client.prompts[0]
     assert ref.plan.steps[0].lines()[0] in engine.client.prompts[0]
-    assert engine.solve(ref.spec, seed=1, admit_result=False, ablation="no-splanner").source == "llm", \
+    assert engine.solve(ref.spec, seed=1, admit_result=False, ablation="no-splanner-example").source == "llm", \
         "an identical task too goes to the LLM"
     full = engine.solve(_nudged(ref.spec), seed=1, admit_result=False)
     assert full.source == "s_planner" and full.metrics.llm_calls == 0
@@ -77,13 +95,27 @@ def test_without_continuous_planning_the_llm_starts_over_from_the_initial_scene(
     assert "[Environment Feedback]:\n" in engine.client.prompts[0]
 
 
-def test_without_selective_caching_every_success_is_admitted_and_the_oldest_leaves_first() -> None:
-    store = InMemoryStore()
-    made = []
-    for i in range(4):  # S = 9 > any S_base, and all of one signature: admit would refuse every one after k
-        task = CachedTask("sort_cubes", SORT.sample(i), Plan(), 9, "same", id=f"t{i}", created_at=float(i))
-        made.append(task)
-        assert admit_every(store, task, 2, True).admitted
+def _same_four() -> list[CachedTask]:
+    """S = 9 > any S_base, and all of one signature: selective caching would refuse every one after k."""
+    return [CachedTask("sort_cubes", SORT.sample(i), Plan(), 9, "same", id=f"t{i}", created_at=float(i))
+            for i in range(4)]
+
+
+def test_without_selective_caching_every_success_is_stored_and_the_cache_table_fills_with_copies() -> None:
+    store, made = InMemoryStore(), _same_four()
+    assert not admit(store, made[0], SORT.s_base(made[0].spec), 2, True).admitted  # with it: S > S_base
+    for task in made:
+        assert admit(store, task, None, 2, True).admitted
+    assert sorted(t.id for t in store.global_table("sort_cubes")) == ["t0", "t1", "t2", "t3"]  # nothing evicted
+    table = store.cache_table("sort_cubes")
+    assert {t.signature for t in table} == {"same"} and len(table) == 2
+    assert not admit(store, made[0], None, 2, False).admitted
+
+
+def test_our_fifo_variant_without_selective_caching_admits_every_success_and_the_oldest_leaves_first() -> None:
+    store, made = InMemoryStore(), _same_four()
+    for task in made:
+        assert admit_fifo(store, task, 2, True).admitted
     assert sorted(t.id for t in store.global_table("sort_cubes")) == ["t2", "t3"]
-    assert not admit_every(store, made[0], 2, False).admitted
+    assert not admit_fifo(store, made[0], 2, False).admitted
 

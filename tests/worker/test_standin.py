@@ -3,6 +3,8 @@ fixes, determinism under its seed, and dialog turns."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import httpx
 import numpy as np
 import pytest
@@ -10,6 +12,8 @@ import pytest
 from sim.families.profile import ErrorModel
 from sim.plan import Step
 from sim.step_planning import plan_step
+from worker.engine.engine import sampling_seed
+from worker.llm.client import ChatClient
 from worker.llm.parser import ParseFailure, parse_reply
 from worker.llm.prompts import central_prompt, dialog_prompt, failure_feedback, validation_feedback
 from worker.standin.config import StandinConfig
@@ -193,3 +197,28 @@ def test_a_poor_plan_is_a_detour_its_robots_can_carry_out(cell_of) -> None:
             planned = plan_step(cell.twin, cell.checker, step, np.random.default_rng(0))
             assert planned.ok, planned.reasons
     assert detours >= 4
+
+
+def test_two_tasks_whose_prompts_read_alike_are_two_draws_and_one_task_asked_again_is_one(cell_of) -> None:
+    """Sort's scene text is symbolic: two near scenes read the same. The client sends each task's sampling seed
+    (its planning seed and exact scene), so the stand-in's choices are the task's, not the prompt text's."""
+    cell = _cell(cell_of, "sort_cubes", 4)
+    spec = cell.family.sample(4)
+    moved = replace(spec, objects={**spec.objects, "blue_square": replace(
+        spec.objects["blue_square"], position=tuple(np.add(spec.objects["blue_square"].position, (0.001, 0, 0))))})
+    prompt = central_prompt(cell.family, cell.twin.state())
+    assert sampling_seed(0, spec) == sampling_seed(0, spec) != sampling_seed(0, moved) != sampling_seed(1, moved)
+    config = StandinConfig(seed=0, error_rate=0.5, fix_rate=0.5)
+    wrong = [respond(prompt, config, s).mistake is not None for s in range(400)]
+    assert 0.4 < sum(wrong) / len(wrong) < 0.6  # 400 independent draws at 0.5: 4 standard deviations either side
+    assert [respond(prompt, config, s).text for s in range(10)] == [respond(prompt, config, s).text for s in range(10)]
+    url, stop = start_in_thread(seed=0, error_rate=0.5, fix_rate=0.5)
+    try:
+        with ChatClient(url, "meco-standin") as client:
+            over_http = [client.chat([{"role": "system", "content": prompt}], 2000, seed=s).text for s in range(10)]
+            refused = httpx.post(f"{url}/chat/completions", json={"messages": [{"role": "system", "content": prompt}],
+                                                                  "seed": "one"})
+    finally:
+        stop()
+    assert over_http == [respond(prompt, config, s).text for s in range(10)] and len(set(over_http)) > 1
+    assert refused.status_code == 400 and "'seed' must be an integer" in refused.text

@@ -3,9 +3,15 @@ without one of its mechanisms, so that a benchmark measures what each one is wor
 
 - `no-similarity`: no similarity testing; the reference is the cache-table task with the smallest average
   positional change of objects (the paper's choice), whatever its alpha or Pi.
-- `no-splanner`: a hit still goes to the LLM, with the reference's plan shown as an example.
+- `no-splanner`: the reference's plan is replayed as it is (worker/engine/replay.py); where a step fails, the
+  LLM continues from there (the paper: "directly reuses the previous trajectory").
 - `no-continuous`: after an S-Planner failure, the LLM plans again from the initial scene.
-- `no-selective`: every successful task is admitted (no S <= S_base test, no de-duplication), FIFO at k."""
+- `no-selective`: every successful task is admitted (no S <= S_base test, no de-duplication), LFU's top k as
+  ever (appendix A.2).
+
+Our own variants, under names of their own (not the paper's, never reported as its rows):
+- `no-splanner-example`: a hit goes to the LLM, with the reference's plan shown as an example.
+- `no-selective-fifo`: every success admitted, the oldest entries leaving first once the family holds k."""
 
 from __future__ import annotations
 
@@ -15,7 +21,11 @@ from worker.engine.ranking import Ranking, Tested
 from worker.engine.similarity import Match, Similarity, displacement, same_context
 from worker.engine.store import CacheStore, DecodedTasks
 
-ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective")
+PAPER_ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective")
+OUR_ABLATIONS = ("no-splanner-example", "no-selective-fifo")
+ABLATIONS = PAPER_ABLATIONS + OUR_ABLATIONS
+NO_SPLANNER = ("no-splanner", "no-splanner-example")  # no S-Planner, and so no identical shortcut either
+OWN_CACHE = ("no-selective", "no-selective-fifo")  # they change what is admitted: a bench warms a cache for each
 
 
 def nearest_reference(store: CacheStore, decoded: DecodedTasks, cell: Cell, spec: TaskSpec) -> Ranking:

@@ -22,9 +22,10 @@ def record_hit(store: CacheStore, reference: CachedTask, k: int) -> int:
     return f
 
 
-def admit_every(store: CacheStore, task: CachedTask, k: int, success: bool) -> Admission:
-    """The ablation without selective caching (paper, appendix): every successful task is admitted, with no
-    S <= S_base test and no de-duplication, and the oldest entries leave first once the family holds k (FIFO)."""
+def admit_fifo(store: CacheStore, task: CachedTask, k: int, success: bool) -> Admission:
+    """Our variant of the ablation without selective caching (`no-selective-fifo`, not the paper's): every
+    successful task is admitted with no S <= S_base test and no de-duplication, and the oldest entries leave
+    first once the family holds k (FIFO)."""
     if not success:
         return Admission(False, "the task failed")
     older = sorted((t for t in store.global_table(task.family) if not t.pinned), key=lambda t: (t.created_at, t.id))
@@ -32,18 +33,21 @@ def admit_every(store: CacheStore, task: CachedTask, k: int, success: bool) -> A
         store.remove(old.id)
     store.add(task)
     store.refresh(task.family, k)
-    return Admission(True, "admitted (no selective caching)")
+    return Admission(True, "admitted (no selective caching, FIFO at k)")
 
 
-def admit(store: CacheStore, task: CachedTask, s_base: int, k: int, success: bool) -> Admission:
-    """Put a solved task into the global table if it is worth reusing, and recompute the cache table."""
+def admit(store: CacheStore, task: CachedTask, s_base: int | None, k: int, success: bool) -> Admission:
+    """Put a solved task into the global table if it is worth reusing, and recompute the cache table (LFU's
+    top k). `s_base` None: the paper's ablation without selective caching (appendix A.2), every success stored
+    with no S <= S_base test and no de-duplication, so the cache table may fill with copies of one task."""
     if not success:
         return Admission(False, "the task failed")
-    if task.steps > s_base:
-        return Admission(False, f"effective step count S={task.steps} > S_base={s_base}")
-    table = store.cache_table(task.family)
-    if len(table) >= k and any(t.signature == task.signature for t in table):
-        return Admission(False, f"duplicate of a cached task (signature {task.signature})")
+    if s_base is not None:
+        if task.steps > s_base:
+            return Admission(False, f"effective step count S={task.steps} > S_base={s_base}")
+        table = store.cache_table(task.family)
+        if len(table) >= k and any(t.signature == task.signature for t in table):
+            return Admission(False, f"duplicate of a cached task (signature {task.signature})")
     store.add(task)
     store.refresh(task.family, k)
-    return Admission(True, "admitted")
+    return Admission(True, "admitted" if s_base is not None else "admitted (no selective caching)")

@@ -4,6 +4,7 @@ similar task; on a hit, the S-Planner adapts its plan and, where a step breaks, 
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -16,11 +17,12 @@ from sim.plan import Plan
 from sim.runner import Cell
 from sim.task import TaskSpec
 from sim.twin import Snapshot
-from worker.engine.ablations import ABLATIONS, nearest_reference
-from worker.engine.caching import Admission, admit, admit_every, record_hit
+from worker.engine.ablations import ABLATIONS, NO_SPLANNER, nearest_reference
+from worker.engine.caching import Admission, admit, admit_fifo, record_hit
 from worker.engine.continuous import continue_plan
 from worker.engine.plans import unreadable
 from worker.engine.ranking import Ranking, rank
+from worker.engine.replay import replay
 from worker.engine.search_record import Attempt, record, why_missed
 from worker.engine.similarity import Match, displacement
 from worker.engine.splanner import SPlannerRun, run_splanner
@@ -57,6 +59,14 @@ def failure_code(loop: LoopResult | None) -> ErrorCode:
     if loop is not None and loop.last_kinds and set(loop.last_kinds) <= UNREACHABLE:
         return ErrorCode.NO_IK_SOLUTION
     return ErrorCode.PLANNING_FAILED
+
+
+def sampling_seed(seed: int, spec: TaskSpec) -> int:
+    """The LLM's sampling seed for a task: its planning seed and its scene exactly (31 bits, as any backend
+    takes). The same task asked again is the same draw; two tasks whose prompts read alike (a symbolic scene
+    text hides the poses) are independent draws, as they would be of a real model."""
+    digest = hashlib.sha256(f"{seed}\x00{exact_key(spec)}".encode()).digest()
+    return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
 
 
 def default_k(family: str) -> int:
@@ -99,7 +109,8 @@ class Metrics:
 @dataclass
 class Solution:
     success: bool
-    source: str | None  # "identical", "s_planner", "llm", "s_planner+llm"; None: the scene was refused
+    source: str | None  # "identical", "s_planner", "s_planner+llm", "llm", "replay", "replay+llm" (the
+    # no-splanner ablation); None: the scene was refused
     plan: Plan
     metrics: Metrics
     reference_task: str | None = None
@@ -222,7 +233,7 @@ class Engine:
         k = self.k_of(family.name)
         m = Metrics()
         searching = memoize and search_cache
-        if searching and ablation != "no-splanner":  # an identical task's plan is served by the S-Planner's path
+        if searching and ablation not in NO_SPLANNER:  # an identical task's plan is served by the S-Planner's path
             same = self.identical(store, cell, spec)
             m.search_time_s = time.perf_counter() - t0
             if same is not None:  # served before the twin is even reset
@@ -239,7 +250,7 @@ class Engine:
             m.planning_time_s = time.perf_counter() - t0
             return Solution(False, None, Plan(), m, error=settling.refusal, code=settling.code)
         llm_planner = PLANNERS[planner or self.planner]()
-        client = BudgetedChat(self.client, self.llm_budget_s)
+        client = BudgetedChat(self.client, self.llm_budget_s, sampling_seed(seed, spec))
         ranking = Ranking()
         if searching:
             ts = time.perf_counter()
@@ -249,7 +260,19 @@ class Engine:
         match, attempts, failure = None, [], None
         loop: LoopResult | None = None  # the LLM's planning, if it had a part
         credited: CachedTask | None = None  # the reference that carried (part of) the plan, if it succeeds
-        if ranking.matches and ablation == "no-splanner":
+        if ranking.matches and ablation == "no-splanner":  # the paper's: the reference's plan as it is
+            match = ranking.best
+            credited = match.task
+            run = replay(cell, match.task)
+            m.sim_time_s += run.sim_s + run.check_s
+            m.validation_time_s += run.check_s
+            steps, failure, source = list(run.steps), run.failure, "replay"
+            if not family.success(cell.twin.state()):
+                source = "replay+llm"
+                loop = continue_plan(cell, llm_planner, client, seed, steps, failure)
+                steps += loop.steps
+                m.add_llm(loop)
+        elif ranking.matches and ablation == "no-splanner-example":  # ours: the LLM plans, shown the reference
             match = ranking.best
             credited = match.task
             source = "llm"
@@ -296,8 +319,9 @@ class Engine:
         admission = None
         if memoize and admit_result:
             solved = CachedTask.solved(family, spec, plan, cell.fingerprint)
-            admission = (admit_every(store, solved, k, success) if ablation == "no-selective"
-                         else admit(store, solved, family.s_base(spec), k, success))
+            admission = (admit_fifo(store, solved, k, success) if ablation == "no-selective-fifo"
+                         else admit(store, solved, None if ablation == "no-selective" else family.s_base(spec), k,
+                                    success))
         return Solution(success, source, plan, m, match.task.id if match else None,
                         round(match.similarity.score, 4) if match else None, error, code, admission, failure,
                         settled=settling.moved, missed=searching and match is None,

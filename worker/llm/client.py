@@ -222,13 +222,14 @@ class ChatClient:
         return self.backoff_s * 2 ** attempt
 
     def chat(self, messages: list[dict[str, str]], max_tokens: int, temperature: float = 0.0,
-             timeout_s: float | None = None) -> ChatReply:
+             timeout_s: float | None = None, seed: int | None = None) -> ChatReply:
         """One chat completion within `timeout_s` of wall time (default: the client's), retries and back-off
-        included; retries 429, 5xx, connection errors and timeouts while time is left, raises LLMError otherwise."""
+        included; retries 429, 5xx, connection errors and timeouts while time is left, raises LLMError otherwise.
+        `seed`: the OpenAI-compatible sampling seed (DeepSeek and OpenAI take it; the stand-in draws from it)."""
         limit = self.timeout_s if timeout_s is None else timeout_s
         url = f"{self.base_url}/chat/completions"
         payload = {"model": self.model, "messages": messages, "max_tokens": max_tokens,
-                   "temperature": temperature, "stream": False}
+                   "temperature": temperature, "stream": False, **({} if seed is None else {"seed": seed})}
         t0 = time.monotonic()
         deadline = t0 + limit
         failure, status = "none", None
@@ -303,11 +304,13 @@ class ChatClient:
 class BudgetedChat:
     """A task's LLM time budget across all its calls: each call may take what is left of it (a ChatClient gets
     that as its deadline), and once it is spent no call is made. Test doubles without `timeout_s` are checked
-    before each call only."""
+    before each call only. `seed`: the task's sampling seed, sent with each of its calls, so that two tasks
+    whose prompts read the same are two draws of the model, not one."""
 
-    def __init__(self, inner: Any, budget_s: float) -> None:
+    def __init__(self, inner: Any, budget_s: float, seed: int | None = None) -> None:
         self.inner = inner
         self.budget_s = budget_s
+        self.seed = seed
         self.spent_s = 0.0
 
     @property
@@ -326,7 +329,7 @@ class BudgetedChat:
         try:
             if isinstance(self.inner, ChatClient):
                 reply = self.inner.chat(messages, max_tokens, temperature,
-                                        timeout_s=min(self.left_s, self.inner.timeout_s))
+                                        timeout_s=min(self.left_s, self.inner.timeout_s), seed=self.seed)
             else:
                 reply = self.inner.chat(messages, max_tokens, temperature)
         except LLMError as e:

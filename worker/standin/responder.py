@@ -1,6 +1,7 @@
 """The stand-in's answer to one prompt: the family's expert step for the scene the prompt describes, made
-wrong at the configured rate, worded as the prompt asks. Every random choice comes from a hash of the seed
-and the prompt, so one prompt always gets one reply."""
+wrong at the configured rate, worded as the prompt asks. Every random choice comes from a hash of the
+stand-in's seed, the request's sampling seed (the task's, sent by the client) and the prompt: one request always
+gets one reply, and two tasks whose prompts read alike get independent draws, as they would of a real model."""
 
 from __future__ import annotations
 
@@ -24,16 +25,17 @@ class Answer:
     plan: bool  # the answer holds an EXECUTE plan
 
 
-def prompt_rng(seed: int, prompt: str) -> random.Random:
-    digest = hashlib.sha256(f"{seed}\x00{prompt}".encode()).digest()
+def prompt_rng(seed: int, prompt: str, request_seed: int | None = None) -> random.Random:
+    salt = "" if request_seed is None else f"{request_seed}\x00"
+    digest = hashlib.sha256(f"{seed}\x00{salt}{prompt}".encode()).digest()
     return random.Random(int.from_bytes(digest[:8], "little"))
 
 
-def respond(prompt: str, config: StandinConfig) -> Answer:
+def respond(prompt: str, config: StandinConfig, request_seed: int | None = None) -> Answer:
     """Raises ValueError when the prompt names no known family or scene."""
     view = read_prompt(prompt)
     family = view.family
-    rng = prompt_rng(config.seed, prompt)
+    rng = prompt_rng(config.seed, prompt, request_seed)
     step = family.expert_step(view.state) or Step({a.name: family.idle_action(view.state, a.name)
                                                    for a in family.agents})
     errors = config.errors(family)

@@ -35,7 +35,10 @@ def completion(body: dict[str, Any], config: StandinConfig) -> tuple[dict[str, A
     if not isinstance(messages, list) or not messages:
         raise ValueError("'messages' must be a non-empty list")
     prompt = "\n".join(str(m.get("content") or "") for m in messages if isinstance(m, dict))
-    answer = respond(prompt, config)
+    seed = body.get("seed")
+    if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
+        raise ValueError("'seed' must be an integer")
+    answer = respond(prompt, config, seed)
     text, finish = answer.text, "stop"
     max_tokens = body.get("max_tokens")
     if isinstance(max_tokens, int) and max_tokens > 0 and count_tokens(text) > max_tokens:
