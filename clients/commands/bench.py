@@ -171,13 +171,13 @@ def stats(args: argparse.Namespace) -> int:
     return 0
 
 
-@contextlib.contextmanager
 def meco_as(args: argparse.Namespace) -> dict[str, Any]:
     """The embedded service's settings for MeCo as the paper has it (no more references after an S-Planner
     failure, no LFU aging), unless --extensions asks for ours; the report says which (Info.extensions)."""
     return {} if getattr(args, "extensions", False) else {"more_references": 0, "lfu_aging_hits": 0}
 
 
+@contextlib.contextmanager
 def _service(args: argparse.Namespace, cache_k: dict[str, int] | None, **settings_update: Any) -> Iterator[MeCoClient]:
     """A client of the service at --url, or of the embedded service in a data dir kept for this run (with
     `settings_update` on top of the environment's settings)."""

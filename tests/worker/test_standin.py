@@ -208,9 +208,15 @@ def test_two_tasks_whose_prompts_read_alike_are_two_draws_and_one_task_asked_aga
         spec.objects["blue_square"], position=tuple(np.add(spec.objects["blue_square"].position, (0.001, 0, 0))))})
     prompt = central_prompt(cell.family, cell.twin.state())
     assert sampling_seed(0, spec) == sampling_seed(0, spec) != sampling_seed(0, moved) != sampling_seed(1, moved)
+    cell.reset(moved)
+    assert central_prompt(cell.family, cell.twin.state()) == prompt  # a near copy reads the same
     config = StandinConfig(seed=0, error_rate=0.5, fix_rate=0.5)
-    wrong = [respond(prompt, config, s).mistake is not None for s in range(400)]
-    assert 0.4 < sum(wrong) / len(wrong) < 0.6  # 400 independent draws at 0.5: 4 standard deviations either side
+    copies = [replace(spec, objects={**spec.objects, "blue_square": replace(spec.objects["blue_square"], position=(
+        spec.objects["blue_square"].position[0] + 1e-5 * i, *spec.objects["blue_square"].position[1:]))})
+        for i in range(400)]  # S2's case for plain planning: 400 similar tasks, one prompt text
+    wrong = [respond(prompt, config, sampling_seed(0, c)).mistake is not None for c in copies]
+    assert 0.4 < sum(wrong) / len(wrong) < 0.6  # at the error rate, as S1's fresh scenes: 4 standard deviations
+    assert len({respond(prompt, config).mistake is None for _ in copies[:5]}) == 1  # without the seed: one draw
     assert [respond(prompt, config, s).text for s in range(10)] == [respond(prompt, config, s).text for s in range(10)]
     url, stop = start_in_thread(seed=0, error_rate=0.5, fix_rate=0.5)
     try:
