@@ -28,6 +28,10 @@ ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective", "n
              "no-selective-fifo")
 # the no-selective ablations change what the warm-up admits, so each runs against a cache of its own (run_bench)
 SAME_CACHE = ("no-similarity", "no-splanner", "no-continuous", "no-splanner-example")
+# The paper's appendix A.2 case: no-selective against a cache warmed with copies of one task (its warm-up repeats
+# one scene), beside no-selective's natural case (a warm-up of random scenes).
+IDENTICAL = "no-selective-identical"
+ENGINE_ABLATION = {IDENTICAL: "no-selective"}  # a bench method -> the engine's ablation it runs
 ALPHA_BANDS = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # the reference's score by band (Figure 2 tests alpha by interval)
 
 
@@ -124,17 +128,19 @@ def parallel(fn: Callable[[Any], TaskPublic], items: Iterable[Any], concurrency:
 
 
 def warm_up(client: MeCoClient, family: str, want: int, planner: str, concurrency: int, bar: tqdm,
-            ablation: str | None = None) -> dict[str, int]:
+            ablation: str | None = None, identical: bool = False) -> dict[str, int]:
     """Random tasks planned by the LLM and offered to the cache until the family's global table holds `want`
     entries (the LLM fails some, and S > S_base is refused), trying at most WARM_TRIES x want seeds. Counts the
-    tasks that succeeded but were refused by selective caching, and why."""
+    tasks that succeeded but were refused by selective caching, and why. `identical`: every try is the first
+    seed's scene (the A.2 case: with no-selective, the cache fills with copies of one task)."""
     seed, stop = WARM_SEED, WARM_SEED + WARM_TRIES * want
     refused: dict[str, int] = {}
-    options = {"ablation": ablation} if ablation else {}
+    options = {"ablation": ENGINE_ABLATION.get(ablation, ablation)} if ablation else {}
     while (have := client.stats().families[family].global_table) < want and seed < stop:
         batch = range(seed, min(seed + max(concurrency, want - have), stop))
-        done = parallel(lambda s: client.run({"family": family, "scene_seed": s}, memoize=True, search_cache=False,
-                                             planner=planner, **options), batch, concurrency, bar)
+        done = parallel(lambda s: client.run({"family": family, "scene_seed": WARM_SEED if identical else s},
+                                             memoize=True, search_cache=False, planner=planner, **options),
+                        batch, concurrency, bar)
         for t in done:
             if t.status == "succeeded" and t.admitted is False:
                 why = ("S > S_base" if "S_base" in (t.admission or "") else
@@ -155,8 +161,8 @@ def run_pairs(client: MeCoClient, made: list[ScenarioPublic], scenario: str, pla
     def one(job: tuple[ScenarioPublic, str]) -> TaskPublic:
         m, method = job
         options: dict[str, Any] = {"memoize": False} if method == "plain" else {"memoize": True, "admit": False}
-        if method in ABLATIONS:
-            options["ablation"] = method
+        if method in ABLATIONS or method in ENGINE_ABLATION:
+            options["ablation"] = ENGINE_ABLATION.get(method, method)
         return client.run(m.task.model_dump(), planner=planner, **options)
 
     tasks = parallel(one, jobs, concurrency, bar)
@@ -202,9 +208,9 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
     bad = [s for s in scenarios if s not in MODES]
     if bad:
         raise ValueError(f"unknown scenario {', '.join(bad)}; valid: {', '.join(MODES)} (or S1, S2, S3)")
-    bad = [a for a in ablations if a not in ABLATIONS]
+    bad = [a for a in ablations if a not in ABLATIONS and a not in ENGINE_ABLATION]
     if bad:
-        raise ValueError(f"unknown ablation {', '.join(bad)}; valid: {', '.join(ABLATIONS)}")
+        raise ValueError(f"unknown ablation {', '.join(bad)}; valid: {', '.join((*ABLATIONS, *ENGINE_ABLATION))}")
     methods = ("meco", "plain", *(a for a in ablations if a in SAME_CACHE))
     own = tuple(a for a in ablations if a not in SAME_CACHE) if own_cache is not None else ()
     selective = len(own)
@@ -229,7 +235,7 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
                 for family in families:
                     bar.set_postfix_str(f"{family} warm-up, {ablation}")
                     warmed[f"{family} {ablation}"] = warm_up(other, family, warm, planner, concurrency, bar,
-                                                             ablation)
+                                                             ablation, identical=ablation == IDENTICAL)
                     for mode in scenarios:
                         records += run_pairs(other, made_by[family, mode], mode, planner, concurrency, bar,
                                              (ablation,))

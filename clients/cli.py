@@ -53,8 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "failure, the settings' LFU aging); default: the paper's MeCo (embedded service)")
     mbench.add_argument("--ablations", default="",
                         help="MeCo without one mechanism, beside full MeCo and plain: no-similarity, no-splanner, "
-                             "no-continuous, no-selective (commas; the paper's Table 1 and appendix), or our own "
-                             "variants no-splanner-example, no-selective-fifo")
+                             "no-continuous, no-selective (commas; the paper's Table 1 and appendix), "
+                             "no-selective-identical (no-selective on a cache of copies of one task: appendix A.2), "
+                             "or our own variants no-splanner-example, no-selective-fifo")
     mbench.add_argument("--llm-latency", choices=LATENCY_MODES, default="model",
                         help="the embedded stand-in's latency model: model (counted as LLM time, not waited), "
                              "sleep (really waited), off")

@@ -28,7 +28,8 @@ METHOD_LABEL = {"meco": "MeCo", "plain": "plain", "no-similarity": "MeCo w/o sim
                 "no-splanner": "MeCo w/o S-Planner", "no-continuous": "MeCo w/o continuous planning",
                 "no-selective": "MeCo w/o selective caching",
                 "no-splanner-example": "ours: w/o S-Planner, the reference as the LLM's example",
-                "no-selective-fifo": "ours: w/o selective caching, FIFO at k"}
+                "no-selective-fifo": "ours: w/o selective caching, FIFO at k",
+                "no-selective-identical": "MeCo w/o selective caching, a cache of identical tasks (A.2)"}
 
 
 def machine() -> dict[str, Any]:

@@ -11,8 +11,9 @@ from contextlib import contextmanager
 
 import png
 import pytest
+from tqdm import tqdm
 
-from clients.bench import run_bench
+from clients.bench import IDENTICAL, run_bench, warm_up
 from clients.commands.bench import meco_as
 from clients.report import extensions_line, header, write
 from clients.sdk import MeCoClient
@@ -105,3 +106,29 @@ def test_meco_bench_runs_the_papers_meco_unless_asked_for_our_extensions() -> No
     assert meco_as(argparse.Namespace(extensions=True)) == {}
     assert extensions_line({"extensions": {"more_references": 0, "lfu_aging_hits": 0}}).startswith(
         "MeCo as the paper has it")
+
+
+class _Warming:
+    """The bench's view of a service during a warm-up: what it was asked to plan, and a global table that grows
+    by each admitted task (no physics: this checks the bench's orchestration, not the service)."""
+
+    def __init__(self) -> None:
+        self.asked: list[tuple[dict, dict]] = []
+
+    def stats(self):  # noqa: ANN201
+        table = argparse.Namespace(global_table=len(self.asked), entries=min(2, len(self.asked)))
+        return argparse.Namespace(families={"sort_cubes": table})
+
+    def run(self, spec: dict, **options):  # noqa: ANN003, ANN201
+        self.asked.append((spec, options))
+        return argparse.Namespace(status="succeeded", admitted=True, admission="admitted")
+
+
+@pytest.mark.parametrize(("ablation", "identical", "scenes"), [
+    ("no-selective", False, 3), (IDENTICAL, True, 1)])
+def test_the_a2_case_warms_its_cache_with_copies_of_one_task(ablation, identical, scenes) -> None:  # noqa: ANN001
+    client = _Warming()
+    out = warm_up(client, "sort_cubes", 3, "central", 1, tqdm(disable=True), ablation, identical=identical)
+    assert out["global_table"] == 3 and len({spec["scene_seed"] for spec, _ in client.asked}) == scenes
+    assert {o["ablation"] for _, o in client.asked} == {"no-selective"} and all(
+        not o["search_cache"] and o["memoize"] for _, o in client.asked)

@@ -25,7 +25,6 @@ PAPER_ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selectiv
 OUR_ABLATIONS = ("no-splanner-example", "no-selective-fifo")
 ABLATIONS = PAPER_ABLATIONS + OUR_ABLATIONS
 NO_SPLANNER = ("no-splanner", "no-splanner-example")  # no S-Planner, and so no identical shortcut either
-OWN_CACHE = ("no-selective", "no-selective-fifo")  # they change what is admitted: a bench warms a cache for each
 
 
 def nearest_reference(store: CacheStore, decoded: DecodedTasks, cell: Cell, spec: TaskSpec) -> Ranking:
