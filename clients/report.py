@@ -40,7 +40,14 @@ def machine() -> dict[str, Any]:
 def header(info: dict[str, Any], url: str) -> dict[str, Any]:
     return {"date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"), "machine": machine(), "service": url,
             "llm_backend": info["llm_backend"], "database": info["database"], "queue": info["queue"], "k": info["k"],
-            "extensions": info.get("extensions", {})}
+            "extensions": info.get("extensions", {}), "knobs": info.get("knobs", {})}
+
+
+def knobs_lines(report: dict[str, Any]) -> list[str]:
+    """Per family the report measured: the MeCo parameters and the stand-in's error model it ran with."""
+    measured = {r["family"] for r in report["results"]}
+    return [f"- {f}: " + ", ".join(f"{n} {v:g}" if v is not None else f"{n} none (Pi)" for n, v in knobs.items())
+            for f, knobs in sorted((report["meta"].get("knobs") or {}).items()) if f in measured]
 
 
 def extensions_line(h: dict[str, Any]) -> str:
@@ -68,6 +75,7 @@ def markdown(report: dict[str, Any]) -> str:
              f"- LLM backend: **{h['llm_backend']}**",
              f"- service: {h['service']} (database {h['database']}; {h['queue']}; k {h['k']})",
              f"- {extensions_line(h)}",
+             *knobs_lines(report),
              f"- machine: {m['host']}, {m['platform']}, {m['cpus']} CPUs, Python {m['python']}",
              f"- date: {h['date']}",
              f"- {report['tasks_per_scenario']} tasks per scenario, each with every method "

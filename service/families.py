@@ -26,6 +26,7 @@ class FamilyFacts:
     k: int  # the paper's bound of the family's cache table
     controller_joints: dict[str, dict[str, str]]  # per robot: a plan's joint name -> its controller's name
     fingerprint: str  # of the workers' twin (sim/fingerprint.py): entries of another are stale
+    knobs: dict[str, float | None]  # what a report names: tau, eps, eta, and the stand-in's error model
 
 
 @lru_cache(maxsize=1)

@@ -443,3 +443,7 @@ class Info(BaseModel):
     extensions: dict[str, float] = Field(default_factory=dict, description="our mechanisms beyond the paper's "
                                          "MeCo and their settings (0: off): more_references (further similar "
                                          "references tried after an S-Planner failure), lfu_aging_hits")
+    knobs: dict[str, dict[str, float | None]] = Field(default_factory=dict, description="per family, what a report "
+                                                      "names: the MeCo parameters tau (None: the family tests Pi), "
+                                                      "eps and eta, and the offline stand-in's error model "
+                                                      "(standin_error_rate, standin_fix_rate, standin_poor_rate)")

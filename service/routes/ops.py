@@ -33,7 +33,8 @@ def info(rt: RuntimeDep) -> Info:
     return Info(version=rt.version, llm_backend=rt.backend, database=rt.settings.database_label,
                 queue=rt.settings.queue_label, k={f: rt.k_of(f) for f in sorted(families())},
                 extensions={"more_references": rt.settings.more_references,
-                            "lfu_aging_hits": rt.settings.lfu_aging_hits})
+                            "lfu_aging_hits": rt.settings.lfu_aging_hits},
+                knobs={f: facts.knobs for f, facts in sorted(families().items())})
 
 
 @router.get("/readyz", response_model=Health, responses={503: {"model": Health}})

@@ -1,11 +1,13 @@
 """What the HTTP edge needs to know of every registered family to check a request and answer it (names, objects,
 where they may stand, obstacles, constraints, scene parameters, the default k, each robot's controller joint
-names), as JSON: `python -m sim.families.manifest`. The service reads it from a subprocess, so it checks requests
-against the very families its workers run without loading MuJoCo."""
+names, the MeCo parameters and the stand-in's error model a report names), as JSON:
+`python -m sim.families.manifest`. The service reads it from a subprocess, so it checks requests against the very
+families its workers run without loading MuJoCo."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 from typing import Any
 
 from sim.families import ALL, load
@@ -23,7 +25,9 @@ def facts(family: Family) -> dict[str, Any]:
                              for p in family.scene_params},
             "k": family.memo.k, "controller_joints": {a.name: _controller_joints(a.prefix, a.robot, a.rail)
                                                       for a in family.agents},
-            "fingerprint": fingerprint(Twin(family))}
+            "fingerprint": fingerprint(Twin(family)),
+            "knobs": {"tau": family.memo.tau, "eps": family.memo.eps, "eta": family.memo.eta,
+                      **{f"standin_{n}": v for n, v in asdict(family.standin.errors).items()}}}
 
 
 def _controller_joints(prefix: str, robot: str, rail: bool) -> dict[str, str]:

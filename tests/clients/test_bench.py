@@ -73,6 +73,7 @@ def test_report_files(report, tmp_path) -> None:
     assert rep["meta"]["llm_backend"] in md and rep["meta"]["date"] in md
     assert rep["meta"]["extensions"] == {"more_references": 2, "lfu_aging_hits": 0}  # the test service's settings
     assert "our extensions on, beyond the paper's MeCo: more_references 2" in md
+    assert "- sort_cubes: tau none (Pi), eps 0.05" in md and "standin_error_rate" in md  # the knobs it ran with
     for row in rep["results"]:
         t = row["planning_time_s"]
         cells = f"| {row['success_rate']:.2f} | {t['mean']:.2f} / {t['tstd']:.2f} / {t['p50']:.2f} / {t['p95']:.2f} |"
