@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from clients.interval import wilson
 from clients.sdk import MeCoClient, ServerError
 from service.public import ScenarioPublic, TaskPublic
 
@@ -88,6 +89,8 @@ def summary(records: list[Record]) -> dict[str, Any]:
     return {
         "tasks": n,
         "success_rate": round(sum(r.success for r in records) / n, 4) if n else 0.0,
+        "successes": sum(r.success for r in records),
+        "success_ci95": [round(v, 4) for v in wilson(sum(r.success for r in records), n)],
         "planning_time_s": {"mean": round(mean(times), 3) if n else 0.0, "tstd": round(truncated_std(times), 3),
                             "p50": round(float(p50), 3), "p95": round(float(p95), 3)},
         "llm_calls": {"mean": round(mean(r.llm_calls for r in records), 3) if n else 0.0},

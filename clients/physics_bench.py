@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 
 from tqdm import tqdm
 
+from clients.interval import wilson
 from sim.families import load
 from sim.runner import Cell
 from sim.validate import validate_plan
@@ -75,7 +76,9 @@ def run_physics_bench(families: list[str], tasks: int, progress: bool | None = N
             timed = [s for s in mine if s.expert_success] or mine  # times of a task the expert solved
             hits = [s for s in mine if s.similar_success]
             row[timing] = {"expert_success": sum(s.expert_success for s in mine) / len(mine),
-                           "similar_success": len(hits) / len(mine),
+                           "similar_success": len(hits) / len(mine), "n": len(mine),
+                           "expert_success_ci95": wilson(sum(s.expert_success for s in mine), len(mine)),
+                           "similar_success_ci95": wilson(len(hits), len(mine)),
                            "plan_sim_s_median": statistics.median(s.plan_sim_s for s in timed),
                            "physics_wall_s_median": statistics.median(s.physics_wall_s for s in timed),
                            "hit_wall_s_median": statistics.median(s.hit_wall_s for s in hits) if hits else None,
@@ -87,19 +90,25 @@ def run_physics_bench(families: list[str], tasks: int, progress: bool | None = N
     return {"tasks_per_family": tasks, "rows": rows, "samples": [asdict(s) for s in samples]}
 
 
+def _rate(rate: float, ci: tuple[float, float]) -> str:
+    return f"{rate:.2f} [{ci[0]:.2f}, {ci[1]:.2f}]"
+
+
 def format_table(out: dict) -> str:
     def f(v: float | None, w: int, p: int) -> str:
         return f"{v:{w}.{p}f}" if v is not None else f"{'-':>{w}s}"
 
-    lines = [f"{'family':14s} {'timing':9s} {'expert':>6s} {'similar':>7s} {'plan sim s':>10s} "
+    lines = [f"{'family':14s} {'timing':9s} {'expert':>18s} {'similar':>18s} {'plan sim s':>10s} "
              f"{'physics wall s':>14s} {'hit wall s':>10s} {'hit / (physics + search)':>24s}   (medians of "
-             f"{out['tasks_per_family']} similar tasks; a hit's ratio is of its own physics run)"]
+             f"{out['tasks_per_family']} similar tasks; success with its 95 % interval; a hit's ratio is of its "
+             "own physics run)"]
     for row in out["rows"]:
         for timing in TIMINGS:
             r = row[timing]
-            lines.append(f"{row['family']:14s} {timing:9s} {r['expert_success']:6.2f} {r['similar_success']:7.2f} "
+            expert, similar = (_rate(r[key], r[f"{key}_ci95"]) for key in ("expert_success", "similar_success"))
+            lines.append(f"{row['family']:14s} {timing:9s} {expert:>18s} {similar:>18s} "
                          f"{r['plan_sim_s_median']:10.2f} {r['physics_wall_s_median']:14.3f} "
                          f"{f(r.get('hit_wall_s_median'), 10, 3)} {f(r.get('hit_over_physics_median'), 24, 2)}")
-        lines.append(f"{row['family']:14s} {'ratio':9s} {'':6s} {'':7s} {row['plan_sim_s_median_ratio']:10.2f} "
+        lines.append(f"{row['family']:14s} {'ratio':9s} {'':18s} {'':18s} {row['plan_sim_s_median_ratio']:10.2f} "
                      f"{row['physics_wall_s_median_ratio']:14.2f}")
     return "\n".join(lines)

@@ -18,6 +18,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from clients.interval import rate_text  # noqa: E402
+
 METRICS = (("success_rate", "success rate", lambda r: r["success_rate"]),
            ("planning_time", "planning time [s]", lambda r: r["planning_time_s"]["mean"]),
            ("tokens", "tokens per task", lambda r: r["tokens"]["mean"]))
@@ -64,6 +66,13 @@ def _refused(warm: dict[str, Any]) -> str:
     return f" ({', '.join(f'{n} refused: {why}' for why, n in refused.items())})" if refused else ""
 
 
+def _rate(row: dict[str, Any]) -> str:
+    """A row's success rate with its 95 % interval (rows from before intervals: the rate alone)."""
+    if "successes" not in row:
+        return f"{row['success_rate']:.2f}"
+    return rate_text(row["successes"], row["tasks"])
+
+
 def _pct(share: dict[str, float]) -> str:
     return ", ".join(f"{k} {v:.0%}" for k, v in share.items())
 
@@ -92,11 +101,11 @@ def markdown(report: dict[str, Any]) -> str:
             note = (" (the cache is empty, so these are random tasks)" if scenario == "similar"
                     and not report["warm"][family]["global_table"] else "")
             lines += [f"## {family}, {LABEL.get(scenario, scenario)}{note}", "",
-                      "| method | tasks | success | planning time s (mean / tstd / p50 / p95) | LLM calls | tokens "
-                      "(mean / tstd) | sources |", "| --- | --- | --- | --- | --- | --- | --- |"]
+                      "| method | tasks | success [95 % interval] | planning time s (mean / tstd / p50 / p95) "
+                      "| LLM calls | tokens (mean / tstd) | sources |", "| --- | --- | --- | --- | --- | --- | --- |"]
             for r in mine:
                 name, t = METHOD_LABEL.get(r["method"], r["method"]), r["planning_time_s"]
-                lines.append(f"| {name} | {r['tasks']} | {r['success_rate']:.2f} | {t['mean']:.2f} / {t['tstd']:.2f} "
+                lines.append(f"| {name} | {r['tasks']} | {_rate(r)} | {t['mean']:.2f} / {t['tstd']:.2f} "
                              f"/ {t['p50']:.2f} / {t['p95']:.2f} | {r['llm_calls']['mean']:.1f} | "
                              f"{r['tokens']['mean']:,.0f} / {r['tokens']['tstd']:,.0f} | {_pct(r['sources'])} |")
 

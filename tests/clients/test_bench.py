@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from clients.bench import IDENTICAL, run_bench, warm_up
 from clients.commands.bench import meco_as
+from clients.interval import rate_text, wilson
 from clients.report import extensions_line, header, write
 from clients.sdk import MeCoClient
 from clients.sweep import run_sweep
@@ -76,7 +77,10 @@ def test_report_files(report, tmp_path) -> None:
     assert "- sort_cubes: tau none (Pi), eps 0.05" in md and "standin_error_rate" in md  # the knobs it ran with
     for row in rep["results"]:
         t = row["planning_time_s"]
-        cells = f"| {row['success_rate']:.2f} | {t['mean']:.2f} / {t['tstd']:.2f} / {t['p50']:.2f} / {t['p95']:.2f} |"
+        lo, hi = row["success_ci95"]
+        assert lo <= row["success_rate"] <= hi and row["successes"] == round(row["success_rate"] * row["tasks"])
+        cells = (f"| {row['success_rate']:.2f} [{lo:.2f}, {hi:.2f}] of {row['tasks']} | {t['mean']:.2f} / "
+                 f"{t['tstd']:.2f} / {t['p50']:.2f} / {t['p95']:.2f} |")
         assert cells in md, cells
     assert len(re.findall(r"^\| MeCo / plain \|", md, flags=re.M)) == 2
     w, h = _png_size(tmp_path / "figure.png")
@@ -133,3 +137,11 @@ def test_the_a2_case_warms_its_cache_with_copies_of_one_task(ablation, identical
     assert out["global_table"] == 3 and len({spec["scene_seed"] for spec, _ in client.asked}) == scenes
     assert {o["ablation"] for _, o in client.asked} == {"no-selective"} and all(
         not o["search_cache"] and o["memoize"] for _, o in client.asked)
+
+
+def test_the_interval_of_a_rate_is_wilsons() -> None:
+    assert wilson(0, 0) == (0.0, 1.0)
+    lo, hi = wilson(16, 30)  # 0.533: Wilson's interval 0.361 to 0.698
+    assert (round(lo, 3), round(hi, 3)) == (0.361, 0.698)
+    assert wilson(30, 30)[1] == 1.0 and wilson(30, 30)[0] > 0.88 and wilson(0, 30)[0] == 0.0
+    assert rate_text(16, 30) == "0.53 [0.36, 0.70] of 30"
