@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import multiprocessing as mp
 import statistics
 from dataclasses import asdict, dataclass
@@ -13,7 +14,8 @@ from typing import Any
 
 from sim.families import load
 from sim.runner import Cell
-from worker.llm.client import ChatClient
+from worker.engine.engine import sampling_seed
+from worker.llm.client import BudgetedChat, ChatClient
 from worker.llm.loop import plan_with_llm
 from worker.llm.planners import PLANNERS
 from worker.standin.config import MODEL
@@ -44,7 +46,8 @@ def _run(seed: int) -> TaskRun:
     cell = _SETUP["cell"]
     spec = cell.family.sample(seed)
     cell.reset(spec)
-    r = plan_with_llm(cell, PLANNERS[_SETUP["planner"]](), _SETUP["client"], seed)
+    client = BudgetedChat(_SETUP["client"], math.inf, sampling_seed(seed, spec))  # the task's draws, as served
+    r = plan_with_llm(cell, PLANNERS[_SETUP["planner"]](), client, seed)
     return TaskRun(seed, r.success, r.rounds, len(r.steps), cell.family.s_base(spec), r.usage.calls,
                    r.usage.prompt_tokens, r.usage.completion_tokens)
 
@@ -52,8 +55,8 @@ def _run(seed: int) -> TaskRun:
 def measure(family: str, planner: str = "central", seeds: range = range(30), workers: int = 2,
             standin_seeds: tuple[int, ...] = (0,), **settings: Any) -> dict[str, Any]:
     """Success rate and mean calls and tokens per task over `seeds`, once per stand-in seed; `settings` go to
-    the stand-in. Sort's scene text is symbolic, so seeds with one layout get one reply sequence: averaging
-    over stand-in seeds is what makes its rate an estimate of the error model's."""
+    the stand-in. Each task's calls carry its sampling seed, as the engine's do, so tasks whose prompts read
+    alike (Sort's symbolic scene text) are independent draws."""
     runs: list[TaskRun] = []
     for standin_seed in standin_seeds:
         setup = (family, planner, {**settings, "seed": standin_seed})
@@ -63,6 +66,7 @@ def measure(family: str, planner: str = "central", seeds: range = range(30), wor
         "family": family, "planner": planner, "settings": settings, "standin_seeds": list(standin_seeds),
         "tasks": len(runs),
         "success_rate": round(sum(r.success for r in runs) / len(runs), 3),
+        "successes": sum(r.success for r in runs),
         "mean_calls": round(statistics.mean(r.calls for r in runs), 1),
         "mean_prompt_tokens": round(statistics.mean(r.prompt_tokens for r in runs)),
         "mean_completion_tokens": round(statistics.mean(r.completion_tokens for r in runs)),
