@@ -16,6 +16,8 @@ from clients.alpha_bench import format_table as format_alpha
 from clients.alpha_bench import plot as plot_alpha
 from clients.alpha_bench import run_alpha_bench
 from clients.bench import format_table, run_bench
+from clients.classes_bench import format_table as format_classes
+from clients.classes_bench import run_classes_bench
 from clients.embedded import serve_embedded
 from clients.paper import PAPER, run_paper
 from clients.paper import markdown as paper_markdown
@@ -40,7 +42,7 @@ from worker.storage.settings import get_settings
 
 def bench(args: argparse.Namespace) -> int:
     sub = {"sweep": sweep, "physics": physics, "search": search, "shift": shift, "wait": wait, "stats": stats,
-           "paper": paper, "alpha": alpha}
+           "paper": paper, "alpha": alpha, "classes": classes}
     if getattr(args, "bench_command", None) in sub:
         return sub[args.bench_command](args)
     ablations = tuple(a for a in (args.ablations or "").split(",") if a)
@@ -168,6 +170,13 @@ def wait(args: argparse.Namespace) -> int:
 def stats(args: argparse.Namespace) -> int:
     out = run_stats_bench(get_settings(), [int(n) for n in args.jobs.split(",")], sorted(ALL), args.repeat)
     print(json.dumps(out) if args.json else format_stats(out))
+    return 0
+
+
+def classes(args: argparse.Namespace) -> int:
+    families = args.families.split(",") if args.families else sorted(ALL)
+    out = run_classes_bench(families, args.samples, progress=sys.stderr.isatty())
+    print(json.dumps(out) if args.json else format_classes(out))
     return 0
 
 
