@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import socket
 import threading
 from collections.abc import Iterator
 from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
@@ -26,7 +27,10 @@ PAGE = """<!doctype html>
 
 def test_free_port_is_bindable() -> None:
     port = free_port()
-    assert 1024 <= port <= 65535
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", port))  # raises if another socket holds it
+        sock.listen()
+        assert sock.getsockname()[1] == port
 
 
 def test_redis_restart_empty_keeps_url() -> None:
