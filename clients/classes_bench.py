@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from tqdm import tqdm
 
+from clients.paper import PAPER
 from sim.families import load
 from worker.engine.task_model import context_key
 
-PAPER_CLASSES = {"make_sandwich": 1000}  # "nearly 1,000 diverse scenarios"
+PAPER_CLASSES = PAPER["scenario_classes"]["families"]  # clients/data/paper_numbers.json
 
 
 def run_classes_bench(families: list[str], samples: int, progress: bool = True) -> dict:
