@@ -66,13 +66,21 @@ def tenant_names(s: Session) -> list[str]:
                    for t in s.execute(select(table.tenant).distinct()).scalars()})
 
 
-def entry_counts(s: Session, tenant: str | None = None) -> dict[str, tuple[int, int]]:
-    """Per family: entries in the tenant's (None: every tenant's) global table and the sum of their
-    frequencies."""
-    q = select(CacheEntryRow.family, func.count(), func.sum(CacheEntryRow.frequency))
-    if tenant is not None:
-        q = q.where(CacheEntryRow.tenant == tenant)
-    return {f: (n, int(fs or 0)) for f, n, fs in s.execute(q.group_by(CacheEntryRow.family))}
+def _of(tenant: str | None) -> tuple:
+    """The condition on cache entries that keeps the tenant's (none: every tenant's)."""
+    return () if tenant is None else (CacheEntryRow.tenant == tenant,)
+
+
+def entry_counts(s: Session, k_of: Callable[[str], int], tenant: str | None = None) -> dict[str, tuple[int, int, int]]:
+    """Per registered family: entries in the tenant's (None: every tenant's) global table, the sum of their
+    frequencies, and how many are in the cache tables (each tenant's top k), from one grouped query."""
+    out: dict[str, tuple[int, int, int]] = {}
+    for f, n, fs in s.execute(select(CacheEntryRow.family, func.count(), func.sum(CacheEntryRow.frequency))
+                              .where(CacheEntryRow.family.in_(sorted(families())), *_of(tenant))
+                              .group_by(CacheEntryRow.tenant, CacheEntryRow.family)):
+        had = out.get(f, (0, 0, 0))
+        out[f] = (had[0] + n, had[1] + int(fs or 0), had[2] + min(k_of(f), n))
+    return out
 
 
 def job_counts(s: Session, read: dict[str, tallies.Tallies] | None = None,
@@ -96,26 +104,14 @@ def job_counts(s: Session, read: dict[str, tallies.Tallies] | None = None,
     return {f: v for f, v in out.items() if v}
 
 
-def cache_table_sizes(s: Session, k_of: Callable[[str], int], tenant: str | None = None) -> dict[str, int]:
-    """Per family, the entries in the cache tables (each tenant has its own top k) of the tenant or of all."""
-    q = select(CacheEntryRow.family, func.count())
-    if tenant is not None:
-        q = q.where(CacheEntryRow.tenant == tenant)
-    out: dict[str, int] = defaultdict(int)
-    for f, n in s.execute(q.where(CacheEntryRow.family.in_(sorted(families())))
-                          .group_by(CacheEntryRow.tenant, CacheEntryRow.family)):
-        out[f] += min(k_of(f), n)
-    return out
-
-
 def stale_counts(s: Session, tenant: str | None = None) -> dict[str, int]:
     """Per family, the tenant's (None: every tenant's) entries whose twin fingerprint is not the workers' (one
     count per family)."""
     out = {}
     for name, facts in families().items():
-        q = select(func.count()).where(CacheEntryRow.family == name, CacheEntryRow.fingerprint.is_not(None),
-                                       CacheEntryRow.fingerprint != facts.fingerprint)
-        out[name] = s.execute(q if tenant is None else q.where(CacheEntryRow.tenant == tenant)).scalar_one()
+        out[name] = s.execute(select(func.count()).where(
+            CacheEntryRow.family == name, CacheEntryRow.fingerprint.is_not(None),
+            CacheEntryRow.fingerprint != facts.fingerprint, *_of(tenant))).scalar_one()
     return out
 
 
@@ -125,16 +121,15 @@ def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True,
     table: O(families), whatever the jobs; `entries`: with the most used entries (ids a key holder may see),
     else aggregates only. The cache table's size is the tenant's top k (summed over tenants for None)."""
     read = tallies.read(s.connection(), tenant)
-    counts, statuses, stale = entry_counts(s, tenant), job_counts(s, read, tenant), stale_counts(s, tenant)
-    tables = cache_table_sizes(s, k_of, tenant)
+    counts, statuses, stale = entry_counts(s, k_of, tenant), job_counts(s, read, tenant), stale_counts(s, tenant)
     per_family, top = {}, {}
     for name in sorted(families()):
-        n_entries, f_sum = counts.get(name, (0, 0))
+        n_entries, f_sum, in_tables = counts.get(name, (0, 0, 0))
         tally = read.get(name, tallies.Tallies())
         t = totals_of(tally)
         k = k_of(name)
         per_family[name] = FamilyStats(
-            entries=tables.get(name, 0), k=k, global_table=n_entries, stale=stale.get(name, 0),
+            entries=in_tables, k=k, global_table=n_entries, stale=stale.get(name, 0),
             frequency_sum=f_sum, hits=t.hits,
             global_hits=t.global_hits, misses=t.misses, failed_reuses=t.failed_reuses, near_misses=t.near_misses,
             hit_rate=round(t.hits / searched, 4) if (searched := t.hits + t.misses + t.failed_reuses) else None,
@@ -145,9 +140,8 @@ def cache_stats(s: Session, k_of: Callable[[str], int], entries: bool = True,
             planning_time_s={src: _percentiles(tally, src) for src in sorted(tally.buckets)})
         if not entries:
             continue
-        mine = () if tenant is None else (CacheEntryRow.tenant == tenant,)
         top[name] = [TopEntry(id=i, frequency=f, steps=st, pinned=pin) for i, f, st, pin in s.execute(
             select(CacheEntryRow.id, CacheEntryRow.frequency, CacheEntryRow.steps, CacheEntryRow.pinned)
-            .where(CacheEntryRow.family == name, *mine)
+            .where(CacheEntryRow.family == name, *_of(tenant))
             .order_by(CacheEntryRow.pinned.desc(), CacheEntryRow.frequency.desc(), CacheEntryRow.id).limit(TOP))]
     return CacheStats(families=per_family, top_entries=top)

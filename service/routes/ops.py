@@ -74,7 +74,7 @@ class _CacheCollector:
             names = tenant_names(s) if self.caller.scope is None else [self.caller.scope]
             for tenant in names:
                 read = tallies.read(s.connection(), tenant)
-                by_tenant[tenant] = read, entry_counts(s, tenant), job_counts(s, read, tenant)
+                by_tenant[tenant] = read, entry_counts(s, self.rt.k_of, tenant), job_counts(s, read, tenant)
         labels = ["tenant", "family"]
         gauges = {n: GaugeMetricFamily(f"meco_cache_{n}", d, labels=labels) for n, d in (
             ("entries", "tasks in the cache table"), ("global_table", "tasks in the global table"),
@@ -93,9 +93,9 @@ class _CacheCollector:
         jobs = GaugeMetricFamily("meco_jobs", "jobs by status", labels=[*labels, "status"])
         for (tenant, (read, entries, statuses)), fam in itertools.product(by_tenant.items(), sorted(families())):
             at = [tenant, fam]
-            n_entries, k = entries.get(fam, (0, 0))[0], self.rt.k_of(fam)
+            (n_entries, _, in_table), k = entries.get(fam, (0, 0, 0)), self.rt.k_of(fam)
             t = totals_of(read[fam]) if fam in read else Totals()
-            gauges["entries"].add_metric(at, min(k, n_entries))
+            gauges["entries"].add_metric(at, in_table)
             gauges["global_table"].add_metric(at, n_entries)
             gauges["k"].add_metric(at, k)
             for n, v in (("cache_hits", t.hits), ("cache_misses", t.misses), ("cache_global_hits", t.global_hits),

@@ -22,7 +22,7 @@ from worker.engine.caching import Admission, admit, admit_fifo, record_hit
 from worker.engine.continuous import continue_plan
 from worker.engine.plans import unreadable
 from worker.engine.ranking import Ranking, rank
-from worker.engine.replay import replay
+from worker.engine.replay import replay_plan
 from worker.engine.search_record import Attempt, record, why_missed
 from worker.engine.similarity import Match, displacement
 from worker.engine.splanner import SPlannerRun, run_splanner
@@ -263,7 +263,7 @@ class Engine:
         if ranking.matches and ablation == "no-splanner":  # the paper's: the reference's plan as it is
             match = ranking.best
             credited = match.task
-            run = replay(cell, match.task)
+            run = replay_plan(cell, match.task)
             m.sim_time_s += run.sim_s + run.check_s
             m.validation_time_s += run.check_s
             steps, failure, source = list(run.steps), run.failure, "replay"

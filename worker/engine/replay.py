@@ -5,32 +5,19 @@ Where a step fails the twin is put back to before it, so that continuous plannin
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
-from sim.plan import Step
 from sim.runner import Cell
 from sim.validate import check_step
-from sim.validation import Reason
+from worker.engine.splanner import SPlannerRun
 from worker.engine.task_model import CachedTask
 
 
-@dataclass
-class ReplayRun:
-    steps: list[Step] = field(default_factory=list)  # the reference's steps that ran, as they were
-    failed_at: int | None = None  # index of the reference step that failed
-    reasons: list[Reason] = field(default_factory=list)
-    sim_s: float = 0.0  # physics wall time [s]
-    check_s: float = 0.0  # the validator's checks before physics [s]
-
-    @property
-    def failure(self) -> str | None:
-        return None if self.failed_at is None else "\n".join(r.text() for r in self.reasons)
-
-
-def replay(cell: Cell, reference: CachedTask) -> ReplayRun:
+def replay_plan(cell: Cell, reference: CachedTask) -> SPlannerRun:
     """Run the reference's steps from the twin's state until one fails (the paper reports that such reuse
-    almost never succeeds: the objects are elsewhere)."""
-    run = ReplayRun()
+    almost never succeeds: the objects are elsewhere). The run reads as an S-Planner's that reused every phase
+    as it was and planned none."""
+    run = SPlannerRun()
+    t_start = time.perf_counter()
     for i, step in enumerate(reference.plan.steps):
         before = cell.twin.snapshot()
         t0 = time.perf_counter()
@@ -43,4 +30,5 @@ def replay(cell: Cell, reference: CachedTask) -> ReplayRun:
             run.failed_at, run.reasons = i, reasons
             break
         run.steps.append(step)
+    run.time_s = time.perf_counter() - t_start
     return run

@@ -38,7 +38,6 @@ def bucket_of(seconds: float) -> str:
 class Finished:
     """What the tallies need of one finished task."""
 
-    tenant: str
     family: str
     memoize: bool
     source: str | None  # None: the scene was refused, nothing was planned
@@ -114,10 +113,10 @@ def finished_of(job: JobRow | Any, sol: Any = None) -> Finished:
     search = (getattr(sol, "search", None) if sol is not None else job.search) or {}
     if sol is not None:
         m = sol.metrics
-        return Finished(job.tenant, job.family, job.memoize, sol.source, sol.reference_task, sol.success,
+        return Finished(job.family, job.memoize, sol.source, sol.reference_task, sol.success,
                         m.planning_time_s or 0.0, m.llm_calls or 0, m.prompt_tokens or 0, m.completion_tokens or 0,
                         bool(search.get("near_miss")), time.time())
-    return Finished(job.tenant, job.family, job.memoize, job.source, job.reference_task, job.status == "succeeded",
+    return Finished(job.family, job.memoize, job.source, job.reference_task, job.status == "succeeded",
                     job.planning_time_s or 0.0, job.llm_calls or 0, job.prompt_tokens or 0,
                     job.completion_tokens or 0, bool(search.get("near_miss")), job.finished_at or job.created_at)
 
