@@ -194,6 +194,7 @@ def by_band(records: list[Record]) -> list[dict[str, Any]]:
             out.append({"family": rs[0].family, "scenario": rs[0].scenario, "alpha": f"[{lo:.1f}, {hi:.1f}"
                         + ("]" if hi == 1.0 else ")"), "tasks": len(rs),
                         "success_rate": round(sum(r.success for r in rs) / len(rs), 3),
+                        "successes": sum(r.success for r in rs),
                         "llm_calls": round(statistics.fmean(r.llm_calls for r in rs), 3),
                         "s_planner_alone": round(sum(r.source == "s_planner" for r in rs) / len(rs), 3)})
     return out

@@ -5,6 +5,7 @@ https://doi.org/10.1080/01621459.1927.10502953)."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 Z95 = 1.959964  # the standard normal's 97.5th percentile
 
@@ -23,3 +24,10 @@ def rate_text(successes: int, n: int) -> str:
     """'0.53 [0.35, 0.70] of 30': a rate as a report prints it, with its interval and n."""
     lo, hi = wilson(successes, n)
     return f"{successes / n if n else 0.0:.2f} [{lo:.2f}, {hi:.2f}] of {n}"
+
+
+def row_rate(row: dict[str, Any]) -> str:
+    """A report row's success rate with its interval and n (a row from before intervals: the rate alone)."""
+    if "successes" not in row:
+        return f"{row['success_rate']:.2f}"
+    return rate_text(row["successes"], row["tasks"])

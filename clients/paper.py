@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from clients.bench import ABLATIONS, run_bench
+from clients.interval import wilson
 from clients.report import METHOD_LABEL
 from clients.sdk import MeCoClient
 
@@ -33,25 +34,37 @@ def run_paper(service: Callable[[], AbstractContextManager[MeCoClient]], familie
             "runs": runs, "paper": PAPER}
 
 
-def _ours(run: dict[str, Any], family: str, scenario: str, method: str) -> list[float] | None:
+def _row(run: dict[str, Any], family: str, scenario: str, method: str) -> dict[str, Any] | None:
     row = next((r for r in run["results"] if (r["family"], r["scenario"], r["method"]) == (family, scenario,
                                                                                         method)), None)
-    if row is None or not row["tasks"]:
-        return None
-    return [row["success_rate"], row["planning_time_s"]["mean"], row["tokens"]["mean"]]
+    return row if row is not None and row["tasks"] else None
 
 
-def _cell(ours: list[float] | None, paper: list[float] | None) -> str:
+def _ours(run: dict[str, Any], family: str, scenario: str, method: str) -> list[float] | None:
+    row = _row(run, family, scenario, method)
+    return None if row is None else [row["success_rate"], row["planning_time_s"]["mean"], row["tokens"]["mean"]]
+
+
+def _interval(run: dict[str, Any], family: str, scenario: str, method: str) -> str:
+    """' [lo, hi] of n': our success rate's 95 % interval and its tasks ('' for rows from before intervals)."""
+    row = _row(run, family, scenario, method)
+    if row is None or "successes" not in row:
+        return ""
+    lo, hi = wilson(row["successes"], row["tasks"])
+    return f" [{lo:.2f}, {hi:.2f}] of {row['tasks']}"
+
+
+def _cell(ours: list[float] | None, paper: list[float] | None, interval: str = "") -> str:
     if ours is None:
         return "not run"
 
     def one(i: int) -> str:
         fmt = "{:.2f}" if i == 0 else "{:.0f}"
         text = fmt.format(ours[i])
-        if paper is None:
-            return text
-        ratio = f" ({ours[i] / paper[i]:.2f}x)" if paper[i] else ""
-        return f"{text} / {fmt.format(paper[i])}{ratio}"
+        if paper is not None:
+            ratio = f" ({ours[i] / paper[i]:.2f}x)" if paper[i] else ""
+            text = f"{text} / {fmt.format(paper[i])}{ratio}"
+        return text + (interval if i == 0 else "")
 
     return "<br>".join(one(i) for i in range(3))
 
@@ -63,11 +76,13 @@ def table1(report: dict[str, Any]) -> list[str]:
     run = report["runs"][planner]
     families = report["families"]
     lines = [f"Table 1 layout ({spec['section']}); ours with the {planner} planner, scenario {spec['scenario']}. "
-             "Each cell: success rate, planning time [s], tokens per task, as ours / paper (ours / paper).", "",
+             "Each cell: success rate, planning time [s], tokens per task, as ours / paper (ours / paper), our "
+             "success with its 95 % interval and tasks.", "",
              "| method | " + " | ".join(families) + " |", "| --- |" + " --- |" * len(families)]
     for method in ("no-similarity", "no-splanner", "no-continuous", "no-selective", "meco", "plain"):
         paper = spec["rows"].get(method, {})
-        cells = [_cell(_ours(run, f, spec["scenario"], method), paper.get(f)) for f in families]
+        cells = [_cell(_ours(run, f, spec["scenario"], method), paper.get(f), _interval(run, f, spec["scenario"],
+                                                                                        method)) for f in families]
         lines.append(f"| {METHOD_LABEL.get(method, method)} | " + " | ".join(cells) + " |")
     return lines
 

@@ -18,7 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from clients.interval import rate_text  # noqa: E402
+from clients.interval import row_rate  # noqa: E402
 
 METRICS = (("success_rate", "success rate", lambda r: r["success_rate"]),
            ("planning_time", "planning time [s]", lambda r: r["planning_time_s"]["mean"]),
@@ -66,13 +66,6 @@ def _refused(warm: dict[str, Any]) -> str:
     return f" ({', '.join(f'{n} refused: {why}' for why, n in refused.items())})" if refused else ""
 
 
-def _rate(row: dict[str, Any]) -> str:
-    """A row's success rate with its 95 % interval (rows from before intervals: the rate alone)."""
-    if "successes" not in row:
-        return f"{row['success_rate']:.2f}"
-    return rate_text(row["successes"], row["tasks"])
-
-
 def _pct(share: dict[str, float]) -> str:
     return ", ".join(f"{k} {v:.0%}" for k, v in share.items())
 
@@ -105,7 +98,7 @@ def markdown(report: dict[str, Any]) -> str:
                       "| LLM calls | tokens (mean / tstd) | sources |", "| --- | --- | --- | --- | --- | --- | --- |"]
             for r in mine:
                 name, t = METHOD_LABEL.get(r["method"], r["method"]), r["planning_time_s"]
-                lines.append(f"| {name} | {r['tasks']} | {_rate(r)} | {t['mean']:.2f} / {t['tstd']:.2f} "
+                lines.append(f"| {name} | {r['tasks']} | {row_rate(r)} | {t['mean']:.2f} / {t['tstd']:.2f} "
                              f"/ {t['p50']:.2f} / {t['p95']:.2f} | {r['llm_calls']['mean']:.1f} | "
                              f"{r['tokens']['mean']:,.0f} / {r['tokens']['tstd']:,.0f} | {_pct(r['sources'])} |")
 
@@ -119,9 +112,9 @@ def markdown(report: dict[str, Any]) -> str:
         lines += [f"- {key}: {len(why)} tasks not made ({why[0]})"]
     if report.get("alpha_bands"):
         lines += ["", "## MeCo by the reference's alpha when the task was made", "",
-                  "| family | scenario | alpha | tasks | success | S-Planner alone | LLM calls |",
+                  "| family | scenario | alpha | tasks | success [95 % interval] | S-Planner alone | LLM calls |",
                   "| --- | --- | --- | --- | --- | --- | --- |"]
-        lines += [f"| {b['family']} | {b['scenario']} | {b['alpha']} | {b['tasks']} | {b['success_rate']:.2f} | "
+        lines += [f"| {b['family']} | {b['scenario']} | {b['alpha']} | {b['tasks']} | {row_rate(b)} | "
                   f"{b['s_planner_alone']:.2f} | {b['llm_calls']:.1f} |" for b in report["alpha_bands"]]
     return "\n".join(lines)
 

@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from clients.bench import Record, parallel, summary, warm_up  # noqa: E402
+from clients.interval import row_rate  # noqa: E402
 from clients.report import header, save_png  # noqa: E402
 from clients.sdk import MeCoClient  # noqa: E402
 
@@ -60,14 +61,15 @@ def markdown(sweep: dict[str, Any]) -> str:
              f"({h['machine']['cpus']} CPUs); date {h['date']}",
              f"- {sweep['rows'][0]['tasks'] if sweep['rows'] else 0} tasks per k, the same for every k; the cache "
              f"warmed to {sweep['warm_entries']} entries", "",
-             "| k | cache entries | success | planning time s (mean / p95) | LLM calls | tokens | sources |",
+             "| k | cache entries | success [95 % interval] | planning time s (mean / p95) | LLM calls | tokens "
+             "| sources |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     p = sweep["plain"]
-    lines.append(f"| plain (0) | 0 | {p['success_rate']:.2f} | {p['planning_time_s']['mean']:.2f} / "
+    lines.append(f"| plain (0) | 0 | {row_rate(p)} | {p['planning_time_s']['mean']:.2f} / "
                  f"{p['planning_time_s']['p95']:.2f} | {p['llm_calls']['mean']:.1f} | {p['tokens']['mean']:,.0f} | |")
     for r in sweep["rows"]:
         src = ", ".join(f"{k} {v:.0%}" for k, v in r["sources"].items())
-        lines.append(f"| {r['k']} | {r['cache_entries']} | {r['success_rate']:.2f} | {r['planning_time_s']['mean']:.2f}"
+        lines.append(f"| {r['k']} | {r['cache_entries']} | {row_rate(r)} | {r['planning_time_s']['mean']:.2f}"
                      f" / {r['planning_time_s']['p95']:.2f} | {r['llm_calls']['mean']:.1f} | "
                      f"{r['tokens']['mean']:,.0f} | {src} |")
     return "\n".join(lines) + "\n"

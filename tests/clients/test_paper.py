@@ -34,3 +34,11 @@ def test_the_planning_time_saved_is_ours_beside_the_papers() -> None:
     row = next(line for line in reductions(_report()) if line.startswith("| roco | sort_cubes |"))
     assert "0.70 / 0.76" in row and "0.70 / 0.80" in row and "0.70 / -0.06" in row
     assert "Table 1 layout" in markdown(_report(), ["- header"])
+
+
+def test_table1_gives_our_success_with_its_interval_where_the_row_counts_its_successes() -> None:
+    report = _report()
+    row = next(r for r in report["runs"]["roco"]["results"] if (r["scenario"], r["method"]) == ("random", "meco"))
+    row.update(successes=24, tasks=30)
+    meco = next(line for line in table1(report) if line.startswith("| MeCo |"))
+    assert "[0.63, 0.90] of 30" in meco  # Wilson's interval of 24/30
