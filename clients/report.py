@@ -77,6 +77,8 @@ def markdown(report: dict[str, Any]) -> str:
              f"- LLM backend: **{h['llm_backend']}**",
              f"- service: {h['service']} (database {h['database']}; {h['queue']}; k {h['k']})",
              f"- {extensions_line(h)}",
+             "- scenes: MeCoBench's sampler (the paper's appendix), for the warm-up and every scenario; S1 draws it "
+             "as it is, S2 and S3 keep the draws similarity testing calls similar or dissimilar to the cache",
              *knobs_lines(report),
              f"- machine: {m['host']}, {m['platform']}, {m['cpus']} CPUs, Python {m['python']}",
              f"- date: {h['date']}",

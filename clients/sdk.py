@@ -138,14 +138,17 @@ class MeCoClient:
         job_id = r.json()["id"]
         return _poll(lambda: read(job_id), f"job {job_id}", timeout_s, 0.5).model_dump(mode="json")
 
-    def scenario(self, family: str, mode: str, seed: int = 0, timeout_s: float = 900.0) -> dict[str, Any]:
-        """A MeCoBench task (random, similar, dissimilar, near) made against the live cache, ready to submit."""
-        return self.make_scenario(family, mode, seed, timeout_s).task.model_dump()
+    def scenario(self, family: str, mode: str, seed: int = 0, timeout_s: float = 900.0,
+                 sampler: str = "mecobench") -> dict[str, Any]:
+        """A MeCoBench task (random, similar, dissimilar, near) made against the live cache, ready to submit;
+        `sampler` rocobench draws RoCoBench's own layout instead."""
+        return self.make_scenario(family, mode, seed, timeout_s, sampler).task.model_dump()
 
-    def make_scenario(self, family: str, mode: str, seed: int = 0, timeout_s: float = 900.0) -> ScenarioPublic:
+    def make_scenario(self, family: str, mode: str, seed: int = 0, timeout_s: float = 900.0,
+                      sampler: str = "mecobench") -> ScenarioPublic:
         """The scenario job as made: its task and what similarity testing said of it (raises if none was made)."""
-        out = ScenarioPublic.model_validate(self._finished(
-            "/v1/scenarios", {"family": family, "mode": mode, "seed": seed}, self.scenario_job, timeout_s))
+        body = {"family": family, "mode": mode, "seed": seed, "sampler": sampler}
+        out = ScenarioPublic.model_validate(self._finished("/v1/scenarios", body, self.scenario_job, timeout_s))
         if out.task is None:
             raise ServerError(500, f"scenario {out.id} failed: {out.error.message if out.error else out.status}")
         return out

@@ -29,6 +29,7 @@ from service.public import (
 from service.schemas import ScenarioCreate, TaskCreate, ValidationCreate
 from service.security import Caller
 from sim.plan import public_step
+from sim.task import SAMPLERS
 from worker.storage.exchange import digest
 from worker.storage.models import CacheEntryRow, JobRow, PlanRow
 from worker.storage.tallies import record_created
@@ -84,8 +85,8 @@ def queued(session: Session, kind: str, tenant: str, family: str, spec: dict[str
 
 
 def create_scenario(*, session: Session, body: ScenarioCreate, tenant: str) -> JobRow:
-    return queued(session, "scenario", tenant, body.family, payload={"mode": body.mode, "seed": body.seed},
-                   seed=body.seed)
+    payload = {"mode": body.mode, "seed": body.seed, "sampler": body.sampler}
+    return queued(session, "scenario", tenant, body.family, payload=payload, seed=body.seed)
 
 
 def get_scenario(*, session: Session, job_id: str, caller: Caller) -> ScenarioPublic | None:
@@ -94,6 +95,7 @@ def get_scenario(*, session: Session, job_id: str, caller: Caller) -> ScenarioPu
         return None
     task, sim = (job.result or {}).get("task"), (job.result or {}).get("similarity")
     return ScenarioPublic(id=job.id, status=job.status, family=job.family, mode=job.payload["mode"], seed=job.seed,
+                          sampler=job.payload.get("sampler", SAMPLERS[0]),
                           task=TaskSpecPublic.model_validate(task) if task else None,
                           similarity=ScenarioSimilarity.model_validate(sim) if sim else None,
                           error=ErrorPublic.of(job.error, job.error_code),

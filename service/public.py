@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from sim.errors import CODE_MEANINGS, ErrorCode
+from sim.task import SAMPLERS
 
 Status = Literal["queued", "running", "succeeded", "failed"]
 # identical: a solved task's plan served as it is; s_planner: a similar task's plan adapted without the LLM;
@@ -289,6 +290,7 @@ class ScenarioPublic(BaseModel):
     family: str
     mode: str
     seed: int
+    sampler: str = Field(SAMPLERS[0], description="the family's scene sampler the task was drawn from")
     task: TaskSpecPublic | None = Field(None, description="the task, ready to POST to /v1/tasks")
     similarity: ScenarioSimilarity | None = Field(None, description="what similarity testing said of the task "
                                                   "against the cache table when it was made")
@@ -446,4 +448,5 @@ class Info(BaseModel):
     knobs: dict[str, dict[str, float | None]] = Field(default_factory=dict, description="per family, what a report "
                                                       "names: the MeCo parameters tau (None: the family tests Pi), "
                                                       "eps and eta, and the offline stand-in's error model "
-                                                      "(standin_error_rate, standin_fix_rate, standin_poor_rate)")
+                                                      "(standin_error_rate, standin_fix_rate, standin_poor_rate, "
+                                                      "standin_silent_rate)")

@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from service.families import families
 from service.public import Pose
+from sim.task import SAMPLERS
 
 FamilyName = Literal[tuple(sorted(families()))]  # type: ignore[valid-type]
 PlannerName = Literal["central", "roco", "hmas2", "react"]
@@ -215,5 +216,8 @@ class ScenarioCreate(BaseModel):
                     "tau or Pi holds); S3 dissimilar: a sampled task nothing cached is similar to; near: a cached "
                     "task with its objects moved a little (an easier variant, not the paper's)")
     seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = 0
+    sampler: Literal[SAMPLERS] = Field(  # type: ignore[valid-type]
+        SAMPLERS[0], description="mecobench: the paper's appendix scenes (the default); rocobench: RoCoBench's own "
+                                 "layout, for a family whose scenes differ from MeCoBench's (else the same)")
 
 

@@ -6,6 +6,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+# The scene samplers every family offers (Family.draw): MeCoBench's (the paper's appendix; the default
+# everywhere) and RoCoBench's own layout, where the two differ (where they do not, the same scenes).
+SAMPLERS = ("mecobench", "rocobench")
 
 @dataclass(frozen=True)
 class ObjectPose:

@@ -2,10 +2,11 @@
 and hold them open while Chad takes the mug and the cup out to their coasters. Low overlap: two regions.
 
 Model choices the facts leave open, measured here:
-- The cabinet is the task's obstacle `cabinet`, a mocap body (static in physics) that the sampler places at a
-  random height and yaw (facts 7.4); its doors are hinged child bodies named like the handles the LLM names
-  (`left_door_handle`, `right_door_handle`), each a leaf, a vertical bar and two standoffs; the leaves are drawn
-  as frosted glass so that renders show the mug and cup behind closed doors.
+- The cabinet is the task's obstacle `cabinet`, a mocap body (static in physics). MeCoBench's sampler (the
+  default) keeps it at one pose and puts the mug and cup at random inside it; RoCoBench's (`rocobench`) places it
+  at a random height and yaw with the items at fixed offsets (facts 7.4). Its doors are hinged child bodies
+  named like the handles the LLM names (`left_door_handle`, `right_door_handle`), each a leaf, a vertical bar and
+  two standoffs; the leaves are drawn as frosted glass so that renders show the mug and cup behind closed doors.
 - Hinge damping 100 N m s/rad, the facts' value: the weld drags a door along at the planned speeds with the arm's
   tracking error under 0.01 rad (measured on seeds 0 and 5: the gripper ends 1.5 to 4 mm from the handle's site).
 - The facts' object_sim meshes do not exist here: the mug is a cylinder (radius 0.05, 0.13 tall, 0.379 kg)
@@ -48,8 +49,13 @@ from sim.state import ObjectState, SceneState
 from sim.task import ObjectPose, TaskSpec
 
 CABINET_XY = (-0.7, 0.5)
-CABINET_Z = (0.47, 0.70)  # facts 7.4, step 1
-CABINET_YAW = (0.45 * math.pi, 0.55 * math.pi)  # step 2
+CABINET_Z = (0.47, 0.70)  # RoCoBench's height range (facts 7.4, step 1)
+CABINET_YAW = (0.45 * math.pi, 0.55 * math.pi)  # and yaw range (step 2)
+# MeCoBench (paper, appendix "Arrange Cabinet"): the cabinet stays where it is, at the middle of RoCoBench's
+# yaw range and this height, and the mug and cup lie at random inside it, each at its facts offset moved by up
+# to ITEM_SPREAD [m, world] (x: toward the doors' side, into the cabinet; y: along its shelves).
+CABINET_HEIGHT, CABINET_FIXED_YAW = 0.55, 0.5 * math.pi
+ITEM_SPREAD = {"x": (-0.04, 0.02), "y": (-0.12, 0.12)}
 WOOD = [0.93, 0.91, 0.86, 1]
 # Cabinet panels in its local frame (facts 7.2): (centre, half extents).
 PANELS = (((-0.34, 0.0, 0.0), (0.01, 0.20, 0.30)), ((0.34, 0.0, 0.0), (0.01, 0.20, 0.30)),
@@ -221,16 +227,26 @@ class ArrangeCabinet(Family):
                               rgba=colour, contype=0, conaffinity=0)
 
     def sample(self, seed: int) -> TaskSpec:
+        """MeCoBench: the cabinet fixed, the mug and the cup at random inside it."""
+        rng = np.random.default_rng(seed)
+        spread = {item: (rng.uniform(*ITEM_SPREAD["x"]), rng.uniform(*ITEM_SPREAD["y"])) for item in ITEMS}
+        return self._scene(seed, CABINET_HEIGHT, CABINET_FIXED_YAW, spread)
+
+    def sample_rocobench(self, seed: int) -> TaskSpec:
+        """RoCoBench: the cabinet at a random height and yaw, the mug and cup at its facts offsets (facts 7.4)."""
         rng = np.random.default_rng(seed)
         z = float(rng.uniform(*CABINET_Z))
         yaw = float(rng.uniform(*CABINET_YAW))
-        cabinet = ObjectPose((*CABINET_XY, z), yaw)
+        return self._scene(seed, z, yaw, dict.fromkeys(ITEMS, (0.0, 0.0)))
+
+    def _scene(self, seed: int, z: float, yaw: float, spread: dict[str, tuple[float, float]]) -> TaskSpec:
         objects = {}
         for item in ITEMS:
             dx, dy = ITEM_OFFSET[item]
             support = SHELF_TOP if item == "mug" else BOTTOM_TOP
-            objects[item] = ObjectPose((CABINET_XY[0] + dx, CABINET_XY[1] + dy, z + support + HALF_H[item] + 0.001))
-        return TaskSpec(self.name, objects, {"cabinet": cabinet}, seed=seed)
+            objects[item] = ObjectPose((CABINET_XY[0] + dx + spread[item][0], CABINET_XY[1] + dy + spread[item][1],
+                                        z + support + HALF_H[item] + 0.001))
+        return TaskSpec(self.name, objects, {"cabinet": ObjectPose((*CABINET_XY, z), yaw)}, seed=seed)
 
     def region_of(self, obj: str, position: Point) -> str:
         lo, hi = INSIDE_BOX

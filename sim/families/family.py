@@ -17,7 +17,7 @@ from sim.families.profile import StandinProfile
 from sim.families.subtasks import Measure, Subtask, pick_place_held_after, pick_place_measures, subtasks_of
 from sim.plan import WAIT, Action, Point, Step
 from sim.state import SceneState
-from sim.task import ObjectPose, TaskSpec
+from sim.task import SAMPLERS, ObjectPose, TaskSpec
 
 if TYPE_CHECKING:  # only `build` meets MuJoCo: the registry and a family's facts load without it
     import mujoco
@@ -166,7 +166,17 @@ class Family(ABC):
 
     @abstractmethod
     def sample(self, seed: int) -> TaskSpec:
-        """The family's seeded scene: the same seed gives the same TaskSpec."""
+        """The family's seeded MeCoBench scene: the same seed gives the same TaskSpec."""
+
+    def sample_rocobench(self, seed: int) -> TaskSpec:
+        """RoCoBench's seeded scene, for a family whose MeCoBench scenes differ from it; default: the same."""
+        return self.sample(seed)
+
+    def draw(self, seed: int, sampler: str = SAMPLERS[0]) -> TaskSpec:
+        """A seeded scene of the named sampler (SAMPLERS)."""
+        if sampler not in SAMPLERS:
+            raise UnknownName("sampler", sampler, list(SAMPLERS))
+        return self.sample(seed) if sampler == SAMPLERS[0] else self.sample_rocobench(seed)
 
     @abstractmethod
     def expand(self, state: SceneState, agent: str, action: Action) -> list[Phase]:

@@ -14,11 +14,14 @@ class ErrorModel:
     """The stand-in's error model, the same for every prompt (fresh, feedback, continuation): a round's first
     attempt is wrong with `error_rate`; a later one is right with `fix_rate` if the feedback it answers names a
     robot and a reason, else wrong with `error_rate` again ("not complete" tells nothing). A right answer, at
-    any attempt, is instead a poor but valid one (a needless step) with `poor_rate`."""
+    any attempt, is instead a poor but valid one (a needless step) with `poor_rate`. A wrong answer is, with
+    `silent_rate`, one the twin cannot catch: a valid step that is wrong for the task (StandinProfile.silent),
+    executed like a right one, so that planning goes on from a worse state."""
 
     error_rate: float
     fix_rate: float
     poor_rate: float = 0.0
+    silent_rate: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -41,3 +44,7 @@ class StandinProfile:
     detours: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     # forbidden_actor: agent -> objects its prompt says it can reach but the rules forbid it (facts 7.1, quirk 5)
     forbidden: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    # Mistakes validation does not see (makers that pass validation but leave the task worse off), at silent_rate
+    silent: tuple[str, ...] = ()
+    # misplaced: object -> places the rules accept for it that are wrong for the task (Sort: a plain panel)
+    misplacements: Mapping[str, tuple[str, ...]] = field(default_factory=dict)

@@ -1,5 +1,10 @@
 """Sort Cubes (RoCoBench task_sort; facts section 5): three arms with disjoint reach along a 7-panel line sort
-three cubes onto their own coloured plates, handing over through the shared panels 3 and 5. Low overlap."""
+three cubes onto their own coloured plates, handing over through the shared panels 3 and 5. Low overlap.
+
+The scenes are MeCoBench's (paper, appendix "Sort Cubes"): the three plates divide the table into four regions
+(around panels 1, 3, 5 and 7); each cube lies in one of them, one cube to a region, at a random position and yaw
+inside it, and Pi compares seven regions (the four and the three plates). RoCoBench's own layout (each cube at
+the centre of a panel of its far list, facts 5.4) is the sampler variant `rocobench`."""
 
 from __future__ import annotations
 
@@ -43,6 +48,11 @@ SHARED_OFFSET = {("panel3", "Bob"): (-0.12, -0.1), ("panel3", None): (0.12, 0.1)
 GRASP_DEPTH = {"ur5e_gripper": 0.015, "panda": 0.015, "ur5e_suction": 0.0}  # tcp below the top face [m]
 DROP_CLEARANCE = 0.03  # [m] a placed cube is released this far above its support
 SUCCESS_RADIUS = 0.1
+# MeCoBench's four regions between and beside the plates, named by the panel at their centre: where a cube's
+# origin may be drawn [m] (the plates' edges at +-0.14 from their centres, a cube's half width and 2 cm kept clear;
+# panel 1's and 7's outer edges inside Alice's and Chad's reach).
+REGION_X = {"panel1": (-1.30, -1.02), "panel3": (-0.58, -0.22), "panel5": (0.22, 0.58), "panel7": (1.02, 1.32)}
+REGION_Y = (0.40, 0.60)
 
 
 def _support_top(panel: str) -> float:
@@ -79,9 +89,10 @@ class SortCubes(Family):
     # poor plans (reachable detours) at 0.1 of right answers, fix rate 0.14 gave plain Central planning 0.533 over
     # 60 fresh tasks (30 seeds, stand-in seeds 0 and 1; 0.15: 0.617), 10 of its 32 successes longer than S_base.
     standin = StandinProfile(
-        errors=ErrorModel(0.9, 0.14, 0.1), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
+        errors=ErrorModel(0.9, 0.14, 0.1, 0.2), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
         wrong_targets={cube: tuple(sorted(p for c, p in GOAL.items() if c != cube)) for cube in GOAL},
-        poor=("detour",), detours=dict.fromkeys(GOAL, ("panel3", "panel5")))
+        poor=("detour",), detours=dict.fromkeys(GOAL, ("panel3", "panel5")),
+        silent=("misplaced",), misplacements=dict.fromkeys(GOAL, tuple(REGION_X)))
     support_bodies = ("table", "panel2", "panel4", "panel6")
     memo = MemoDefaults(k=50, eps=0.05)
     texts = PromptTexts(
@@ -125,6 +136,18 @@ class SortCubes(Family):
                         [dict(type=mesh, meshname="yellow_trapezoid_mesh", rgba=[0.95, 0.8, 0.1, 1])])
 
     def sample(self, seed: int) -> TaskSpec:
+        """MeCoBench: the cubes in three of the four regions, each at a random position and yaw inside its own."""
+        rng = np.random.default_rng(seed)
+        regions = [str(r) for r in rng.permutation(list(REGION_X))[:len(self.objects)]]
+        objects = {}
+        for cube, region in zip(self.objects, regions, strict=True):
+            x, y = rng.uniform(*REGION_X[region]), rng.uniform(*REGION_Y)
+            yaw = float(rng.uniform(0, 2 * math.pi))
+            objects[cube] = ObjectPose((float(x), float(y), TABLE_TOP_Z + CUBE_HEIGHT[cube] / 2), yaw)
+        return TaskSpec(self.name, objects, seed=seed)
+
+    def sample_rocobench(self, seed: int) -> TaskSpec:
+        """RoCoBench: each cube at the centre of a free panel of its far list (facts 5.4), at a random yaw."""
         rng = np.random.default_rng(seed)
         free = set(PANELS)
         objects = {}
@@ -137,9 +160,15 @@ class SortCubes(Family):
             objects[cube] = ObjectPose((PANEL_X[panel], LINE_Y, z), yaw)
         return TaskSpec(self.name, objects, seed=seed)
 
-    def region_of(self, obj: str, position) -> str:
-        x, y = position[0], position[1]
-        return min(PANELS, key=lambda p: (PANEL_X[p] - x) ** 2 + (LINE_Y - y) ** 2)
+    def region_of(self, obj: str, position: Point) -> str:
+        """Pi's seven regions: a plate (its top, widened by a cube's half width), else the region between or
+        beside the plates it falls in along the line, named by that region's panel."""
+        x, y = float(position[0]), float(position[1])
+        for plate in sorted(TARGET_PANELS):
+            if abs(x - PANEL_X[plate]) <= PLATE_HALF[0] + 0.04 and abs(y - LINE_Y) <= PLATE_HALF[1] + 0.04:
+                return plate
+        plates = sorted(PANEL_X[p] for p in TARGET_PANELS)
+        return next((region for region, px in zip(REGION_X, plates, strict=False) if x < px), "panel7")
 
     def _panel_of(self, state: SceneState, cube: str) -> str:
         o = state.objects[cube]

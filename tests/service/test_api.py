@@ -190,6 +190,13 @@ def test_scenarios_are_jobs_that_come_back_ready_to_submit(embedded) -> None:
         assert c.post("/v1/tasks", json=spec).status_code == 202
         bad = c.post("/v1/scenarios", json={"family": "pack_grocery", "mode": "sideways"})
         assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][-1] == "mode"
+        bad = c.post("/v1/scenarios", json={"family": "pack_grocery", "mode": "random", "sampler": "mine"})
+        assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][-1] == "sampler"
+        roco = c.post("/v1/scenarios", params={"wait": 60},
+                      json={"family": "sort_cubes", "mode": "S1", "seed": 4, "sampler": "rocobench"}).json()
+        assert roco["sampler"] == "rocobench" and made["sampler"] == "mecobench"
+        assert roco["task"]["objects"] == {n: p.to_dict() for n, p in
+                                           load("sort_cubes").draw(4, "rocobench").objects.items()}
 
 
 def test_health_readiness_and_metrics(embedded) -> None:

@@ -23,12 +23,35 @@ def cell(cell_of) -> Cell:
     return cell_of(FAMILY)
 
 
-def test_the_sampler_puts_four_foods_on_each_side_and_draws_a_shuffled_recipe(cell: Cell) -> None:
+def test_mecobench_puts_each_food_on_a_random_side_within_its_capacity_and_draws_one_of_four_recipes(
+        cell: Cell) -> None:
+    """The paper's appendix: eight foods at random on either side (at most six left, eight right), one of the four
+    recipes; Pi's classes are the side assignments times the recipes."""
+    family = cell.family
+    lefts, recipes = set(), set()
+    for seed in range(300):
+        spec = family.sample(seed)
+        recipes.add(spec.constraints[0])
+        sides = tuple(family.region_of(f, p.position) for f, p in sorted(spec.objects.items()))
+        assert set(sides) <= {"left", "right"} and sides.count("left") <= len(LEFT)
+        lefts.add(sides)
+        for pose in spec.objects.values():  # on a square of its side, jittered, no two on one square
+            panels = LEFT if pose.position[0] < 0 else RIGHT
+            assert min(np.hypot(PANELS[p][0] - pose.position[0], PANELS[p][1] - pose.position[1])
+                       for p in panels) <= 0.025 * np.sqrt(2) + 1e-9
+        assert len({min(PANELS, key=lambda p: np.hypot(PANELS[p][0] - o.position[0], PANELS[p][1] - o.position[1]))
+                     for o in spec.objects.values()}) == len(FOODS)
+    assert recipes == {f"{name}_sandwich: {', '.join(items)}" for name, items in RECIPES.items()}
+    assert len(lefts) > 150  # of the 247 assignments, in 300 draws
+    assert {s.count("left") for s in lefts} >= {2, 3, 4, 5, 6}  # not RoCoBench's four a side
+
+
+def test_rocobench_puts_four_foods_on_each_side_and_draws_a_shuffled_recipe(cell: Cell) -> None:
     family = cell.family
     assert len(family.constraint_options) == 6 + 6 + 6 + 24  # three middles in any order, ham's four
     names, middles = set(), set()
     for seed in range(40):
-        spec = family.sample(seed)
+        spec = family.draw(seed, "rocobench")
         assert spec.constraints[0] in family.constraint_options
         recipe = recipe_of(spec.constraints)
         assert recipe[0] == "bread_slice1" and recipe[-1] == "bread_slice2"
@@ -95,13 +118,12 @@ def test_each_agent_sees_only_its_side_and_the_standin_still_finds_the_step(cell
             [(a.verb, a.obj, a.target) for a in full.actions.values()]
 
 
-def test_regions_are_the_panels_the_board_and_the_stack(cell: Cell) -> None:
+def test_regions_are_the_boards_left_the_board_and_its_right(cell: Cell) -> None:
     family = cell.family
-    assert family.region_of("ham", (0.61, 0.38, 0.155)) == "panel10"
+    assert family.region_of("ham", (0.61, 0.38, 0.155)) == "right"
+    assert family.region_of("ham", (-0.4, 0.6, 0.155)) == "left"
     assert family.region_of("ham", (0.0, 0.55, 0.185)) == BOARD
     assert family.region_of("ham", (0.0, 0.55, 0.24)) == "stack"
-    spec = family.sample(4)
-    assert all(family.region_of(f, p.position) in PANELS for f, p in spec.objects.items())
 
 
 def test_the_sandwich_stacks_in_physics_and_stays_stacked(cell: Cell) -> None:

@@ -1,5 +1,6 @@
 """Arrange Cabinet through the engine: Pi with the two regions (inside the cabinet, on the table), a task with
-another cabinet pose served by the S-Planner, and the stand-in's cabinet mistakes caught before anything moves."""
+the mug and cup elsewhere in the cabinet served by the S-Planner, and the stand-in's cabinet mistakes caught
+before anything moves."""
 
 from __future__ import annotations
 
@@ -24,9 +25,12 @@ def reference(cells) -> CachedTask:
 
 def test_pi_holds_for_another_cabinet_pose_and_breaks_for_a_mug_on_the_table(cell_of, reference) -> None:
     family = cell_of(FAMILY).family
-    other = family.sample(7)
+    other = family.draw(7, "rocobench")  # RoCoBench's layout moves the cabinet; MeCoBench's keeps it
     assert other.obstacles["cabinet"] != reference.spec.obstacles["cabinet"]
     assert point_mapping(family, reference.spec, other).similar
+    moved = family.sample(7)  # MeCoBench: the mug and cup elsewhere inside the same cabinet
+    assert moved.obstacles == reference.spec.obstacles and moved.objects != reference.spec.objects
+    assert point_mapping(family, reference.spec, moved).similar
     objects = dict(other.objects, mug=ObjectPose((0.0, 0.45, 0.215)))
     out = TaskSpec(FAMILY, objects, other.obstacles, seed=None)
     verdict = point_mapping(family, reference.spec, out)

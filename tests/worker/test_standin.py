@@ -228,3 +228,27 @@ def test_two_tasks_whose_prompts_read_alike_are_two_draws_and_one_task_asked_aga
         stop()
     assert over_http == [respond(prompt, config, s).text for s in range(10)] and len(set(over_http)) > 1
     assert refused.status_code == 400 and "'seed' must be an integer" in refused.text
+
+
+def test_a_silent_mistake_passes_validation_and_leaves_the_task_worse_off(cell_of) -> None:
+    """A silent mistake is a wrong answer the twin lets through: Sort's cube put down on a plain panel that is
+    not where the expert takes it, a step its robot plans and carries out; without a silent rate, every wrong
+    answer is one validation rejects."""
+    silent = StandinConfig(seed=0, error_rate=1.0, fix_rate=0.0, silent_rate=1.0)
+    made = 0
+    for seed in range(4):
+        cell = _cell(cell_of, "sort_cubes", seed)
+        family, state = cell.family, cell.twin.state()
+        expert = family.expert_step(state)
+        answer = respond(central_prompt(family, state), silent)
+        assert respond(central_prompt(family, state), replace(silent, silent_rate=None)).mistake != "misplaced"
+        if answer.mistake != "misplaced":
+            continue
+        made += 1
+        step = parse_reply(family, answer.text)
+        moved = [act for a, act in step.actions.items() if act.target != expert.actions[a].target]
+        assert len(moved) == 1 and moved[0].target in family.standin.misplacements[moved[0].obj]
+        assert not family.rule_violations(state, step)
+        planned = plan_step(cell.twin, cell.checker, step, np.random.default_rng(0))
+        assert planned.ok, planned.reasons
+    assert made >= 2

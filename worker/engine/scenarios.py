@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sim.runner import Cell
-from sim.task import ObjectPose, TaskSpec
+from sim.task import SAMPLERS, ObjectPose, TaskSpec
 from worker.engine.ranking import Ranking, rank
 from worker.engine.similarity import point_mapping, reuse_ratio
 from worker.engine.store import CacheStore, InMemoryStore
@@ -83,24 +83,25 @@ def _best(ranking: Ranking, spec: TaskSpec, draws: int) -> tuple[bool, Scenario]
 
 
 def scenario(cell: Cell, store: CacheStore, mode: str, seed: int, attempts: int = 30, draws: int = DRAWS,
-             traces: TraceCache | None = None) -> Scenario:
-    """One task of the scenario. `similar` and `near` fall back to a random task when the cache is empty;
-    `similar` and `dissimilar` raise NoScenario when no draw qualifies."""
+             traces: TraceCache | None = None, sampler: str = SAMPLERS[0]) -> Scenario:
+    """One task of the scenario, drawn from the family's `sampler` (MeCoBench's by default). `similar` and
+    `near` fall back to a random task when the cache is empty; `similar` and `dissimilar` raise NoScenario when
+    no draw qualifies."""
     mode = ALIASES.get(mode, mode)
     family = cell.family
     rng = np.random.default_rng(seed)
     if mode == "random":
-        return Scenario(family.sample(seed), verdict="the sampler as it is")
+        return Scenario(family.draw(seed, sampler), verdict=f"the {sampler} sampler as it is")
     cached = sorted(store.cache_table(family.name), key=_content)
     if mode == "near":
         return _near(cell, cached, rng, seed, attempts)
     if mode not in ("similar", "dissimilar"):
         raise ValueError(f"unknown scenario {mode!r}; valid: {', '.join(MODES)} (or S1, S2, S3)")
     if mode == "similar" and not cached:
-        return Scenario(family.sample(seed), verdict="empty cache: a random task")
+        return Scenario(family.draw(seed, sampler), verdict="empty cache: a random task")
     traces = traces or TraceCache()
     for k in range(draws):
-        spec = family.sample(int(rng.integers(1_000_000, 2_000_000)) if k else seed)
+        spec = family.draw(int(rng.integers(1_000_000, 2_000_000)) if k else seed, sampler)
         if mode == "similar" and family.overlap == "low" and not any(
                 point_mapping(family, c.spec, spec).similar for c in cached):
             continue  # Pi needs no physics: most draws are ruled out before a reset

@@ -24,7 +24,7 @@ from sim.errors import CodedError, ErrorCode, MecoError, UnknownName
 from sim.families import load
 from sim.render import png_bytes, render
 from sim.runner import Cell
-from sim.task import TaskSpec
+from sim.task import SAMPLERS, TaskSpec
 from sim.validate import PlanVerdict, StepReason, validate_plan
 from worker.engine.engine import Engine, Solution
 from worker.engine.plans import plan_from_public, verdict_public
@@ -254,7 +254,8 @@ def _scenario(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """A MeCoBench task of the payload's mode, made against the tenant's live cache; the task is the job's
     result."""
     made = scenario(ctx.engine.cell(job.family), ctx.store.scoped(job.tenant), job.payload["mode"],
-                    int(job.payload["seed"]), traces=ctx.engine.traces)
+                    int(job.payload["seed"]), traces=ctx.engine.traces,
+                    sampler=job.payload.get("sampler", SAMPLERS[0]))
     raw = made.spec.to_dict()
     raw.pop("scene_seed", None)
     return _finish(ctx, job, attempt, {"task": raw, "similarity": made.to_dict()})

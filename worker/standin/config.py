@@ -43,6 +43,7 @@ class StandinConfig:
     latency_fixed_s: float = LATENCY_FIXED_S  # per call [s]
     latency_per_token_s: float = LATENCY_PER_TOKEN_S  # per completion token [s]
     poor_rate: float | None = None  # None: the family's (or 0 when error_rate or fix_rate is overridden)
+    silent_rate: float | None = None  # the same
 
     def latency_s(self, completion_tokens: int) -> float:
         """The modelled latency of one call (0 when the latency model is off)."""
@@ -51,10 +52,12 @@ class StandinConfig:
         return self.latency_fixed_s + self.latency_per_token_s * completion_tokens
 
     def errors(self, family: Family) -> ErrorModel:
-        """The family's error model with the overrides; an overridden error model makes no poor plans unless
-        poor_rate is given too (a stand-in that never errs is one that plans like the expert)."""
+        """The family's error model with the overrides; an overridden error model makes no poor plans and no
+        silent mistakes unless their rates are given too (a stand-in that never errs is one that plans like the
+        expert; an injected mistake is one validation sees)."""
         base = family.standin.errors
         overridden = self.error_rate is not None or self.fix_rate is not None
         poor = self.poor_rate if self.poor_rate is not None else 0.0 if overridden else base.poor_rate
+        silent = self.silent_rate if self.silent_rate is not None else 0.0 if overridden else base.silent_rate
         return ErrorModel(base.error_rate if self.error_rate is None else self.error_rate,
-                          base.fix_rate if self.fix_rate is None else self.fix_rate, poor)
+                          base.fix_rate if self.fix_rate is None else self.fix_rate, poor, silent)

@@ -1,5 +1,6 @@
 """The stand-in's mistakes: a correct step turned into one that validation rejects, of the kinds LLM
-planners make (facts 9): a colliding or unreachable PATH, a wrong or unreachable target, a missing robot.
+planners make (facts 9): a colliding or unreachable PATH, a wrong or unreachable target, a missing robot; and
+valid steps that cost a step (poor) or leave the task worse off (silent), which validation lets through.
 A library of makers by kind; a family's StandinProfile names the ones it uses and gives the data they need."""
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from sim.plan import WAIT, Action, Point, Step
 from sim.state import SceneState
 
 TOO_HIGH_Z = 1.15
+CLEARANCE = 0.12  # [m] a misplaced object is put down at least this far (in x, y) from every other object
 
 
 @dataclass(frozen=True)
@@ -159,6 +161,24 @@ def detour(family: Family, state: SceneState, step: Step, rng: random.Random) ->
     return None
 
 
+def misplaced(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
+    """Silent: an object put down at a place the rules accept but the task does not want (Sort: a cube moved to
+    a plain panel away from its plate; Make Sandwich: a food put back on the table), where the robot reaches it
+    and nothing else lies near; validation passes it, and the task is worse off than before the step."""
+    places = family.standin.misplacements
+    agents = _acting(step, lambda a: a.obj in places and a.target is not None)
+    rng.shuffle(agents)
+    for agent in agents:
+        act = step.actions[agent]
+        for target in rng.sample(places[act.obj], len(places[act.obj])):
+            wrong = Action(act.verb, act.obj, target, act.path)
+            bad = _with(step, **{agent: wrong})
+            if target != act.target and _reached(family, state, agent, wrong) \
+                    and _clear(family, state, step, agent, wrong) and not family.rule_violations(state, bad):
+                return Mistake("misplaced", bad)
+    return None
+
+
 def _reached(family: Family, state: SceneState, agent: str, act: Action) -> bool:
     spec = family.agent(agent)
     return all(spec.reaches(ph.target.position) for ph in family.expand(state, agent, act) if ph.target)
@@ -177,6 +197,15 @@ def _free(family: Family, state: SceneState, step: Step, agent: str, act: Action
     taken |= {family.region_of(a.obj, state.objects[a.obj].position) for other, a in step.actions.items()
               if other != agent and a.obj in state.objects}
     return region not in taken
+
+
+def _clear(family: Family, state: SceneState, step: Step, agent: str, act: Action) -> bool:
+    """Where the action puts its object down is CLEARANCE from every other object and no other action's target."""
+    place = [ph.target.position for ph in family.expand(state, agent, act) if ph.release and ph.target]
+    if not place or any(a.target == act.target for other, a in step.actions.items() if other != agent):
+        return False
+    return all(np.hypot(*np.subtract(s.position[:2], place[-1][:2])) >= CLEARANCE
+               for o, s in state.objects.items() if o != act.obj)
 
 
 def postponed(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
@@ -218,7 +247,7 @@ def forbidden_actor(family: Family, state: SceneState, step: Step, rng: random.R
 
 MAKERS: dict[str, Maker] = {maker.__name__: maker for maker in (
     missing_line, wrong_target, unreachable_pick, too_high, wall_collision, robot_collision, lone_actor,
-    early_release, idle_round, detour, postponed, copied_action, forbidden_actor)}
+    early_release, idle_round, detour, postponed, copied_action, forbidden_actor, misplaced)}
 
 
 def makers_of(family: Family) -> list[Maker]:
@@ -229,10 +258,12 @@ def makers_of(family: Family) -> list[Maker]:
         raise UnknownName("mistake", e.args[0], list(MAKERS)) from None
 
 
-def make_poor(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
-    """A poor but valid plan of a kind the family's profile names (poor), or None where none applies."""
+def make_poor(family: Family, state: SceneState, step: Step, rng: random.Random,
+              kinds: tuple[str, ...] | None = None) -> Mistake | None:
+    """A valid plan of a kind the family's profile names (`kinds`, default its poor ones; its silent ones for a
+    silent mistake), or None where none applies."""
     try:
-        makers = [MAKERS[kind] for kind in family.standin.poor]
+        makers = [MAKERS[kind] for kind in (family.standin.poor if kinds is None else kinds)]
     except KeyError as e:
         raise UnknownName("mistake", e.args[0], list(MAKERS)) from None
     rng.shuffle(makers)

@@ -46,7 +46,11 @@ def respond(prompt: str, config: StandinConfig, request_seed: int | None = None)
     if not final:
         return Answer(proposal(view.agent, step), family.name, view.agent, None, False)
     wrong = rng.random() < wrong_chance(errors, view.attempt, view.specific)
-    mistake = make_mistake(family, view.state, step, rng) if wrong else None
+    mistake = None
+    if wrong and errors.silent_rate > 0 and rng.random() < errors.silent_rate:
+        mistake = make_poor(family, view.state, step, rng, family.standin.silent)
+    if wrong and mistake is None:
+        mistake = make_mistake(family, view.state, step, rng)
     if not wrong and rng.random() < errors.poor_rate:
         mistake = make_poor(family, view.state, step, rng)
     plan, omit = (mistake.step, mistake.omit) if mistake else (step, None)

@@ -1,7 +1,9 @@
 """Make Sandwich (RoCoBench task_sandwich; facts section 4): Chad (UR5e + suction, front) and Dave (a humanoid's
 right arm, back) stack eight foods lying on 14 panels into the task's recipe on a cutting board. Low overlap: the
-point mapping Pi compares each food's region (a panel, the board or the stack); the recipe is the task constraint C,
-so two tasks with different recipes are never similar, whatever their poses.
+point mapping Pi compares each food's region (the paper's three: left of the board, the board, right of it); the
+recipe is the task constraint C, so two tasks with different recipes are never similar, whatever their poses.
+The scenes are MeCoBench's (each food on a random side, the recipe one of four as listed); RoCoBench's (four foods
+a side, the recipe's middle shuffled, facts 4.4) are the sampler variant `rocobench`.
 
 Model choices the facts do not make, measured on seeds 0-29:
 - Foods are boxes of the facts' sizes and masses (bread slices 0.294 kg, the thin items 0.084-0.196 kg), friction
@@ -22,6 +24,7 @@ Model choices the facts do not make, measured on seeds 0-29:
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -84,10 +87,11 @@ class MakeSandwich(Family):
     # with poor plans (an idle or a postponed round) at 0.1, fix rate 0.6 gave plain Central planning 0.60 over 30
     # fresh tasks (0.45: 0.567; 0.27, the former rule's 0.617: 0.267).
     standin = StandinProfile(
-        errors=ErrorModel(0.9, 0.6, 0.1),
+        errors=ErrorModel(0.9, 0.6, 0.1, 0.2),
         mistakes=("wrong_target", "unreachable_pick", "early_release", "missing_line"),
         wrong_targets={f: tuple(t for t in (BOARD, *FOODS) if t != f) for f in FOODS},
-        early_releases=dict.fromkeys(FOODS, ("PUT", BOARD)), poor=("idle_round", "postponed"))
+        early_releases=dict.fromkeys(FOODS, ("PUT", BOARD)), poor=("idle_round", "postponed"),
+        silent=("misplaced",), misplacements=dict.fromkeys(FOODS, (TABLE,)))
     support_bodies = (TABLE, BOARD)
     memo = MemoDefaults(k=700)
     constraint_options = recipe_options()
@@ -134,30 +138,49 @@ class MakeSandwich(Family):
             add_free_object(spec, food, [-2.0 + 0.3 * i, -0.8, 0.5], [collider], visuals)
 
     def sample(self, seed: int) -> TaskSpec:
-        """Facts 4.4: 4 of the left squares, then 4 of the right ones; foods in order onto them, jittered; then the
-        recipe and a shuffle of its middle items."""
+        """MeCoBench (paper, appendix "Make Sandwich"): each food on a random side, the left holding at most its
+        six squares and the right its eight, on a random free square of its side, jittered; one of the four
+        recipes as the facts list it (247 side assignments x 4 recipes: the paper's "nearly 1,000" scenarios)."""
+        rng = np.random.default_rng(seed)
+        left = rng.random(len(FOODS)) < 0.5
+        while left.sum() > len(LEFT):  # the 9 of 256 assignments with 7 or 8 foods on the left: draw again
+            left = rng.random(len(FOODS)) < 0.5
+        lefts = iter(LEFT[i] for i in rng.permutation(len(LEFT)))
+        rights = iter(RIGHT[i] for i in rng.permutation(len(RIGHT)))
+        panels = [next(lefts) if on_left else next(rights) for on_left in left]
+        name = tuple(RECIPES)[int(rng.integers(len(RECIPES)))]
+        return self._scene(seed, rng, panels, recipe_text(name, RECIPES[name]))
+
+    def sample_rocobench(self, seed: int) -> TaskSpec:
+        """RoCoBench (facts 4.4): 4 of the left squares, then 4 of the right ones; foods in order onto them,
+        jittered; then the recipe and a shuffle of its middle items."""
         rng = np.random.default_rng(seed)
         left = [LEFT[i] for i in rng.choice(len(LEFT), 4, replace=False)]
         right = [RIGHT[i] for i in rng.choice(len(RIGHT), 4, replace=False)]
-        objects = {}
-        for food, panel in zip(FOODS, left + right, strict=True):
-            x, y = PANELS[panel]
-            dx, dy = rng.uniform(-JITTER, JITTER, size=2)
-            objects[food] = ObjectPose((x + float(dx), y + float(dy), TABLE_TOP_Z + HALF[food][2]), 0.0)
+        jittered = self._scene(seed, rng, left + right, "")
         name = tuple(RECIPES)[int(rng.integers(len(RECIPES)))]
         items = RECIPES[name]
         middle = [items[1:-1][i] for i in rng.permutation(len(items) - 2)]
-        recipe = recipe_text(name, (items[0], *middle, items[-1]))
-        return TaskSpec(self.name, objects, constraints=(recipe,), seed=seed)
+        return replace(jittered, constraints=(recipe_text(name, (items[0], *middle, items[-1])),))
+
+    def _scene(self, seed: int, rng: np.random.Generator, panels: list[str], recipe: str) -> TaskSpec:
+        """The foods in order on `panels`, each jittered within its square."""
+        objects = {}
+        for food, panel in zip(FOODS, panels, strict=True):
+            x, y = PANELS[panel]
+            dx, dy = rng.uniform(-JITTER, JITTER, size=2)
+            objects[food] = ObjectPose((x + float(dx), y + float(dy), TABLE_TOP_Z + HALF[food][2]), 0.0)
+        return TaskSpec(self.name, objects, constraints=(recipe,) if recipe else (), seed=seed)
 
     # ---------------------------------------------------------------------------------------- the scene's facts
 
     def region_of(self, obj: str, position: Point) -> str:
-        """On the board (the first item's place, "cutting_board") or above it ("stack"), else the nearest panel."""
+        """Pi's three regions (paper, appendix): the board's left, the board (the first item's place,
+        "cutting_board", or above it, "stack"), its right."""
         x, y, z = position[0], position[1], position[2]
         if abs(x - BOARD_CENTRE[0]) <= BOARD_HALF[0] and abs(y - BOARD_CENTRE[1]) <= BOARD_HALF[1]:
             return BOARD if z < BOARD_TOP + 0.02 else "stack"
-        return min(PANELS, key=lambda p: (PANELS[p][0] - x) ** 2 + (PANELS[p][1] - y) ** 2)
+        return "left" if x < BOARD_CENTRE[0] else "right"
 
     def grasp_point(self, state: SceneState, agent: str, obj: str) -> Point:
         o = state.objects[obj]
