@@ -173,6 +173,17 @@ def build_parser() -> argparse.ArgumentParser:
     standin.add_argument("--latency-per-token-s", type=float, default=LATENCY_PER_TOKEN_S)
     standin.set_defaults(run="clients.commands.standin:standin_llm")
 
+    sta = sub.add_parser("standin", help="the stand-in's calibration").add_subparsers(dest="standin_command",
+                                                                                    required=True)
+    cal = sta.add_parser("calibrate", help="plain planning from fresh scenes per family against the paper's number "
+                                           "for the planner (a progress bar; prints the README's table)")
+    cal.add_argument("--planner", default="roco", help="roco (Table 1's planner), central, hmas2 or react")
+    cal.add_argument("--families", default=None, help="commas; default: every family")
+    cal.add_argument("--seeds", type=int, default=30, help="fresh scenes per family, seeds 0 to N - 1")
+    cal.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    cal.add_argument("--json", action="store_true")
+    cal.set_defaults(run="clients.commands.standin:calibrate")
+
     serve = sub.add_parser("serve", help="the HTTP service (settings: MECO_* variables, see the README)")
     serve.add_argument("--host", default=None)
     serve.add_argument("--port", type=int, default=None)

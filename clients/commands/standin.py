@@ -1,9 +1,16 @@
-"""`meco standin-llm`: the offline LLM stand-in as a server of its own."""
+"""`meco standin-llm`: the offline LLM stand-in as a server of its own; `meco standin calibrate`: its error
+models against the paper."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 
+from clients.calibrate import calibrate as run_calibration
+from clients.calibrate import format_table
+from sim.families import ALL, load
+from worker.llm.planners import PLANNERS
 from worker.standin.config import StandinConfig
 from worker.standin.server import serve
 
@@ -12,4 +19,15 @@ def standin_llm(args: argparse.Namespace) -> int:
     serve(args.host, args.port, StandinConfig(seed=args.seed, error_rate=args.error_rate, fix_rate=args.fix_rate,
                                               latency=args.latency, latency_fixed_s=args.latency_fixed_s,
                                               latency_per_token_s=args.latency_per_token_s))
+    return 0
+
+
+def calibrate(args: argparse.Namespace) -> int:
+    families = args.families.split(",") if args.families else sorted(ALL)
+    if args.planner not in PLANNERS:
+        print(f"unknown planner {args.planner!r}; valid: {', '.join(PLANNERS)}", file=sys.stderr)
+        return 2
+    errors = {name: str(load(name).standin.errors) for name in families}  # also: an unknown family fails here
+    rows = run_calibration(args.planner, families, args.seeds, args.workers, progress=sys.stderr.isatty())
+    print(json.dumps(rows, indent=2) if args.json else format_table(rows, errors))
     return 0

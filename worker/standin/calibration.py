@@ -1,6 +1,6 @@
 """Measuring plain LLM planning against the stand-in (no memoization: the feedback loop from a fresh scene),
-to calibrate a family's error model (Family.standin): `python -m worker.standin.calibration --family <name>
---seeds 30`."""
+to calibrate a family's error model (Family.standin): `meco standin calibrate` for the table of every family
+against the paper, `python -m worker.standin.calibration --family <name> --seeds 30` to fit one."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import json
 import math
 import multiprocessing as mp
 import statistics
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -53,15 +54,20 @@ def _run(seed: int) -> TaskRun:
 
 
 def measure(family: str, planner: str = "central", seeds: range = range(30), workers: int = 2,
-            standin_seeds: tuple[int, ...] = (0,), **settings: Any) -> dict[str, Any]:
+            standin_seeds: tuple[int, ...] = (0,), done: Callable[[TaskRun], None] | None = None,
+            **settings: Any) -> dict[str, Any]:
     """Success rate and mean calls and tokens per task over `seeds`, once per stand-in seed; `settings` go to
-    the stand-in. Each task's calls carry its sampling seed, as the engine's do, so tasks whose prompts read
-    alike (Sort's symbolic scene text) are independent draws."""
+    the stand-in; `done` hears of each task as it ends (a progress bar). Each task's calls carry its sampling
+    seed, as the engine's do, so tasks whose prompts read alike (Sort's symbolic scene text) are independent
+    draws."""
     runs: list[TaskRun] = []
     for standin_seed in standin_seeds:
         setup = (family, planner, {**settings, "seed": standin_seed})
         with mp.get_context("spawn").Pool(workers, _init, setup) as pool:
-            runs += pool.map(_run, list(seeds))
+            for run in pool.imap(_run, list(seeds)):
+                runs.append(run)
+                if done is not None:
+                    done(run)
     return {
         "family": family, "planner": planner, "settings": settings, "standin_seeds": list(standin_seeds),
         "tasks": len(runs),
@@ -80,16 +86,18 @@ def measure(family: str, planner: str = "central", seeds: range = range(30), wor
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--family", required=True)
-    parser.add_argument("--planner", default="central")
     parser.add_argument("--seeds", type=int, default=30)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--error-rate", type=float)
     parser.add_argument("--fix-rate", type=float)
     parser.add_argument("--poor-rate", type=float, help="with --error-rate or --fix-rate: poor plans kept at this")
+    parser.add_argument("--silent-rate", type=float, help="with --error-rate or --fix-rate: silent mistakes at this")
+    parser.add_argument("--planner", default="central")
     parser.add_argument("--standin-seeds", type=int, default=1, help="stand-in seeds 0..N-1, each over all seeds")
     args = parser.parse_args()
     out = measure(args.family, args.planner, range(args.seeds), args.workers, tuple(range(args.standin_seeds)),
-                  error_rate=args.error_rate, fix_rate=args.fix_rate, poor_rate=args.poor_rate)
+                  error_rate=args.error_rate, fix_rate=args.fix_rate, poor_rate=args.poor_rate,
+                  silent_rate=args.silent_rate)
     out.pop("runs")
     print(json.dumps(out))
 
