@@ -79,6 +79,8 @@ def markdown(report: dict[str, Any]) -> str:
              f"- {extensions_line(h)}",
              "- scenes: MeCoBench's sampler (the paper's appendix), for the warm-up and every scenario; S1 draws it "
              "as it is, S2 and S3 keep the draws similarity testing calls similar or dissimilar to the cache",
+             "- the offline stand-in's error models (below, standin_*): calibrated with plain RoCo from fresh scenes "
+             "against Table 1's w/o S-Planner row (meco standin calibrate; unused with a real LLM)",
              *knobs_lines(report),
              f"- machine: {m['host']}, {m['platform']}, {m['cpus']} CPUs, Python {m['python']}",
              f"- date: {h['date']}",

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import asdict
 
 from clients.calibrate import calibrate as run_calibration
 from clients.calibrate import format_table
@@ -27,7 +28,8 @@ def calibrate(args: argparse.Namespace) -> int:
     if args.planner not in PLANNERS:
         print(f"unknown planner {args.planner!r}; valid: {', '.join(PLANNERS)}", file=sys.stderr)
         return 2
-    errors = {name: str(load(name).standin.errors) for name in families}  # also: an unknown family fails here
+    errors = {name: ", ".join(f"{k.removesuffix('_rate')} {v:g}" for k, v in asdict(load(name).standin.errors).items())
+              for name in families}  # also: an unknown family fails here
     rows = run_calibration(args.planner, families, args.seeds, args.workers, progress=sys.stderr.isatty())
     print(json.dumps(rows, indent=2) if args.json else format_table(rows, errors))
     return 0

@@ -151,10 +151,10 @@ class ArrangeCabinet(Family):
     objects = ITEMS
     bodies = (Hinged(DOORS[0], 0.0), Hinged(DOORS[1], 0.0))
     grammar = Grammar(verbs=("PICK", "PLACE", "OPEN", WAIT))
-    # Calibrated against the paper's DeepSeek-V3 without the S-Planner, 0.66: under the fair error model with poor
-    # plans (a postponed round) at 0.1, (0.9, 0.11) gave plain Central planning 0.60 over 30 fresh tasks, within one
-    # standard error (0.09); under the former rule it gave 0.617 over 60.
-    standin = StandinProfile(errors=ErrorModel(0.9, 0.11, 0.1),
+    # Calibrated with RoCo (Table 1's planner) on MeCoBench's scenes against Table 1's "w/o S-Planner" row
+    # (DeepSeek-V3: 0.66), poor plans (a postponed round) at 0.1: fix rate 0.11 gave plain RoCo 24/30, 0.09 22/30;
+    # the README's calibration table has the value below (meco standin calibrate).
+    standin = StandinProfile(errors=ErrorModel(0.9, 0.08, 0.1),
                              mistakes=("forbidden_actor", "early_release", "missing_line"),
                              early_releases=dict.fromkeys(DOORS, ("OPEN", None)), forbidden={"Chad": (DOORS[1],)},
                              poor=("postponed",))

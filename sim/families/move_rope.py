@@ -107,10 +107,10 @@ class MoveRope(Family):
     obstacle_tolerance = math.inf
     grammar = Grammar(verbs=("PICK", "PUT", WAIT), path_verbs=("PICK", "PUT", WAIT), path_points=PATH_POINTS,
                       compound=None)
-    # (0.95, 0.065) gives plain Central planning 0.80 over 30 fresh tasks under the fair error model (0.767 over 60
-    # under the former rule); the paper's DeepSeek-V3 without the S-Planner: 0.78. No poor plans: every round needs
-    # both robots acting, so neither an idle nor a postponed round passes the rules.
-    standin = StandinProfile(errors=ErrorModel(0.95, 0.065), walls={"Alice": WALL_MISTAKE, "Bob": WALL_MISTAKE},
+    # Calibrated with RoCo (Table 1's planner) against Table 1's "w/o S-Planner" row (DeepSeek-V3: 0.78): fix
+    # rate 0.065 gave plain RoCo 26/30, 0.05 20/30 (the README's calibration table has the value below). No poor
+    # plans: every round needs both robots acting, so neither an idle nor a postponed round passes the rules.
+    standin = StandinProfile(errors=ErrorModel(0.95, 0.057), walls={"Alice": WALL_MISTAKE, "Bob": WALL_MISTAKE},
                              mistakes=("wall_collision", "lone_actor", "early_release", "missing_line"),
                              early_releases={ENDS[0]: ("PUT", "groove_left_end"), ENDS[1]: ("PUT", "groove_right_end")})
     evenness_threshold = 0.3

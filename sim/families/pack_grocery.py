@@ -88,7 +88,7 @@ class PackGrocery(Family):
     grammar = Grammar(verbs=("PICK", "PLACE", WAIT), path_verbs=("PICK", "PLACE", WAIT), path_points=4)
     # Calibrated against the paper's "MeCo without S-Planner" row (DeepSeek-V3: 0.24). Under the fair error model
     # (one model for every prompt, poor plans at 0.1) fix rate 0.12 gave plain Central planning 0.233 over 30
-    # fresh tasks, 0.135 gave 0.233, 0.16 gave 0.433 and 0.09 gave 0.033.
+    # fresh tasks (0.135: 0.233, 0.16: 0.433, 0.09: 0.033), and plain RoCo, Table 1's planner, 6/30.
     standin = StandinProfile(errors=ErrorModel(0.9, 0.12, 0.1), walls=WALL_MISTAKE_BOX,
                              mistakes=("wall_collision", "robot_collision", "too_high", "missing_line"),
                              poor=("idle_round",))

@@ -85,9 +85,9 @@ class SortCubes(Family):
     )
     objects = ("blue_square", "pink_polygon", "yellow_trapezoid")
     grammar = Grammar(verbs=("PICK", "PLACE", WAIT))
-    # Calibrated against the paper's "MeCo without S-Planner" row (DeepSeek-V3: 0.51): under the fair error model,
-    # poor plans (reachable detours) at 0.1 of right answers, fix rate 0.14 gave plain Central planning 0.533 over
-    # 60 fresh tasks (30 seeds, stand-in seeds 0 and 1; 0.15: 0.617), 10 of its 32 successes longer than S_base.
+    # Calibrated with RoCo (Table 1's planner) on MeCoBench's scenes against Table 1's "w/o S-Planner" row
+    # (DeepSeek-V3: 0.51): poor plans (reachable detours) at 0.1 of right answers, fix rate 0.14; without silent
+    # mistakes plain RoCo succeeded 19/30, with a fifth of the wrong answers silent (a cube misplaced) 15/30.
     standin = StandinProfile(
         errors=ErrorModel(0.9, 0.14, 0.1, 0.2), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
         wrong_targets={cube: tuple(sorted(p for c, p in GOAL.items() if c != cube)) for cube in GOAL},

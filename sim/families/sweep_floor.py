@@ -134,12 +134,11 @@ class SweepFloor(Family):
     bodies = (Welded("dustpan", "Alice", _pt(PAN_ORIGIN_TCP), PAN_IN_TCP, WELD_SOLREF),
               Welded("broom", "Bob", (0.0, 0.0, 0.0), BROOM_IN_TCP, WELD_SOLREF))
     grammar = Grammar(verbs=("MOVE", "SWEEP", "DUMP", WAIT), compound=None)
-    # Calibrated against the paper's DeepSeek-V3 without the S-Planner on Sweep Floor, 0.52: under the fair error
-    # model with idle rounds at 0.1, (0.9, 0.28) gave plain Central planning 0.567 over 30 fresh tasks (0.21: 0.333,
-    # 0.4: 0.80; under the former rule 0.21 gave 0.492 over 120). An LLM
+    # Calibrated with RoCo (Table 1's planner) against Table 1's "w/o S-Planner" row on Sweep Floor (DeepSeek-V3:
+    # 0.52), idle rounds at 0.1: fix rate 0.28 gave plain RoCo 22/30, 0.23 16/30, 0.18 6/30. An LLM
     # here gives the round's one action to both robots (Alice SWEEPs with Bob, Bob DUMPs with Alice) or leaves a
     # robot out.
-    standin = StandinProfile(errors=ErrorModel(0.9, 0.28, 0.1), mistakes=("copied_action", "missing_line"),
+    standin = StandinProfile(errors=ErrorModel(0.9, 0.23, 0.1), mistakes=("copied_action", "missing_line"),
                              poor=("idle_round",))
     support_bodies = ("table", "trash_bin")
     memo = MemoDefaults(k=9, eps=0.05)

@@ -83,11 +83,11 @@ class MakeSandwich(Family):
     )
     objects = FOODS
     grammar = Grammar(verbs=("PICK", "PUT", WAIT), compound=None)
-    # Calibrated against the paper's DeepSeek-V3 without the S-Planner on Sandwich, 0.62: under the fair error model
-    # with poor plans (an idle or a postponed round) at 0.1, fix rate 0.6 gave plain Central planning 0.60 over 30
-    # fresh tasks (0.45: 0.567; 0.27, the former rule's 0.617: 0.267).
+    # Calibrated with RoCo (Table 1's planner) on MeCoBench's scenes against Table 1's "w/o S-Planner" row
+    # (DeepSeek-V3: 0.62). Those scenes are harder than RoCoBench's (5 % need more than the 10 rounds): (0.9, 0.6)
+    # with poor plans at 0.1 and silent ones at 0.2 gave plain RoCo 7/30; (0.9, 0.7 or 0.8) with 0.05 and 0.1, 16/30.
     standin = StandinProfile(
-        errors=ErrorModel(0.9, 0.6, 0.1, 0.2),
+        errors=ErrorModel(0.8, 0.8, 0.05, 0.1),
         mistakes=("wrong_target", "unreachable_pick", "early_release", "missing_line"),
         wrong_targets={f: tuple(t for t in (BOARD, *FOODS) if t != f) for f in FOODS},
         early_releases=dict.fromkeys(FOODS, ("PUT", BOARD)), poor=("idle_round", "postponed"),
