@@ -18,11 +18,11 @@ def _meco(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_sim_check_json_reports_each_seed() -> None:
-    run = _meco("sim", "check", "--family", "sort_cubes", "--seeds", "2-3", "--json", "--workers", "2")
+    run = _meco("sim", "check", "--family", "sort_cubes", "--seeds", "3-4", "--json", "--workers", "2")
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout)
     assert out["family"] == "sort_cubes"
-    assert [r["seed"] for r in out["results"]] == [2, 3]
+    assert [r["seed"] for r in out["results"]] == [3, 4]
     for r in out["results"]:
         assert set(r) == {"seed", "success", "steps", "time_s", "reason", "plan"}
         assert r["success"] is True and r["reason"] is None and r["steps"] >= 3

@@ -32,13 +32,14 @@ def test_expert_step_is_valid(cell_of) -> None:
 
 
 def test_picking_from_a_panel_out_of_reach_names_the_robot(cell_of) -> None:
-    cell = _sort_cell(cell_of)
-    # seed 0: blue_square starts on panel6, which only Chad reaches.
-    assert _panel(cell, "blue_square") == "panel6"
+    cell = _sort_cell(cell_of, 3)
+    # seed 3: blue_square starts in the region of panel7, which only Chad reaches.
+    assert _panel(cell, "blue_square") == "panel7"
+    x, y, _ = cell.twin.state().objects["blue_square"].position
     step = Step({"Alice": Action("PICK", "blue_square", "panel3"), "Bob": Action(WAIT), "Chad": Action(WAIT)})
     reasons = _plan(cell, step).reasons
     assert [r.kind for r in reasons] == ["reach"]
-    assert "Out of reach: Alice (0.80, 0.50" in reasons[0].message
+    assert f"Out of reach: Alice ({x:.2f}, {y:.2f}" in reasons[0].message
 
 
 def test_placing_on_another_cubes_plate_breaks_a_rule(cell_of) -> None:

@@ -47,7 +47,7 @@ def test_without_similarity_testing_the_nearest_cached_task_is_the_reference_unt
 
 def test_without_the_splanner_the_reference_plan_is_replayed_as_it_is_and_the_llm_continues_where_it_breaks(
         engine) -> None:
-    ref = _expert_reference(engine, "sort_cubes", 1)
+    ref = _expert_reference(engine, "sort_cubes", 4)
     _cache(engine, ref)
     same = engine.solve(ref.spec, seed=1, admit_result=False, ablation="no-splanner")  # no identical shortcut
     assert (same.source, same.reference_task, same.success, same.metrics.llm_calls) == ("replay", ref.id, True, 0)
@@ -64,7 +64,7 @@ def test_without_the_splanner_the_reference_plan_is_replayed_as_it_is_and_the_ll
 
 
 def test_our_variant_without_the_splanner_sends_a_hit_to_the_llm_with_the_reference_as_an_example(engine) -> None:
-    ref = _expert_reference(engine, "sort_cubes", 1)
+    ref = _expert_reference(engine, "sort_cubes", 4)
     _cache(engine, ref)
     engine.client.prompts.clear()
     ablated = engine.solve(_nudged(ref.spec), seed=1, admit_result=False, ablation="no-splanner-example")
@@ -78,7 +78,7 @@ def test_our_variant_without_the_splanner_sends_a_hit_to_the_llm_with_the_refere
 
 
 def test_without_continuous_planning_the_llm_starts_over_from_the_initial_scene(engine) -> None:
-    ref = _expert_reference(engine, "sort_cubes", 1)
+    ref = _expert_reference(engine, "sort_cubes", 4)
     steps = ref.plan.steps
     _cache(engine, broken_at_step_two(ref))
     engine.client.prompts.clear()

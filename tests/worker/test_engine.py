@@ -73,7 +73,7 @@ def _nudged(spec: TaskSpec) -> TaskSpec:
 
 
 def test_the_identical_task_is_served_from_the_cache_without_replanning(engine) -> None:
-    ref = _expert_reference(engine, "sort_cubes", 2)
+    ref = _expert_reference(engine, "sort_cubes", 3)
     engine.store.add(ref)
     engine.store.refresh("sort_cubes", 50)
     solution = engine.solve(TaskSpec.from_dict(ref.spec.to_dict()), seed=2)
@@ -115,7 +115,7 @@ def broken_at_step_two(ref: CachedTask) -> CachedTask:
 
 
 def test_continuous_planning_keeps_done_steps_and_prompts_from_the_failed_state(engine) -> None:
-    ref = _expert_reference(engine, "sort_cubes", 1)
+    ref = _expert_reference(engine, "sort_cubes", 4)
     steps = ref.plan.steps
     engine.store.add(broken_at_step_two(ref))
     engine.store.set_cache_ids("sort_cubes", ["broken2"])
@@ -140,7 +140,7 @@ def test_a_failed_reuse_credits_its_reference_nothing(cells) -> None:
     frequency stays where it was (it is credited only for a reuse that served a valid plan)."""
     rig = Rig(Engine(Unhelpful(), "central", llm_budget_s=5.0), InMemoryStore())
     rig.engine.cells = cells
-    ref = _expert_reference(rig, "sort_cubes", 1)
+    ref = _expert_reference(rig, "sort_cubes", 4)
     short = CachedTask("sort_cubes", ref.spec, Plan(ref.plan.steps[:1]), 1, ref.signature, id="short")
     rig.store.add(short)
     rig.store.set_cache_ids("sort_cubes", ["short"])
@@ -160,7 +160,7 @@ def test_plain_planning_never_touches_the_cache(engine) -> None:
 def test_scenarios_are_reproducible_and_keep_their_promise(engine) -> None:
     cell = engine.cell("sort_cubes")
     family = cell.family
-    ref = _expert_reference(engine, "sort_cubes", 2)
+    ref = _expert_reference(engine, "sort_cubes", 3)
     engine.store.add(ref)
     engine.store.set_cache_ids("sort_cubes", [ref.id])
     similar = scenario(cell, engine.store, "similar", 3)

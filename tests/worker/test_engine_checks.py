@@ -40,7 +40,7 @@ def _assert_passes(rig: Rig, spec: TaskSpec, solution: Solution) -> None:
 
 
 def test_a_similar_task_is_adapted_by_the_s_planner_and_counts_its_phases(rig) -> None:
-    ref = _reference(rig, "sort_cubes", 2)
+    ref = _reference(rig, "sort_cubes", 3)
     x, y, z = ref.spec.objects["blue_square"].position
     spec = _with(ref.spec, "blue_square", (x + 0.01, y - 0.01, z))
     solution = rig.solve(spec, seed=2)

@@ -77,9 +77,9 @@ def test_central_planning_with_an_exact_llm_solves_the_task(name: str, cell_of, 
 
 
 def test_each_mistake_is_fed_back_and_fixed(cell_of, wrong_then_fixed_llm) -> None:
-    cell = _fresh(cell_of, "sort_cubes", 1)
+    cell = _fresh(cell_of, "sort_cubes", 4)
     llm = Recording(wrong_then_fixed_llm)
-    result = plan_with_llm(cell, CentralPlanner(), llm, 1, max_steps=2)
+    result = plan_with_llm(cell, CentralPlanner(), llm, 4, max_steps=2)
     assert len(result.steps) == result.rounds == 2 and result.usage.calls == 4
     for first, second in (llm.prompts[0:2], llm.prompts[2:4]):
         assert "Previous Plans Require Improvement:" not in first

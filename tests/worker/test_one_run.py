@@ -23,7 +23,7 @@ def _poses(cell: Cell) -> np.ndarray:
 
 @pytest.mark.parametrize("family", ["sort_cubes", "pack_grocery"])
 def test_the_splanners_run_and_the_validator_agree_on_verdict_and_final_poses(cells, family: str) -> None:
-    ref = expert_reference(cells, family, 2)
+    ref = expert_reference(cells, family, 3)
     cell = cells[family]
     spec = _perturb(ref.spec, np.random.default_rng(3), 0.5)
     cell.reset(spec)

@@ -63,13 +63,13 @@ def test_a_reference_the_splanner_cannot_carry_hands_over_to_the_next_without_an
 
 def test_when_no_reference_carries_the_task_the_llm_goes_on_from_the_one_that_got_furthest(rig) -> None:
     family = rig.cell("sort_cubes").family
-    spec = family.sample(1)
-    ref = _solved(rig, spec, 1, "ref")
+    spec = family.sample(4)
+    ref = _solved(rig, spec, 4, "ref")
     early = _broken_at(ref, 0, "early")
     late = _broken_at(ref, 1, "late")
     _cache(rig, early, late)
     rig.engine.more_references = 1
-    solution = rig.solve(_moved(spec, sorted(spec.objects)[0], 0.001), seed=1)
+    solution = rig.solve(_moved(spec, sorted(spec.objects)[0], 0.001), seed=4)
     assert solution.source == "s_planner+llm" and solution.reference_task == "late"
     assert solution.plan.steps[0].lines() == ref.plan.steps[0].lines()  # the step "late" carried stays done
     assert [a["id"] for a in solution.search["attempts"]] == ["early", "late"]
@@ -79,13 +79,13 @@ def test_when_no_reference_carries_the_task_the_llm_goes_on_from_the_one_that_go
 
 def test_a_miss_lists_the_cached_tasks_it_tested_and_why_they_differ(rig) -> None:
     family = rig.cell("sort_cubes").family
-    spec = family.sample(2)
-    ref = _solved(rig, spec, 2, "ref")
+    spec = family.sample(5)
+    ref = _solved(rig, spec, 5, "ref")
     _cache(rig, ref)
     cube = sorted(spec.objects)[0]
-    far = _moved(spec, cube, 0.3 if spec.objects[cube].position[0] < 0 else -0.3)
+    far = _moved(spec, cube, 0.7 if spec.objects[cube].position[0] < 0 else -0.7)  # across a plate
     assert family.region_of(cube, far.objects[cube].position) != family.region_of(cube, spec.objects[cube].position)
-    solution = rig.solve(far, seed=2, admit_result=False)
+    solution = rig.solve(far, seed=5, admit_result=False)
     assert solution.source == "llm" and solution.reference_task is None
     record = solution.search
     assert record["used"] is None and record["candidates"][0]["id"] == "ref"

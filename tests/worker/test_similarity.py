@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.families.sort_cubes import PANEL_X
+from sim.families.sort_cubes import PANEL_X, PLATE_HALF, TARGET_PANELS
 from sim.plan import Plan
 from sim.task import ObjectPose, TaskSpec
 from sim.validate import validate_plan
@@ -24,18 +24,19 @@ def _moved(spec: TaskSpec, name: str, dx: float = 0.0, dy: float = 0.0) -> TaskS
 
 
 def test_pi_holds_inside_a_region_and_breaks_one_centimetre_across_its_boundary(cell_of) -> None:
+    """Sort's regions end 4 cm beyond a plate's edge (MeCoBench: the plates divide the table)."""
     family = cell_of("sort_cubes").family
     ref = family.sample(0)
     cube = "pink_polygon"
     x = ref.objects[cube].position[0]
     panel = family.region_of(cube, ref.objects[cube].position)
-    neighbour = min((p for p in PANEL_X if p != panel), key=lambda p: abs(PANEL_X[p] - x))
-    boundary = (PANEL_X[panel] + PANEL_X[neighbour]) / 2
+    plate = min(TARGET_PANELS, key=lambda p: abs(PANEL_X[p] - x))
+    boundary = PANEL_X[plate] + np.sign(x - PANEL_X[plate]) * (PLATE_HALF[0] + 0.04)
     inside = _moved(ref, cube, dx=boundary - x - np.sign(boundary - x) * 0.01)
     across = _moved(ref, cube, dx=boundary - x + np.sign(boundary - x) * 0.01)
-    assert point_mapping(family, ref, inside).similar
+    assert point_mapping(family, ref, inside).similar and panel not in TARGET_PANELS
     verdict = point_mapping(family, ref, across)
-    assert not verdict.similar and cube in verdict.reason and neighbour in verdict.reason
+    assert not verdict.similar and cube in verdict.reason and plate in verdict.reason
     assert point_mapping(family, ref, _moved(ref, cube, dy=0.03)).score < point_mapping(family, ref, ref).score
 
 

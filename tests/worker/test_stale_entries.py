@@ -26,7 +26,7 @@ def _twin_with_limits(scale: float) -> Cell:
 
 
 def test_an_entry_of_another_twin_is_served_only_once_validated_again(cells) -> None:
-    ref = expert_reference(cells, "sort_cubes", 2)
+    ref = expert_reference(cells, "sort_cubes", 3)
     ref = replace(ref, fingerprint=cells["sort_cubes"].fingerprint)
     store = InMemoryStore()
     store.add(ref)

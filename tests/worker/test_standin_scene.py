@@ -33,13 +33,13 @@ def test_scene_text_gives_the_expert_step_along_a_task(name: str, cell_of) -> No
     """Later states too: items in slots, cubes on plates, grippers away from home."""
     cell = cell_of(name)
     family = cell.family
-    cell.reset(family.sample(2))
+    cell.reset(family.sample(3))
     for k in range(family.max_steps):
         state = cell.twin.state()
         if family.success(state):
             break
         _same_step(family, state)
-        assert cell.run_step(family.expert_step(state), Seeds(2, step=k)).ok
+        assert cell.run_step(family.expert_step(state), Seeds(3, step=k)).ok
     assert family.success(cell.twin.state())
 
 
