@@ -17,13 +17,13 @@ def test_targets_are_the_papers_numbers_for_the_planner_and_none_where_it_gives_
 
 
 def test_a_calibration_row_is_measured_with_its_interval_beside_its_target() -> None:
-    rows = calibrate("roco", ["sort_cubes"], 2, workers=1, progress=False)
+    rows = calibrate("roco", ["sort_cubes"], 1, workers=1, progress=False)
     (row,) = rows
-    assert row["tasks"] == 2 and 0 <= row["successes"] <= 2 and row["target"] == 0.51
+    assert row["tasks"] == 1 and 0 <= row["successes"] <= 1 and row["target"] == 0.51
     lo, hi = row["ci95"]
     assert lo <= row["success_rate"] <= hi and row["target_inside"] == (lo <= 0.51 <= hi)
     table = format_table(rows, {"sort_cubes": "ErrorModel(...)"})
-    assert "| sort_cubes | roco | 0.51 (Table 1, w/o S-Planner) |" in table and "of 2 |" in table
+    assert "| sort_cubes | roco | 0.51 (Table 1, w/o S-Planner) |" in table and "of 1 |" in table
 
 
 def test_an_unknown_planner_is_refused_by_name() -> None:

@@ -29,7 +29,7 @@ from sim.validate import PlanVerdict, StepReason, validate_plan
 from worker.engine.engine import Engine, Solution
 from worker.engine.plans import plan_from_public, verdict_public
 from worker.engine.revalidation import revalidate
-from worker.engine.scenarios import scenario
+from worker.engine.scenarios import NoScenario, scenario
 from worker.engine.store import CacheStore
 from worker.engine.task_model import CachedTask
 from worker.jobs.lease import Lease, claim, fenced
@@ -382,7 +382,7 @@ def run_job(job_id: str, ctx: WorkerContext | None = None) -> str:
             job = s.get(JobRow, job_id)
         outcome = KINDS[job.kind](ctx, job, attempt)
     except Exception as e:
-        if isinstance(e, LLMError | CodedError):  # the job reports it as its error: one line, traceback in debug
+        if isinstance(e, LLMError | CodedError | NoScenario):  # the job's error: one line, traceback in debug
             log.warning("job %s failed: %s: %s", job_id, type(e).__name__, e)
             log.debug("job %s failed", job_id, exc_info=True)
         else:
