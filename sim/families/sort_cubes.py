@@ -86,10 +86,12 @@ class SortCubes(Family):
     objects = ("blue_square", "pink_polygon", "yellow_trapezoid")
     grammar = Grammar(verbs=("PICK", "PLACE", WAIT))
     # Calibrated with RoCo (Table 1's planner) on MeCoBench's scenes against Table 1's "w/o S-Planner" row
-    # (DeepSeek-V3: 0.51): poor plans (reachable detours) at 0.1 of right answers, fix rate 0.14; without silent
-    # mistakes plain RoCo succeeded 19/30, with a fifth of the wrong answers silent (a cube misplaced) 15/30.
+    # (DeepSeek-V3: 0.51), poor plans (reachable detours) at 0.1 of right answers. Fix rate 0.14: without silent
+    # mistakes plain RoCo succeeded 19/30, with a fifth of the wrong answers silent (a cube misplaced) 15/30, but
+    # 11 of the 15 took more steps than S_base (a warm-up of 30 tries cached one task); fix rate 0.12 with silent
+    # 0.05: 17/30, 6 of them over S_base.
     standin = StandinProfile(
-        errors=ErrorModel(0.9, 0.14, 0.1, 0.2), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
+        errors=ErrorModel(0.9, 0.12, 0.1, 0.05), mistakes=("wrong_target", "unreachable_pick", "missing_line"),
         wrong_targets={cube: tuple(sorted(p for c, p in GOAL.items() if c != cube)) for cube in GOAL},
         poor=("detour",), detours=dict.fromkeys(GOAL, ("panel3", "panel5")),
         silent=("misplaced",), misplacements=dict.fromkeys(GOAL, tuple(REGION_X)))
