@@ -30,15 +30,19 @@ def run_demo(families: list[str] | None, seed: int, wait_s: float = 600) -> int:
         return _demo(client, families, seed, wait_s)
 
 
-def _run(client: MeCoClient, spec: dict, kind: str, wait_s: float, **options: object) -> bool:
-    """One task to its end, printed; True if it succeeded."""
+def _run(client: MeCoClient, spec: dict, kind: str, wait_s: float, **options: object) -> TaskPublic | None:
+    """One task to its end, printed; None if it did not end in time."""
     try:
         task = client.run(spec, timeout_s=wait_s, **options)
     except Timeout as e:
         print(e, file=sys.stderr)
-        return False
+        return None
     print(_line(kind, task), flush=True)
-    return task.status == "succeeded"
+    return task
+
+
+def _ok(task: TaskPublic | None) -> bool:
+    return task is not None and task.status == "succeeded"
 
 
 def _demo(client: MeCoClient, families: list[str] | None, seed: int, wait_s: float) -> int:
@@ -51,10 +55,11 @@ def _demo(client: MeCoClient, families: list[str] | None, seed: int, wait_s: flo
             # search_cache off: the LLM plans it even if an earlier run left it in the cache (var/ persists)
             first = _run(client, {"family": family, "scene_seed": seed + attempt}, "new", wait_s,
                          search_cache=False)
-            if first:
+            if _ok(first) and first.admitted:  # a success the cache kept (not longer than S_base): reusable next
                 break
         similar = client.scenario(family, "near", seed)  # one cached task: S2 may find none
-        solved += first + _run(client, similar, "similar", wait_s) + _run(client, similar, "same", wait_s)
+        solved += _ok(first) + _ok(_run(client, similar, "similar", wait_s)) + _ok(_run(client, similar, "same",
+                                                                                         wait_s))
     stats = client.stats().families
     for family in families:
         st = stats[family]
