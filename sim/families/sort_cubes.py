@@ -35,6 +35,7 @@ PLATE_COLOUR = {"panel2": (0.003, 0.451, 0.698, 1), "panel4": (0.984, 0.686, 0.8
                 "panel6": (0.8, 0.7, 0.0, 1)}
 GOAL = {"blue_square": "panel2", "pink_polygon": "panel4", "yellow_trapezoid": "panel6"}
 TARGET_PANELS = frozenset(GOAL.values())
+PLATES = tuple(sorted(TARGET_PANELS, key=PANEL_X.get))  # left to right
 # The far lists of facts 5.4: every cube starts away from its own plate.
 FAR = {"blue_square": ("panel5", "panel7", "panel6"), "pink_polygon": ("panel1", "panel7", "panel2"),
        "yellow_trapezoid": ("panel1", "panel3", "panel2")}
@@ -166,11 +167,11 @@ class SortCubes(Family):
         """Pi's seven regions: a plate (its top, widened by a cube's half width), else the region between or
         beside the plates it falls in along the line, named by that region's panel."""
         x, y = float(position[0]), float(position[1])
-        for plate in sorted(TARGET_PANELS):
+        for plate in PLATES:
             if abs(x - PANEL_X[plate]) <= PLATE_HALF[0] + 0.04 and abs(y - LINE_Y) <= PLATE_HALF[1] + 0.04:
                 return plate
-        plates = sorted(PANEL_X[p] for p in TARGET_PANELS)
-        return next((region for region, px in zip(REGION_X, plates, strict=False) if x < px), "panel7")
+        return next((region for region, plate in zip(REGION_X, PLATES, strict=False) if x < PANEL_X[plate]),
+                    "panel7")
 
     def _panel_of(self, state: SceneState, cube: str) -> str:
         o = state.objects[cube]

@@ -6,7 +6,7 @@ A library of makers by kind; a family's StandinProfile names the ones it uses an
 from __future__ import annotations
 
 import random
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -145,37 +145,32 @@ def detour(family: Family, state: SceneState, step: Step, rng: random.Random) ->
     target, so that it needs another step; only a place the robot reaches, in a region no other object or
     action of the step uses, where the family's rules accept the step (else it is one more mistake, not a
     poor plan)."""
-    moves = family.standin.detours
-    agents = _acting(step, lambda a: a.obj in moves and a.target is not None)
-    rng.shuffle(agents)
-    for agent in agents:
-        act = step.actions[agent]
-        for target in rng.sample(moves[act.obj], len(moves[act.obj])):
-            if target == act.target:
-                continue
-            poor_act = Action(act.verb, act.obj, target, act.path)
-            poor = _with(step, **{agent: poor_act})
-            if _reached(family, state, agent, poor_act) and _free(family, state, step, agent, poor_act) \
-                    and not family.rule_violations(state, poor):
-                return Mistake("detour", poor)
-    return None
+    return _retargeted("detour", family, state, step, rng, family.standin.detours, _free)
 
 
 def misplaced(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
     """Silent: an object put down at a place the rules accept but the task does not want (Sort: a cube moved to
     a plain panel away from its plate; Make Sandwich: a food put back on the table), where the robot reaches it
     and nothing else lies near; validation passes it, and the task is worse off than before the step."""
-    places = family.standin.misplacements
+    return _retargeted("misplaced", family, state, step, rng, family.standin.misplacements, _clear)
+
+
+def _retargeted(kind: str, family: Family, state: SceneState, step: Step, rng: random.Random,
+                places: Mapping[str, tuple[str, ...]], free: Callable[..., bool]) -> Mistake | None:
+    """One acting robot's object sent to another of its `places` (tried in a seeded order), where the robot
+    reaches it, `free` says the place is free and the family's rules accept the step."""
     agents = _acting(step, lambda a: a.obj in places and a.target is not None)
     rng.shuffle(agents)
     for agent in agents:
         act = step.actions[agent]
         for target in rng.sample(places[act.obj], len(places[act.obj])):
-            wrong = Action(act.verb, act.obj, target, act.path)
-            bad = _with(step, **{agent: wrong})
-            if target != act.target and _reached(family, state, agent, wrong) \
-                    and _clear(family, state, step, agent, wrong) and not family.rule_violations(state, bad):
-                return Mistake("misplaced", bad)
+            if target == act.target:
+                continue
+            other = Action(act.verb, act.obj, target, act.path)
+            changed = _with(step, **{agent: other})
+            if _reached(family, state, agent, other) and free(family, state, step, agent, other) \
+                    and not family.rule_violations(state, changed):
+                return Mistake(kind, changed)
     return None
 
 

@@ -24,7 +24,6 @@ Model choices the facts do not make, measured on seeds 0-29:
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -149,7 +148,8 @@ class MakeSandwich(Family):
         rights = iter(RIGHT[i] for i in rng.permutation(len(RIGHT)))
         panels = [next(lefts) if on_left else next(rights) for on_left in left]
         name = tuple(RECIPES)[int(rng.integers(len(RECIPES)))]
-        return self._scene(seed, rng, panels, recipe_text(name, RECIPES[name]))
+        return TaskSpec(self.name, _on_panels(rng, panels), constraints=(recipe_text(name, RECIPES[name]),),
+                        seed=seed)
 
     def sample_rocobench(self, seed: int) -> TaskSpec:
         """RoCoBench (facts 4.4): 4 of the left squares, then 4 of the right ones; foods in order onto them,
@@ -157,20 +157,12 @@ class MakeSandwich(Family):
         rng = np.random.default_rng(seed)
         left = [LEFT[i] for i in rng.choice(len(LEFT), 4, replace=False)]
         right = [RIGHT[i] for i in rng.choice(len(RIGHT), 4, replace=False)]
-        jittered = self._scene(seed, rng, left + right, "")
+        objects = _on_panels(rng, left + right)
         name = tuple(RECIPES)[int(rng.integers(len(RECIPES)))]
         items = RECIPES[name]
         middle = [items[1:-1][i] for i in rng.permutation(len(items) - 2)]
-        return replace(jittered, constraints=(recipe_text(name, (items[0], *middle, items[-1])),))
-
-    def _scene(self, seed: int, rng: np.random.Generator, panels: list[str], recipe: str) -> TaskSpec:
-        """The foods in order on `panels`, each jittered within its square."""
-        objects = {}
-        for food, panel in zip(FOODS, panels, strict=True):
-            x, y = PANELS[panel]
-            dx, dy = rng.uniform(-JITTER, JITTER, size=2)
-            objects[food] = ObjectPose((x + float(dx), y + float(dy), TABLE_TOP_Z + HALF[food][2]), 0.0)
-        return TaskSpec(self.name, objects, constraints=(recipe,) if recipe else (), seed=seed)
+        recipe = recipe_text(name, (items[0], *middle, items[-1]))
+        return TaskSpec(self.name, objects, constraints=(recipe,), seed=seed)
 
     # ---------------------------------------------------------------------------------------- the scene's facts
 
@@ -320,3 +312,13 @@ class MakeSandwich(Family):
         """Foods back at their side's middle, on the board (or stack, each atop the one it names) or in a hand;
         a partial view's unseen foods lie on the other side. End effectors come back at the origin."""
         return scene_text.parse(text, self.name, tuple(a.name for a in self.agents))
+
+
+def _on_panels(rng: np.random.Generator, panels: list[str]) -> dict[str, ObjectPose]:
+    """The foods in order on `panels`, each jittered within its square."""
+    objects = {}
+    for food, panel in zip(FOODS, panels, strict=True):
+        x, y = PANELS[panel]
+        dx, dy = rng.uniform(-JITTER, JITTER, size=2)
+        objects[food] = ObjectPose((x + float(dx), y + float(dy), TABLE_TOP_Z + HALF[food][2]), 0.0)
+    return objects
