@@ -39,8 +39,8 @@ WALL_CLEARANCE = 0.1  # [m] the hands keep this far from the wall in planning (f
 SUCCESS_XY = 0.2  # [m]
 HEIGHT_LIMITS = (0.25, 0.55)  # what the prompt asks the grippers to keep within (facts 3.7)
 GRASP_LIFT = 0.012  # [m] end-effector site above a rope end's centre when grasping it (the fingers clear the table)
-CARRY_Z = 0.53  # [m] the expert's travel height: hands 0.15 m above the highest sampled wall, rope sag included
-CARRY_OVER_WALL = 0.15  # [m] above a wall higher than the sampler puts one
+CARRY_OVER_WALL = 0.12  # [m] the expert's hands above the wall's top face (60 of 60 MeCoBench seeds solved)
+CARRY_Z = 0.54  # [m] the expert's travel height with no wall: over the highest wall either sampler puts (0.42)
 PUT_Z = 0.27  # [m] where an end is let go, above its groove end (the groove walls top at 0.24)
 PUT_INSET = 0.07  # [m] the expert puts each end this far inside its groove end: the rope hangs slack (0.66 m)
 PATH_POINTS = 5
@@ -51,8 +51,15 @@ PUSH_STEPS, SETTLE_STEPS = 150, 350
 REST_STEPS, REST_SPEED = 1000, 0.01  # at most 2 s more, until no rope joint moves faster [m/s, rad/s]
 PUSH_LINKS, PUSH_FORCES = (8, 15), (1.0, 1.4)  # the links the sampler pushes, and its force range [N]
 DEFAULT_PUSH = (12, 1.2)  # link, force [N] of a task that states neither
-# A PATH point the stand-in moves into the wall: at the groove's centre line where any sampled wall stands.
-WALL_MISTAKE = ((-0.08, 0.5, 0.30), (-0.07, 0.5, 0.30))
+# MeCoBench's wall centre height (our reading of "within a predefined range"): top 0.23 to 0.42 m, RoCoBench's
+# 0.28 to 0.38; the highest keeps the expert's carry (0.54) under the prompt's 0.55. The expert carries
+# CARRY_OVER_WALL above the top, so a wall 2 cm higher than a cached task's cuts that task's carry paths (the
+# hands keep WALL_CLEARANCE from it): the one way a rope task is dissimilar here. Its centre stays above the
+# table top, as the service asks of every pose.
+WALL_Z = (0.15, 0.34)
+# A PATH point the stand-in moves into the wall: at the groove's centre line, within WALL_CLEARANCE of any sampled
+# wall's top.
+WALL_MISTAKE = ((-0.08, 0.5, 0.22), (-0.07, 0.5, 0.22))
 
 
 def link_name(i: int) -> str:
@@ -75,6 +82,14 @@ def draw_scene(rng: np.random.Generator) -> tuple[ObjectPose, tuple[int, float],
     wx, wz = float(rng.uniform(-0.15, 0.0)), float(rng.uniform(0.20, 0.30))
     wall_yaw = float(rng.uniform(-math.pi / 5, math.pi / 5))
     return ObjectPose((x, y, z), yaw), (link, force), ObjectPose((wx, 0.5, wz), wall_yaw)
+
+
+def draw_mecobench(rng: np.random.Generator) -> tuple[ObjectPose, tuple[int, float], ObjectPose]:
+    """MeCoBench's rope and wall "within a predefined range" (appendix): the facts' draws, with the wall's
+    height anywhere in WALL_Z."""
+    rope, push, wall = draw_scene(rng)
+    x, y, _ = wall.position
+    return rope, push, ObjectPose((x, y, float(rng.uniform(*WALL_Z))), wall.yaw)
 
 
 def wall_corners(pose: ObjectPose) -> tuple[Point, Point]:
@@ -107,10 +122,11 @@ class MoveRope(Family):
     obstacle_tolerance = math.inf
     grammar = Grammar(verbs=("PICK", "PUT", WAIT), path_verbs=("PICK", "PUT", WAIT), path_points=PATH_POINTS,
                       compound=None)
-    # Calibrated with RoCo (Table 1's planner) against Table 1's "w/o S-Planner" row (DeepSeek-V3: 0.78): fix
-    # rate 0.065 gave plain RoCo 26/30, 0.05 20/30 (the README's calibration table has the value below). No poor
-    # plans: every round needs both robots acting, so neither an idle nor a postponed round passes the rules.
-    standin = StandinProfile(errors=ErrorModel(0.95, 0.057), walls={"Alice": WALL_MISTAKE, "Bob": WALL_MISTAKE},
+    # Calibrated with RoCo (Table 1's planner) against Table 1's "w/o S-Planner" row (DeepSeek-V3: 0.78), on
+    # MeCoBench's walls: fix rate 0.075 gave plain RoCo 25/30 (the README's calibration table). On a lower wall range
+    # tried first (centres 0.08 to 0.30) 0.057, the rate fitted on RoCoBench's walls, gave 19/30, 0.065 21, 0.075 23.
+    # No poor plans: every round needs both robots acting, so neither an idle nor a postponed round passes the rules.
+    standin = StandinProfile(errors=ErrorModel(0.95, 0.075), walls={"Alice": WALL_MISTAKE, "Bob": WALL_MISTAKE},
                              mistakes=("wall_collision", "lone_actor", "early_release", "missing_line"),
                              early_releases={ENDS[0]: ("PUT", "groove_left_end"), ENDS[1]: ("PUT", "groove_right_end")})
     evenness_threshold = 0.3
@@ -179,7 +195,15 @@ class MoveRope(Family):
                 body.add_body(name=ENDS[0] if i == 0 else ENDS[1])
 
     def sample(self, seed: int) -> TaskSpec:
-        rope, (link, force), wall = draw_scene(np.random.default_rng(seed))
+        """MeCoBench: a lower wall as well (draw_mecobench)."""
+        return self._scene(seed, *draw_mecobench(np.random.default_rng(seed)))
+
+    def sample_rocobench(self, seed: int) -> TaskSpec:
+        """RoCoBench: the facts' ranges and draw order (draw_scene)."""
+        return self._scene(seed, *draw_scene(np.random.default_rng(seed)))
+
+    def _scene(self, seed: int, rope: ObjectPose, push: tuple[int, float], wall: ObjectPose) -> TaskSpec:
+        link, force = push
         return TaskSpec(self.name, {"rope": rope}, {"obstacle_wall": wall}, seed=seed,
                         params={"push_link": link, "push_force": force})
 
@@ -289,12 +313,12 @@ class MoveRope(Family):
     def _carry_z(self, state: SceneState) -> float:
         wall = state.obstacles.get("obstacle_wall")
         top = float(wall.position[2]) + WALL_HALF[2] if wall is not None else 0.0
-        return max(CARRY_Z, round(top + CARRY_OVER_WALL, 3))
+        return round(top + CARRY_OVER_WALL, 3) if wall is not None else CARRY_Z
 
     def expert_step(self, state: SceneState) -> Step | None:
         """Both PICK their ends (hovering over the rope at the carry height), then both PUT: the end further
-        along -x to the left groove end, each hand travelling over the wall at CARRY_Z (higher over a higher
-        wall). A state where only one robot holds an end has no expert step."""
+        along -x to the left groove end, each hand travelling CARRY_OVER_WALL above the wall's top. A state
+        where only one robot holds an end has no expert step."""
         if self.success(state):
             return None
         carry = self._carry_z(state)

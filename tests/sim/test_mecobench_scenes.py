@@ -8,6 +8,7 @@ import pytest
 
 from sim.errors import UnknownName
 from sim.families import load
+from sim.families.move_rope import WALL_Z
 from sim.families.sort_cubes import PANEL_X, REGION_X
 from worker.engine.similarity import displacement, point_mapping
 
@@ -55,3 +56,15 @@ def test_rocobench_layouts_stay_available_under_their_own_name() -> None:
     assert len({s.obstacles["cabinet"] for s in rocobench}) == 20
     assert all(math.isclose(s.objects["mug"].position[0] - s.obstacles["cabinet"].position[0], 0.1)
                for s in rocobench)
+
+
+def test_move_ropes_walls_range_lower_under_mecobench_and_the_rest_of_the_scene_is_rocobenchs() -> None:
+    rope = load("move_rope")
+    mecobench = [rope.sample(seed) for seed in range(200)]
+    rocobench = [rope.draw(seed, "rocobench") for seed in range(200)]
+    heights = [s.obstacles["obstacle_wall"].position[2] for s in mecobench]
+    assert WALL_Z[0] <= min(heights) < 0.17 and 0.32 < max(heights) <= WALL_Z[1]
+    assert all(0.20 <= s.obstacles["obstacle_wall"].position[2] <= 0.30 for s in rocobench)
+    for m, r in zip(mecobench, rocobench, strict=True):  # the rope, its push and the wall's x and yaw: the facts'
+        assert (m.objects, m.params, m.obstacles["obstacle_wall"].yaw) == (r.objects, r.params,
+                                                                           r.obstacles["obstacle_wall"].yaw)

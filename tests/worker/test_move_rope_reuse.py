@@ -11,7 +11,9 @@ import pytest
 from sim.step_planning import plan_step
 from sim.task import ObjectPose, TaskSpec
 from tests.worker.rig import expert_reference
+from worker.engine.scenarios import scenario
 from worker.engine.similarity import reuse_ratio
+from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask
 from worker.standin.mistakes import early_release, lone_actor, wall_collision
 
@@ -38,7 +40,8 @@ def test_alpha_keeps_a_wall_moved_off_the_path_and_drops_for_one_moved_onto_it(r
     aside = _wall_moved(reference.spec, dx=-0.1)
     cell.reset(aside)
     assert reuse_ratio(cell, reference, aside).similar
-    # Raised 11 cm: the wall's top (0.44) comes within the hands' 10 cm of the carry (0.53): the PUTs are cut there.
+    # Raised to 0.36: the wall's top (0.44) comes within the hands' 10 cm of the carry (its top 0.37 + 0.12): the
+    # PUTs are cut there.
     onto = _wall_moved(reference.spec, z=0.36)
     cell.reset(onto)
     blocked = reuse_ratio(cell, reference, onto)
@@ -56,6 +59,22 @@ def test_a_wall_moved_onto_the_cached_path_is_replanned_and_the_plan_succeeds(ri
     assert cell.family.success(cell.twin.state())
     put = solution.plan.steps[-1]
     assert all(max(p[2] for p in a.path) >= 0.44 + 0.1 for a in put.actions.values())  # over the raised wall
+
+
+def test_a_dissimilar_rope_task_is_drawn_and_stands_a_higher_wall(rig, cells) -> None:  # noqa: ANN001
+    """MeCoBench's S3 exists for the rope: a sampled wall higher than the cached one cuts the cached carry paths."""
+    cell = rig.cell(FAMILY)
+    low = expert_reference(cells, FAMILY, 3)  # a wall 0.105 high: most sampled walls stand higher
+    store = InMemoryStore()
+    store.add(low)
+    store.refresh(FAMILY, 40)
+    s3 = scenario(cell, store, "dissimilar", 5)
+    assert s3.reference == low.id and s3.score is not None and s3.score < cell.family.memo.tau
+    assert s3.spec == cell.family.sample(s3.spec.seed)  # a draw of the sampler, not a made-up scene
+    wall, cached = (t.obstacles["obstacle_wall"].position[2] for t in (s3.spec, low.spec))
+    assert wall > cached + 0.02
+    cell.reset(s3.spec)
+    assert reuse_ratio(cell, low, s3.spec).score <= s3.score + 1e-9  # the search may stop at a bound above alpha
 
 
 def test_a_wall_moved_off_the_cached_path_is_served_by_the_splanner(rig, reference) -> None:
