@@ -39,7 +39,7 @@ WALL_CLEARANCE = 0.1  # [m] the hands keep this far from the wall in planning (f
 SUCCESS_XY = 0.2  # [m]
 HEIGHT_LIMITS = (0.25, 0.55)  # what the prompt asks the grippers to keep within (facts 3.7)
 GRASP_LIFT = 0.012  # [m] end-effector site above a rope end's centre when grasping it (the fingers clear the table)
-CARRY_OVER_WALL = 0.12  # [m] the expert's hands above the wall's top face (60 of 60 MeCoBench seeds solved)
+CARRY_OVER_WALL = 0.12  # [m] the expert's hands above the wall's top face (58 of 60 MeCoBench seeds solved)
 CARRY_Z = 0.54  # [m] the expert's travel height with no wall: over the highest wall either sampler puts (0.42)
 PUT_Z = 0.27  # [m] where an end is let go, above its groove end (the groove walls top at 0.24)
 PUT_INSET = 0.07  # [m] the expert puts each end this far inside its groove end: the rope hangs slack (0.66 m)
@@ -312,8 +312,9 @@ class MoveRope(Family):
 
     def _carry_z(self, state: SceneState) -> float:
         wall = state.obstacles.get("obstacle_wall")
-        top = float(wall.position[2]) + WALL_HALF[2] if wall is not None else 0.0
-        return round(top + CARRY_OVER_WALL, 3) if wall is not None else CARRY_Z
+        if wall is None:
+            return CARRY_Z
+        return round(float(wall.position[2]) + WALL_HALF[2] + CARRY_OVER_WALL, 3)
 
     def expert_step(self, state: SceneState) -> Step | None:
         """Both PICK their ends (hovering over the rope at the carry height), then both PUT: the end further
