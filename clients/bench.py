@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from clients.interval import wilson
+from clients.interval import ratio_interval, wilson
 from clients.sdk import MeCoClient, ServerError
 from service.public import ScenarioPublic, TaskPublic
 
@@ -33,6 +33,7 @@ SAME_CACHE = ("no-similarity", "no-splanner", "no-continuous", "no-splanner-exam
 # one scene), beside no-selective's natural case (a warm-up of random scenes).
 IDENTICAL = "no-selective-identical"
 ENGINE_ABLATION = {IDENTICAL: "no-selective"}  # a bench method -> the engine's ablation it runs
+RATIO_KEYS = ("planning_time_s", "tokens", "llm_calls")  # the means a method is compared with plain's by
 ALPHA_BANDS = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # the reference's score by band (Figure 2 tests alpha by interval)
 
 
@@ -53,19 +54,21 @@ class Record:
     reference: str | None = None  # the scenario's best reference when it was made (see ScenarioSimilarity)
     score: float | None = None  # its alpha or Pi score
     verdict: str = ""
+    pair: int = -1  # the scenario task it ran (every method runs the same tasks): pairs methods by task
 
     @property
     def tokens(self) -> int:
         return self.prompt_tokens + self.completion_tokens
 
     @classmethod
-    def of(cls, task: TaskPublic, scenario: str, method: str, made: ScenarioPublic | None = None) -> Record:
+    def of(cls, task: TaskPublic, scenario: str, method: str, made: ScenarioPublic | None = None,
+           pair: int = -1) -> Record:
         m = task.metrics
         sim = made.similarity if made is not None else None
         return cls(task.id, task.family, scenario, method, task.status == "succeeded", task.source or "none",
                    m.planning_time_s if m else 0.0, m.llm_calls if m else 0, m.prompt_tokens if m else 0,
                    m.completion_tokens if m else 0, sim.reference if sim else None, sim.score if sim else None,
-                   sim.verdict if sim else "")
+                   sim.verdict if sim else "", pair)
 
 
 def truncated_std(values: list[float], tau: float = TSTD_TAU) -> float:
@@ -104,16 +107,20 @@ def summary(records: list[Record]) -> dict[str, Any]:
 def compare(family: str, scenario: str, planner: str, records: list[Record],
             methods: tuple[str, ...] = ("meco", "plain")) -> list[dict[str, Any]]:
     """The result rows of one family and scenario, one per method; every row but plain's carries its ratios
-    against plain."""
+    against plain, each mean's ratio with its 95 % bootstrap interval over the tasks both ran (`_ci95`)."""
     out = [{"family": family, "scenario": scenario, "method": method, "planner": planner,
             **summary([r for r in records if r.method == method])} for method in methods]
     p = next(r for r in out if r["method"] == "plain")
+    plain = {r.pair: r for r in records if r.method == "plain"}
     for m in out:
         if m is p:
             continue
         m["success_rate_ratio"] = round(m["success_rate"] / p["success_rate"], 3) if p["success_rate"] else None
-        for key in ("planning_time_s", "tokens", "llm_calls"):
+        pairs = [(r, plain[r.pair]) for r in records if r.method == m["method"] and r.pair in plain]
+        for key in RATIO_KEYS:
             m[f"{key}_ratio"] = round(m[key]["mean"] / p[key]["mean"], 3) if p[key]["mean"] else None
+            ci = ratio_interval([getattr(a, key) for a, _ in pairs], [getattr(b, key) for _, b in pairs])
+            m[f"{key}_ratio_ci95"] = None if ci is None else [round(v, 3) for v in ci]
     return out
 
 
@@ -159,17 +166,17 @@ def run_pairs(client: MeCoClient, made: list[ScenarioPublic], scenario: str, pla
               bar: tqdm, methods: tuple[str, ...] = ("meco", "plain")) -> list[Record]:
     """Each task with MeCo (the cache read but left as it was), with plain LLM planning, and with each
     ablation of MeCo in `methods` (read-only too)."""
-    jobs = [(m, method) for m in made for method in methods]
+    jobs = [(i, method) for i in range(len(made)) for method in methods]
 
-    def one(job: tuple[ScenarioPublic, str]) -> TaskPublic:
-        m, method = job
+    def one(job: tuple[int, str]) -> TaskPublic:
+        i, method = job
         options: dict[str, Any] = {"memoize": False} if method == "plain" else {"memoize": True, "admit": False}
         if method in ABLATIONS or method in ENGINE_ABLATION:
             options["ablation"] = ENGINE_ABLATION.get(method, method)
-        return client.run(m.task.model_dump(), planner=planner, **options)
+        return client.run(made[i].task.model_dump(), planner=planner, **options)
 
     tasks = parallel(one, jobs, concurrency, bar)
-    return [Record.of(t, scenario, method, m) for t, (m, method) in zip(tasks, jobs, strict=True)]
+    return [Record.of(t, scenario, method, made[i], i) for t, (i, method) in zip(tasks, jobs, strict=True)]
 
 
 def make_scenarios(client: MeCoClient, family: str, mode: str, tasks: int) -> tuple[list[ScenarioPublic], list[str]]:
@@ -263,7 +270,12 @@ def format_table(backend: str, results: list[dict[str, Any]]) -> str:
                      f"{r['llm_calls']['mean']:6.1f} {r['tokens']['mean']:8.0f} {r['tokens']['tstd']:7.0f}  "
                      + ", ".join(f"{k} {v:.0%}" for k, v in r["sources"].items()))
         if r["method"] != "plain":
-            lines.append(f"{'':13} {'':10} {'ratio':6} {'':5} {r['success_rate_ratio'] or 0:7.2f} "
-                         f"{r['planning_time_s_ratio'] or 0:8.2f} {'':7} {r['llm_calls_ratio'] or 0:6.2f} "
-                         f"{r['tokens_ratio'] or 0:8.2f}   ({r['method']} / plain)")
+            lines.append(f"{'':13} {'':10} {'ratio':6} {'':5} {_ratio(r['success_rate_ratio'], 7)} "
+                         f"{_ratio(r['planning_time_s_ratio'], 8)} {'':7} {_ratio(r['llm_calls_ratio'], 6)} "
+                         f"{_ratio(r['tokens_ratio'], 8)}   ({r['method']} / plain)")
     return "\n".join(lines)
+
+
+def _ratio(v: float | None, width: int) -> str:
+    """A ratio in the terminal's table; '-' where plain's value is 0 and the ratio has no value."""
+    return f"{'-' if v is None else f'{v:.2f}':>{width}}"

@@ -1,13 +1,18 @@
-"""The 95 % interval of a success rate, for every report that states one: Wilson's score interval, which keeps
-inside [0, 1] and stays honest at 0 or n successes and at the small n of a bench run (Wilson 1927,
-https://doi.org/10.1080/01621459.1927.10502953)."""
+"""The 95 % intervals every report states: a success rate's by Wilson's score interval, which keeps inside
+[0, 1] and stays honest at 0 or n successes and at the small n of a bench run (Wilson 1927,
+https://doi.org/10.1080/01621459.1927.10502953); a ratio of two methods' means by the percentile bootstrap over
+the tasks both ran (Efron and Tibshirani 1993, ch. 13), seeded so that a report reproduces."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 Z95 = 1.959964  # the standard normal's 97.5th percentile
+RESAMPLES = 2000  # bootstrap resamples of a ratio's interval
 
 
 def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
@@ -31,3 +36,23 @@ def row_rate(row: dict[str, Any]) -> str:
     if "successes" not in row:
         return f"{row['success_rate']:.2f}"
     return rate_text(row["successes"], row["tasks"])
+
+
+def ratio_interval(ours: Sequence[float], base: Sequence[float], resamples: int = RESAMPLES,
+                   seed: int = 0) -> tuple[float, float] | None:
+    """The 95 % interval of sum(ours) / sum(base) (a ratio of means), `ours[i]` and `base[i]` measured on the
+    same task: resampling tasks, not values, keeps each pair together, so what the tasks share (a hard scene)
+    cancels. None where the ratio is undefined in most resamples (the base's values are nearly all 0) or there
+    are fewer than two tasks."""
+    a, b = np.asarray(ours, dtype=float), np.asarray(base, dtype=float)
+    if a.shape != b.shape or a.ndim != 1:
+        raise ValueError(f"paired values need equal lengths, got {a.shape} and {b.shape}")
+    if len(a) < 2:
+        return None
+    idx = np.random.default_rng(seed).integers(0, len(a), size=(resamples, len(a)))
+    num, den = a[idx].sum(axis=1), b[idx].sum(axis=1)
+    ok = den > 0
+    if ok.sum() < resamples / 2:
+        return None
+    lo, hi = np.percentile(num[ok] / den[ok], [2.5, 97.5])
+    return float(lo), float(hi)

@@ -45,13 +45,15 @@ def _ours(run: dict[str, Any], family: str, scenario: str, method: str) -> list[
     return None if row is None else [row["success_rate"], row["planning_time_s"]["mean"], row["tokens"]["mean"]]
 
 
-def _interval(run: dict[str, Any], family: str, scenario: str, method: str) -> str:
-    """' [lo, hi] of n': our success rate's 95 % interval and its tasks ('' for rows from before intervals)."""
+def _interval(run: dict[str, Any], family: str, scenario: str, method: str, paper: float | None = None) -> str:
+    """' [lo, hi] of n, paper inside': our success rate's 95 % interval, its tasks and whether the paper's rate
+    lies in it ('' for rows from before intervals)."""
     row = _row(run, family, scenario, method)
     if row is None or "successes" not in row:
         return ""
     lo, hi = wilson(row["successes"], row["tasks"])
-    return f" [{lo:.2f}, {hi:.2f}] of {row['tasks']}"
+    where = "" if paper is None else f", paper {'inside' if lo <= paper <= hi else 'outside'}"
+    return f" [{lo:.2f}, {hi:.2f}] of {row['tasks']}{where}"
 
 
 def _cell(ours: list[float] | None, paper: list[float] | None, interval: str = "") -> str:
@@ -77,12 +79,13 @@ def table1(report: dict[str, Any]) -> list[str]:
     families = report["families"]
     lines = [f"Table 1 layout ({spec['section']}); ours with the {planner} planner, scenario {spec['scenario']}. "
              "Each cell: success rate, planning time [s], tokens per task, as ours / paper (ours / paper), our "
-             "success with its 95 % interval and tasks.", "",
+             "success with its 95 % interval and tasks, and whether the paper's rate lies inside it.", "",
              "| method | " + " | ".join(families) + " |", "| --- |" + " --- |" * len(families)]
     for method in ("no-similarity", "no-splanner", "no-continuous", "no-selective", "meco", "plain"):
         paper = spec["rows"].get(method, {})
-        cells = [_cell(_ours(run, f, spec["scenario"], method), paper.get(f), _interval(run, f, spec["scenario"],
-                                                                                        method)) for f in families]
+        cells = [_cell(_ours(run, f, spec["scenario"], method), paper.get(f),
+                       _interval(run, f, spec["scenario"], method, paper[f][0] if f in paper else None))
+                 for f in families]
         lines.append(f"| {METHOD_LABEL.get(method, method)} | " + " | ".join(cells) + " |")
     return lines
 

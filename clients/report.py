@@ -18,7 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from clients.interval import row_rate  # noqa: E402
+from clients.interval import RESAMPLES, row_rate  # noqa: E402
 
 METRICS = (("success_rate", "success rate", lambda r: r["success_rate"]),
            ("planning_time", "planning time [s]", lambda r: r["planning_time_s"]["mean"]),
@@ -70,6 +70,15 @@ def _pct(share: dict[str, float]) -> str:
     return ", ".join(f"{k} {v:.0%}" for k, v in share.items())
 
 
+def _ratio(row: dict[str, Any], key: str) -> str:
+    """'0.19 [0.05, 0.60]': a ratio against plain with its paired bootstrap interval where the row has one; '-'
+    where plain's value is 0."""
+    v, ci = row[f"{key}_ratio"], row.get(f"{key}_ratio_ci95")
+    if v is None:
+        return "-"
+    return f"{v:.2f}" + (f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else "")
+
+
 def markdown(report: dict[str, Any]) -> str:
     h = report["meta"]
     m = h["machine"]
@@ -89,6 +98,8 @@ def markdown(report: dict[str, Any]) -> str:
              "the cache warmed with "
              f"up to {report['warm_per_family']} LLM-solved random tasks per family; MeCo reads the cache but does "
              "not add to it, so every scenario meets the same warm cache",
+             f"- ratios: a method's mean over plain's on the same tasks, with a 95 % interval by the paired "
+             f"percentile bootstrap ({RESAMPLES} resamples of the tasks, seed 0)",
              "- warm-up: " + "; ".join(f"{f} {w['global_table']} entries from {w['tried']} tasks tried"
                                        + _refused(w) for f, w in report["warm"].items()), ""]
     rows = report["results"]
@@ -106,12 +117,9 @@ def markdown(report: dict[str, Any]) -> str:
                              f"/ {t['p50']:.2f} / {t['p95']:.2f} | {r['llm_calls']['mean']:.1f} | "
                              f"{r['tokens']['mean']:,.0f} / {r['tokens']['tstd']:,.0f} | {_pct(r['sources'])} |")
 
-            def ratio(v: float | None) -> str:
-                return "-" if v is None else f"{v:.2f}"
-
-            lines += [f"| {METHOD_LABEL.get(r['method'], r['method'])} / plain | | {ratio(r['success_rate_ratio'])} | "
-                      f"{ratio(r['planning_time_s_ratio'])} | {ratio(r['llm_calls_ratio'])} | "
-                      f"{ratio(r['tokens_ratio'])} | |" for r in mine if r["method"] != "plain"] + [""]
+            lines += [f"| {METHOD_LABEL.get(r['method'], r['method'])} / plain | | {_ratio(r, 'success_rate')} | "
+                      f"{_ratio(r, 'planning_time_s')} | {_ratio(r, 'llm_calls')} | "
+                      f"{_ratio(r, 'tokens')} | |" for r in mine if r["method"] != "plain"] + [""]
     for key, why in report.get("scenarios_not_made", {}).items():
         lines += [f"- {key}: {len(why)} tasks not made ({why[0]})"]
     if report.get("alpha_bands"):

@@ -13,9 +13,9 @@ import png
 import pytest
 from tqdm import tqdm
 
-from clients.bench import IDENTICAL, run_bench, warm_up
+from clients.bench import IDENTICAL, format_table, run_bench, warm_up
 from clients.commands.bench import meco_as
-from clients.interval import rate_text, wilson
+from clients.interval import rate_text, ratio_interval, wilson
 from clients.report import extensions_line, header, write
 from clients.sdk import MeCoClient
 from clients.sweep import run_sweep
@@ -61,6 +61,14 @@ def test_report_numbers_are_the_tasks_own(report) -> None:
                 assert tasks[t["id"]].reference_task == t["reference"]
     similar_meco = rep["results"][2]
     assert similar_meco["llm_calls"]["mean"] == 0 and similar_meco["tokens_ratio"] == 0
+    assert similar_meco["tokens_ratio_ci95"] == [0.0, 0.0]  # no MeCo task spent a token: every resample says 0
+    for row in rep["results"]:  # every ratio with its paired interval, or none where plain's mean is 0
+        for key in ("planning_time_s", "tokens", "llm_calls"):
+            ratio, ci = row.get(f"{key}_ratio"), row.get(f"{key}_ratio_ci95")
+            if row["method"] == "plain" or ratio is None:
+                assert ci is None
+            else:
+                assert ci is not None and ci[0] <= ratio + 1e-3 and ratio - 1e-3 <= ci[1], (key, row)
     assert rep["warm"]["sort_cubes"]["cache_entries"] == rep["warm"]["sort_cubes"]["global_table"] == 2
 
 
@@ -83,6 +91,11 @@ def test_report_files(report, tmp_path) -> None:
                  f"{t['tstd']:.2f} / {t['p50']:.2f} / {t['p95']:.2f} |")
         assert cells in md, cells
     assert len(re.findall(r"^\| MeCo / plain \|", md, flags=re.M)) == 2
+    for row in rep["results"]:
+        if row["method"] != "plain" and row["tokens_ratio"] is not None:
+            lo, hi = row["tokens_ratio_ci95"]
+            assert f"| {row['tokens_ratio']:.2f} [{lo:.2f}, {hi:.2f}] |" in md
+    assert "paired percentile bootstrap (2000 resamples of the tasks, seed 0)" in md
     w, h = _png_size(tmp_path / "figure.png")
     assert w > 300 and h > 2 * w  # one family: a column of three panels
     assert _png_size(tmp_path / "tokens.png")[1] < h
@@ -145,3 +158,27 @@ def test_the_interval_of_a_rate_is_wilsons() -> None:
     assert (round(lo, 3), round(hi, 3)) == (0.361, 0.698)
     assert wilson(30, 30)[1] == 1.0 and wilson(30, 30)[0] > 0.88 and wilson(0, 30)[0] == 0.0
     assert rate_text(16, 30) == "0.53 [0.36, 0.70] of 30"
+
+
+def test_a_ratios_interval_resamples_tasks_so_that_pairs_stay_together() -> None:
+    base = [10.0, 200.0, 35.0, 80.0, 5.0, 120.0]
+    halved = [v / 2 for v in base]
+    assert ratio_interval(halved, base) == pytest.approx((0.5, 0.5))  # paired: hard and easy tasks cancel
+    shuffled = halved[3:] + halved[:3]  # the same values, no longer on their own tasks
+    lo, hi = ratio_interval(shuffled, base)
+    assert lo < 0.5 < hi and hi - lo > 0.3  # the same ratio of means, now with the tasks' spread in it
+    assert ratio_interval(shuffled, base) == (lo, hi)  # seeded
+    assert ratio_interval([1.0], [2.0]) is None and ratio_interval([1.0, 2.0], [0.0, 0.0]) is None
+    with pytest.raises(ValueError, match="equal lengths"):
+        ratio_interval([1.0, 2.0], [1.0])
+
+
+def test_the_terminal_table_prints_an_undefined_ratio_as_a_dash_not_zero() -> None:
+    def row(method: str, rate: float) -> dict:
+        return {"family": "sort_cubes", "scenario": "random", "method": method, "tasks": 5, "success_rate": rate,
+                "planning_time_s": {"mean": 1.0, "p95": 1.0}, "llm_calls": {"mean": 0.0},
+                "tokens": {"mean": 0.0, "tstd": 0.0}, "sources": {"llm": 1.0}}
+    meco = {**row("meco", 1.0), "success_rate_ratio": None, "planning_time_s_ratio": 0.5, "llm_calls_ratio": None,
+            "tokens_ratio": None}
+    ratio_line = format_table("stand-in", [meco, row("plain", 0.0)]).splitlines()[3]
+    assert ratio_line.split()[:3] == ["ratio", "-", "0.50"] and "0.00" not in ratio_line

@@ -41,4 +41,7 @@ def test_table1_gives_our_success_with_its_interval_where_the_row_counts_its_suc
     row = next(r for r in report["runs"]["roco"]["results"] if (r["scenario"], r["method"]) == ("random", "meco"))
     row.update(successes=24, tasks=30)
     meco = next(line for line in table1(report) if line.startswith("| MeCo |"))
-    assert "[0.63, 0.90] of 30" in meco  # Wilson's interval of 24/30
+    assert "[0.63, 0.90] of 30, paper outside" in meco  # Wilson's interval of 24/30; the paper's 0.95 above it
+    row.update(successes=28)
+    meco = next(line for line in table1(report) if line.startswith("| MeCo |"))
+    assert "of 30, paper inside" in meco
