@@ -6,7 +6,7 @@ the tasks both ran (Efron and Tibshirani 1993, ch. 13), seeded so that a report 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -44,15 +44,31 @@ def ratio_interval(ours: Sequence[float], base: Sequence[float], resamples: int 
     same task: resampling tasks, not values, keeps each pair together, so what the tasks share (a hard scene)
     cancels. None where the ratio is undefined in most resamples (the base's values are nearly all 0) or there
     are fewer than two tasks."""
-    a, b = np.asarray(ours, dtype=float), np.asarray(base, dtype=float)
-    if a.shape != b.shape or a.ndim != 1:
-        raise ValueError(f"paired values need equal lengths, got {a.shape} and {b.shape}")
-    if len(a) < 2:
+    return paired_interval([(ours, base)], ratio_of_sums, resamples, seed)
+
+
+def ratio_of_sums(a: np.ndarray, b: np.ndarray) -> float:
+    return float(a.sum() / b.sum()) if b.sum() > 0 else math.nan
+
+
+def paired_interval(strata: Sequence[tuple[Sequence[float], Sequence[float]]],
+                    stat: Callable[[np.ndarray, np.ndarray], float], resamples: int = RESAMPLES,
+                    seed: int = 0) -> tuple[float, float] | None:
+    """The percentile bootstrap's 95 % interval of the mean over strata (a family, a planner) of `stat` of each
+    stratum's paired values (ours[i], base[i] on one task), resampling tasks within each stratum. A resample where
+    `stat` is undefined (nan) in some stratum is left out; None where most are, or a stratum has under two tasks."""
+    pairs = [(np.asarray(a, dtype=float), np.asarray(b, dtype=float)) for a, b in strata]
+    for a, b in pairs:
+        if a.shape != b.shape or a.ndim != 1:
+            raise ValueError(f"paired values need equal lengths, got {a.shape} and {b.shape}")
+    if not pairs or min(len(a) for a, _ in pairs) < 2:
         return None
-    idx = np.random.default_rng(seed).integers(0, len(a), size=(resamples, len(a)))
-    num, den = a[idx].sum(axis=1), b[idx].sum(axis=1)
-    ok = den > 0
+    rng = np.random.default_rng(seed)
+    draws = [rng.integers(0, len(a), size=(resamples, len(a))) for a, _ in pairs]
+    values = np.array([[stat(a[idx[r]], b[idx[r]]) for (a, b), idx in zip(pairs, draws, strict=True)]
+                       for r in range(resamples)]).mean(axis=1)
+    ok = ~np.isnan(values)
     if ok.sum() < resamples / 2:
         return None
-    lo, hi = np.percentile(num[ok] / den[ok], [2.5, 97.5])
+    lo, hi = np.percentile(values[ok], [2.5, 97.5])
     return float(lo), float(hi)

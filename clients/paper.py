@@ -6,13 +6,16 @@ ours, with the ratio ours / paper."""
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from clients.bench import ABLATIONS, run_bench
-from clients.interval import wilson
+from clients.interval import paired_interval, ratio_of_sums, wilson
 from clients.report import METHOD_LABEL
 from clients.sdk import MeCoClient
 
@@ -107,9 +110,71 @@ def reductions(report: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _saved(a: np.ndarray, b: np.ndarray) -> float:
+    return 1 - ratio_of_sums(a, b)
+
+
+def _gain(a: np.ndarray, b: np.ndarray) -> float:
+    return float(a.mean() - b.mean())
+
+
+STATS = {"saved": _saved, "gain": _gain}  # a claim's kind -> MeCo's value against plain's on one stratum
+
+
+def _value(record: dict[str, Any], metric: str) -> float:
+    if metric == "tokens":
+        return float(record["prompt_tokens"] + record["completion_tokens"])
+    return float(record[metric])
+
+
+def _strata(report: dict[str, Any], scenario: str, metric: str,
+            families: list[str]) -> list[tuple[list[float], list[float]]]:
+    """Per planner and family, MeCo's and plain's values on the same scenario tasks, paired by task."""
+    out = []
+    for run in report["runs"].values():
+        for family in families:
+            mine = [t for t in run.get("tasks", []) if (t["family"], t["scenario"]) == (family, scenario)]
+            plain = {t["pair"]: t for t in mine if t["method"] == "plain"}
+            pairs = [(_value(t, metric), _value(plain[t["pair"]], metric)) for t in mine
+                     if t["method"] == "meco" and t["pair"] in plain]
+            if pairs:
+                out.append(([a for a, _ in pairs], [b for _, b in pairs]))
+    return out
+
+
+def headline(report: dict[str, Any]) -> list[str]:
+    """The paper's headline claims beside ours: each the mean over the planners and families run of MeCo against
+    plain on the same tasks, with its 95 % interval (the paired bootstrap, resampling tasks within each
+    planner and family) and whether the paper's number lies inside it."""
+    spec = report["paper"]["headline"]
+    times = report["paper"]["planning_time_reduction"]["random"]
+    claims = [*spec["claims"], *({"name": f"planning time saved, S1, {f}", "scenario": "random",
+                                  "metric": "planning_time_s", "kind": "saved", "paper": times[f], "families": [f]}
+                                 for f in spec["time_families"] if f in report["families"])]
+    lines = [f"The paper's headline claims ({spec['section']}) beside ours: MeCo against plain planning on the same "
+             "tasks, averaged over our planners and families, with the 95 % interval of the paired bootstrap.", "",
+             "| claim | paper | ours [95 %] | strata (planner x family) | paper inside |",
+             "| --- | --- | --- | --- | --- |"]
+    for c in claims:
+        strata = _strata(report, c["scenario"], c["metric"], c.get("families", report["families"]))
+        stat = STATS[c["kind"]]
+        point = [stat(np.asarray(a), np.asarray(b)) for a, b in strata]
+        ci = paired_interval(strata, stat) if strata else None
+        if not strata or any(math.isnan(v) for v in point):
+            lines.append(f"| {c['name']} | {c['paper']:.2f} | - | {len(strata)} | - |")
+            continue
+        lo, hi = ci if ci is not None else (math.nan, math.nan)
+        inside = "-" if ci is None else ("yes" if lo <= c["paper"] <= hi else "no")
+        interval = "" if ci is None else f" [{lo:.2f}, {hi:.2f}]"
+        lines.append(f"| {c['name']} | {c['paper']:.2f} | {sum(point) / len(point):.2f}{interval} | {len(strata)} "
+                     f"| {inside} |")
+    return lines
+
+
 def markdown(report: dict[str, Any], header: list[str]) -> str:
     a2 = report["paper"]["appendix_a2"]
-    return "\n".join(["# MeCoBench beside the MeCo paper", "", *header, "", "## Ablations", "",
+    return "\n".join(["# MeCoBench beside the MeCo paper", "", *header, "", "## Headline claims", "",
+                      *headline(report), "", "## Ablations", "",
                       *table1(report), "", "## Planning time saved", "", *reductions(report), "",
                       f"The paper's selective-caching ablation ({a2['section']}) gives averages only: success "
                       f"+{a2['success_gain']:.0%}, planning time -{a2['planning_time_reduction']:.0%}, tokens "

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from clients.paper import PAPER, markdown, reductions, table1
+from clients.paper import PAPER, headline, markdown, reductions, table1
 
 
 def _row(family: str, scenario: str, method: str, success: float, time_s: float, tokens: float) -> dict:
@@ -45,3 +45,32 @@ def test_table1_gives_our_success_with_its_interval_where_the_row_counts_its_suc
     row.update(successes=28)
     meco = next(line for line in table1(report) if line.startswith("| MeCo |"))
     assert "of 30, paper inside" in meco
+
+
+def _task(family: str, scenario: str, method: str, pair: int, success: bool, tokens: int, time_s: float) -> dict:
+    return {"family": family, "scenario": scenario, "method": method, "pair": pair, "success": success,
+            "prompt_tokens": tokens, "completion_tokens": 0, "planning_time_s": time_s}
+
+
+def test_the_headline_claims_are_ours_beside_the_papers_with_paired_intervals() -> None:
+    tasks = []
+    for family in ("sort_cubes", "move_rope"):
+        for i in range(10):
+            hard = 1 + i % 3  # tasks differ by far more than MeCo differs from plain on each
+            tasks += [_task(family, "random", "plain", i, i < 7, 1000 * hard, 100.0 * hard),
+                      _task(family, "random", "meco", i, True, 100 * hard, 25.0 * hard)]
+    report = {"families": ["sort_cubes", "move_rope"], "planners": ["roco"], "paper": PAPER,
+              "runs": {"roco": {"results": [], "tasks": tasks}}}
+    rows = {line.split(" | ")[0][2:]: line for line in headline(report)[4:]}  # after the caption and the header
+    assert rows["tokens saved, S1"] == "| tokens saved, S1 | 0.73 | 0.90 [0.90, 0.90] | 2 | no |"  # paired: exact
+    assert rows["success gain, S1"].startswith("| success gain, S1 | 0.29 | 0.30 [")
+    assert rows["planning time saved, S1, sort_cubes"] == (
+        "| planning time saved, S1, sort_cubes | 0.76 | 0.75 [0.75, 0.75] | 1 | no |")
+    for line in rows.values():  # "paper inside" says what the interval says
+        cells = line.strip("| ").split(" | ")
+        if cells[2] != "-":
+            lo, hi = (float(v) for v in cells[2].split("[")[1].rstrip("]").split(", "))
+            assert cells[4] == ("yes" if lo <= float(cells[1]) <= hi else "no"), line
+    assert rows["success gain, S1"].endswith("| 2 | yes |")  # plain 7 of 10, MeCo all: 0.29 lies in reach
+    assert "make_sandwich" not in "".join(rows)  # a family the run did not have makes no row
+    assert rows["tokens saved, S2"].endswith("| - | 0 | - |")  # no S2 tasks: nothing claimed
