@@ -33,6 +33,9 @@ SAME_CACHE = ("no-similarity", "no-splanner", "no-continuous", "no-splanner-exam
 # one scene), beside no-selective's natural case (a warm-up of random scenes).
 IDENTICAL = "no-selective-identical"
 ENGINE_ABLATION = {IDENTICAL: "no-selective"}  # a bench method -> the engine's ablation it runs
+# How test tasks meet the cache: read-only (every scenario meets the same warm cache; nothing admitted), or as a
+# deployed cache would (run_deployed: admission on, in a fixed order, each method on its own copy)
+PROTOCOLS = ("read-only", "deployed")
 RATIO_KEYS = ("planning_time_s", "tokens", "llm_calls")  # the means a method is compared with plain's by
 ALPHA_BANDS = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # the reference's score by band (Figure 2 tests alpha by interval)
 
@@ -163,14 +166,15 @@ def warm_up(client: MeCoClient, family: str, want: int, planner: str, concurrenc
 
 
 def run_pairs(client: MeCoClient, made: list[ScenarioPublic], scenario: str, planner: str, concurrency: int,
-              bar: tqdm, methods: tuple[str, ...] = ("meco", "plain")) -> list[Record]:
-    """Each task with MeCo (the cache read but left as it was), with plain LLM planning, and with each
-    ablation of MeCo in `methods` (read-only too)."""
+              bar: tqdm, methods: tuple[str, ...] = ("meco", "plain"), admit: bool = False) -> list[Record]:
+    """Each task with MeCo, with plain LLM planning, and with each ablation of MeCo in `methods`: the cache read
+    but left as it was, or with `admit` offered every result (the deployed protocol: run one at a time, in
+    order, so that what each task meets is what the tasks before it left)."""
     jobs = [(i, method) for i in range(len(made)) for method in methods]
 
     def one(job: tuple[int, str]) -> TaskPublic:
         i, method = job
-        options: dict[str, Any] = {"memoize": False} if method == "plain" else {"memoize": True, "admit": False}
+        options: dict[str, Any] = {"memoize": False} if method == "plain" else {"memoize": True, "admit": admit}
         if method in ABLATIONS or method in ENGINE_ABLATION:
             options["ablation"] = ENGINE_ABLATION.get(method, method)
         return client.run(made[i].task.model_dump(), planner=planner, **options)
@@ -209,23 +213,28 @@ def by_band(records: list[Record]) -> list[dict[str, Any]]:
 
 def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tasks: int, warm: int,
               planner: str = "central", concurrency: int = 2, progress: bool | None = None,
-              ablations: tuple[str, ...] = (), own_cache: Callable[[], Any] | None = None) -> dict[str, Any]:
+              ablations: tuple[str, ...] = (), own_cache: Callable[[], Any] | None = None,
+              protocol: str = PROTOCOLS[0]) -> dict[str, Any]:
     """Per family: warm once, then per scenario `tasks` scenario tasks, each with MeCo, plain planning and
     every ablation of `ablations` that reads the same cache. A no-selective ablation changes what the warm-up
     admits: `own_cache()` gives a context manager of a client of an empty service, warmed with that ablation,
-    which then runs the same scenario tasks (one service per such ablation)."""
+    which then runs the same scenario tasks (one service per such ablation). `protocol` "deployed" runs
+    run_deployed instead."""
+    _checked((protocol,), PROTOCOLS, "protocol")
+    if protocol == "deployed":
+        if own_cache is None:
+            raise ValueError("the deployed protocol runs each method on a service of its own: give own_cache")
+        return run_deployed(client, own_cache, families, scenarios, tasks, warm, planner, concurrency, progress,
+                            ablations)
     show = sys.stderr.isatty() if progress is None else progress
-    scenarios = [ALIASES.get(s, s) for s in scenarios]
-    bad = [s for s in scenarios if s not in MODES]
-    if bad:
-        raise ValueError(f"unknown scenario {', '.join(bad)}; valid: {', '.join(MODES)} (or S1, S2, S3)")
-    bad = [a for a in ablations if a not in ABLATIONS and a not in ENGINE_ABLATION]
-    if bad:
-        raise ValueError(f"unknown ablation {', '.join(bad)}; valid: {', '.join((*ABLATIONS, *ENGINE_ABLATION))}")
+    scenarios = _checked(tuple(ALIASES.get(s, s) for s in scenarios), MODES, "scenario", " (or S1, S2, S3)")
+    _checked(ablations, (*ABLATIONS, *ENGINE_ABLATION), "ablation")
     methods = ("meco", "plain", *(a for a in ablations if a in SAME_CACHE))
     own = tuple(a for a in ablations if a not in SAME_CACHE) if own_cache is not None else ()
     selective = len(own)
-    results, records, warmed, bands, missing = [], [], {}, [], {}
+    records: list[Record] = []
+    warmed: dict[str, Any] = {}
+    missing: dict[str, list[str]] = {}
     made_by: dict[tuple[str, str], list[ScenarioPublic]] = {}
     per_task = len(methods) + selective
     total = len(families) * ((1 + selective) * warm + per_task * tasks * len(scenarios))  # the warm-up may need more
@@ -250,7 +259,12 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
                     for mode in scenarios:
                         records += run_pairs(other, made_by[family, mode], mode, planner, concurrency, bar,
                                              (ablation,))
-    methods += own
+    return _results(families, scenarios, planner, (*methods, *own), records, warmed, missing)
+
+
+def _results(families: list[str], scenarios: list[str], planner: str, methods: tuple[str, ...],
+             records: list[Record], warmed: dict[str, Any], missing: dict[str, list[str]]) -> dict[str, Any]:
+    results, bands = [], []
     for family in families:
         for mode in scenarios:
             recs = [r for r in records if (r.family, r.scenario) == (family, mode)]
@@ -258,6 +272,68 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
             results += compare(family, mode, planner, recs, methods)
     return {"results": results, "warm": warmed, "alpha_bands": bands, "scenarios_not_made": missing,
             "methods": list(methods), "tasks": [asdict(r) for r in records]}
+
+
+def _checked(args: tuple[str, ...], valid: tuple[str, ...], what: str, also: str = "") -> list[str]:
+    bad = [a for a in args if a not in valid]
+    if bad:
+        raise ValueError(f"unknown {what} {', '.join(bad)}; valid: {', '.join(valid)}{also}")
+    return list(args)
+
+
+def run_deployed(client: MeCoClient, own_cache: Callable[[], Any], families: list[str], scenarios: list[str],
+                 tasks: int, warm: int, planner: str = "central", concurrency: int = 2,
+                 progress: bool | None = None, ablations: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The deployed protocol (issue 24): the cache warmed once on `client` (an admin's) and every scenario's tasks
+    made against it; plain planning runs them there (it neither reads nor writes the cache); then each method of
+    MeCo meets a copy of the warm cache on a service of its own (`own_cache()`, an admin's client: the copy is
+    the warm cache exported and imported, every entry re-validated) and runs every task with admission on, one
+    at a time, families and scenarios in order, so that LFU, selective caching and the cache's growth act as in
+    a deployment, and every method sees the same tasks in the same order. A no-selective ablation warms its own
+    copy instead, as it admits differently."""
+    show = sys.stderr.isatty() if progress is None else progress
+    scenarios = _checked(tuple(ALIASES.get(s, s) for s in scenarios), MODES, "scenario", " (or S1, S2, S3)")
+    _checked(ablations, (*ABLATIONS, *ENGINE_ABLATION), "ablation")
+    arms = ("meco", *(a for a in ablations if a in SAME_CACHE))
+    own = tuple(a for a in ablations if a not in SAME_CACHE)
+    records: list[Record] = []
+    warmed: dict[str, Any] = {}
+    missing: dict[str, list[str]] = {}
+    made_by: dict[tuple[str, str], list[ScenarioPublic]] = {}
+    copies: dict[str, dict[str, dict[str, int]]] = {method: {} for method in (*arms, *own)}  # what each copy held
+    total = len(families) * ((1 + len(own)) * warm + (1 + len(arms) + len(own)) * tasks * len(scenarios))
+    with tqdm(total=total, desc="meco bench (deployed)", disable=not show, unit="task") as bar:
+        for family in families:
+            bar.set_postfix_str(f"{family} warm-up")
+            warmed[family] = warm_up(client, family, warm, planner, concurrency, bar)
+            for mode in scenarios:
+                made_by[family, mode], why = make_scenarios(client, family, mode, tasks)
+                if why:
+                    missing[f"{family} {mode}"] = why
+                    bar.update((1 + len(arms) + len(own)) * len(why))
+        warm_caches = {family: client.export_cache(family) for family in families}
+        for (family, mode), made in made_by.items():
+            bar.set_postfix_str(f"{family} {mode} plain")
+            records += run_pairs(client, made, mode, planner, concurrency, bar, ("plain",))
+        for method in (*arms, *own):
+            with own_cache() as arm:
+                for family in families:
+                    if method in own:
+                        bar.set_postfix_str(f"{family} warm-up, {method}")
+                        warmed[f"{family} {method}"] = warm_up(arm, family, warm, planner, concurrency, bar,
+                                                               method, identical=method == IDENTICAL)
+                    else:
+                        bar.set_postfix_str(f"{family} warm cache, {method}")
+                        done = arm.wait_import(arm.import_cache(warm_caches[family]))
+                        copies[method][family] = {"imported": len(done.imported), "refused": len(done.refused)}
+                for (family, mode), made in made_by.items():
+                    bar.set_postfix_str(f"{family} {mode} {method}")
+                    records += run_pairs(arm, made, mode, planner, 1, bar, (method,), admit=True)
+                for family, st in arm.stats().families.items():
+                    if family in families:
+                        copies[method].setdefault(family, {})["entries_after"] = st.entries
+    return {**_results(families, scenarios, planner, ("plain", *arms, *own), records, warmed, missing),
+            "protocol": "deployed", "copies": copies}
 
 
 def format_table(backend: str, results: list[dict[str, Any]]) -> str:

@@ -56,6 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
                              "no-continuous, no-selective (commas; the paper's Table 1 and appendix), "
                              "no-selective-identical (no-selective on a cache of copies of one task: appendix A.2), "
                              "or our own variants no-splanner-example, no-selective-fifo")
+    mbench.add_argument("--protocol", default="read-only",
+                        help="how test tasks meet the cache (clients/bench.py PROTOCOLS): read-only (every scenario "
+                             "meets the same warm cache) or deployed (admission on, one task at a time in a fixed "
+                             "order, each method on a copy of the warm cache of its own; embedded service)")
     mbench.add_argument("--llm-latency", choices=LATENCY_MODES, default="model",
                         help="the embedded stand-in's latency model: model (counted as LLM time, not waited), "
                              "sleep (really waited), off")

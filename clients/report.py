@@ -70,6 +70,19 @@ def _pct(share: dict[str, float]) -> str:
     return ", ".join(f"{k} {v:.0%}" for k, v in share.items())
 
 
+def _protocol(report: dict[str, Any]) -> str:
+    """How the test tasks met the cache (clients/bench.py PROTOCOLS)."""
+    if report.get("protocol") != "deployed":
+        return ("protocol read-only: MeCo reads the cache but does not add to it, so every scenario meets the same "
+                "warm cache")
+    copies = "; ".join(f"{m}: " + ", ".join(f"{f} {c.get('imported', 'own warm-up')} imported, "
+                                             f"{c.get('entries_after', '?')} in its cache after"
+                                             for f, c in per.items()) for m, per in report["copies"].items())
+    return ("protocol deployed: each method of MeCo ran every task with admission on, one at a time, families and "
+            "scenarios in order, on a copy of the warm cache of its own (exported and imported, every entry "
+            f"re-validated); plain planning ran them on the warm service ({copies})")
+
+
 def _ratio(row: dict[str, Any], key: str) -> str:
     """'0.19 [0.05, 0.60]': a ratio against plain with its paired bootstrap interval where the row has one; '-'
     where plain's value is 0."""
@@ -96,8 +109,7 @@ def markdown(report: dict[str, Any]) -> str:
              f"- {report['tasks_per_scenario']} tasks per scenario, each with every method "
              f"({', '.join(METHOD_LABEL.get(x, x) for x in report.get('methods', ('meco', 'plain')))}); "
              "the cache warmed with "
-             f"up to {report['warm_per_family']} LLM-solved random tasks per family; MeCo reads the cache but does "
-             "not add to it, so every scenario meets the same warm cache",
+             f"up to {report['warm_per_family']} LLM-solved random tasks per family; {_protocol(report)}",
              f"- ratios: a method's mean over plain's on the same tasks, with a 95 % interval by the paired "
              f"percentile bootstrap ({RESAMPLES} resamples of the tasks, seed 0)",
              "- warm-up: " + "; ".join(f"{f} {w['global_table']} entries from {w['tried']} tasks tried"

@@ -200,6 +200,10 @@ class MeCoClient:
         """An import's progress (`checked` of `entries`) and, once done, what it added and refused."""
         return ImportPublic.model_validate(self._call("GET", f"/v1/cache/imports/{job_id}").json())
 
+    def wait_import(self, job_id: str, timeout_s: float = 900.0, poll_s: float = 0.5) -> ImportPublic:
+        """Poll until the import has succeeded or failed."""
+        return _poll(lambda: self.import_job(job_id), f"import {job_id}", timeout_s, poll_s)
+
     def revalidate(self, family: str) -> str:
         """Start re-validating the family's stale entries (admin): its job id, for `revalidation`."""
         return self._call("POST", "/v1/cache/revalidate", params={"family": family}).json()["id"]

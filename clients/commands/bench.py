@@ -15,7 +15,7 @@ from typing import Any
 from clients.alpha_bench import format_table as format_alpha
 from clients.alpha_bench import plot as plot_alpha
 from clients.alpha_bench import run_alpha_bench
-from clients.bench import format_table, run_bench
+from clients.bench import PROTOCOLS, format_table, run_bench
 from clients.classes_bench import format_table as format_classes
 from clients.classes_bench import run_classes_bench
 from clients.embedded import serve_embedded
@@ -47,20 +47,31 @@ def bench(args: argparse.Namespace) -> int:
         return sub[args.bench_command](args)
     ablations = tuple(a for a in (args.ablations or "").split(",") if a)
 
+    if args.protocol not in PROTOCOLS:
+        print(f"meco bench: unknown --protocol {args.protocol}; valid: {', '.join(PROTOCOLS)}", file=sys.stderr)
+        return 2
+    deployed = args.protocol == "deployed"
+
     def own_cache() -> contextlib.AbstractContextManager[MeCoClient]:
-        """An empty embedded service of its own (the ablation without selective caching warms it)."""
-        args.data_dir = tempfile.mkdtemp(prefix="meco-bench-no-selective-")
-        return _service(args, None, standin_latency=args.llm_latency, **meco_as(args))
+        """An empty embedded service of its own (the ablation without selective caching warms it; the deployed
+        protocol imports the warm cache into it, as an admin)."""
+        args.data_dir = tempfile.mkdtemp(prefix="meco-bench-own-")
+        return _service(args, None, admin=deployed, standin_latency=args.llm_latency, **meco_as(args))
 
     if any(a.startswith("no-selective") for a in ablations) and args.url:
         print("meco bench: the no-selective ablations need a cache of their own, so they run on the embedded "
               "service only; skipped with --url", file=sys.stderr)
-    with _service(args, None, standin_latency=args.llm_latency, **meco_as(args)) as client:
+    if deployed and args.url:
+        print("meco bench: the deployed protocol runs each method on a copy of the warm cache of its own, so it "
+              "runs on the embedded service only; drop --url", file=sys.stderr)
+        return 2
+    with _service(args, None, admin=deployed, standin_latency=args.llm_latency, **meco_as(args)) as client:
         info = client.info()
         meta = header(info, client.url)
         families = args.families.split(",") if args.families else sorted(info["k"])  # every family it serves
         run = run_bench(client, families, args.scenarios.split(","), args.tasks, args.warm, args.planner,
-                        args.concurrency, ablations=ablations, own_cache=None if args.url else own_cache)
+                        args.concurrency, ablations=ablations, own_cache=None if args.url else own_cache,
+                        protocol=args.protocol)
     report = {"meta": meta, "planner": args.planner, "tasks_per_scenario": args.tasks, "warm_per_family": args.warm,
               **run}
     if args.out:
@@ -187,9 +198,10 @@ def meco_as(args: argparse.Namespace) -> dict[str, Any]:
 
 
 @contextlib.contextmanager
-def _service(args: argparse.Namespace, cache_k: dict[str, int] | None, **settings_update: Any) -> Iterator[MeCoClient]:
+def _service(args: argparse.Namespace, cache_k: dict[str, int] | None, admin: bool = False,
+             **settings_update: Any) -> Iterator[MeCoClient]:
     """A client of the service at --url, or of the embedded service in a data dir kept for this run (with
-    `settings_update` on top of the environment's settings)."""
+    `settings_update` on top of the environment's settings; with its admin key if `admin`)."""
     if args.url:
         if not args.key:
             raise SystemExit("--url needs --key (an API key of the service: meco keys create --role submit)")
@@ -202,5 +214,5 @@ def _service(args: argparse.Namespace, cache_k: dict[str, int] | None, **setting
         "data_dir": Path(args.data_dir), "database_url": "", "redis_url": "", "port": 0,
         "bootstrap_admin_key": False, "standin_seed": args.seed, **({"cache_k": cache_k} if cache_k else {}),
         **settings_update})
-    with serve_embedded(settings) as svc, MeCoClient(svc.url, svc.submit_key) as client:
+    with serve_embedded(settings) as svc, MeCoClient(svc.url, svc.admin_key if admin else svc.submit_key) as client:
         yield client

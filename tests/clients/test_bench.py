@@ -182,3 +182,36 @@ def test_the_terminal_table_prints_an_undefined_ratio_as_a_dash_not_zero() -> No
             "tokens_ratio": None}
     ratio_line = format_table("stand-in", [meco, row("plain", 0.0)]).splitlines()[3]
     assert ratio_line.split()[:3] == ["ratio", "-", "0.50"] and "0.00" not in ratio_line
+
+
+def test_the_deployed_protocol_gives_each_method_a_copy_of_the_warm_cache_and_admits(tmp_path, standin_url) -> None:
+    """Issue 24's protocol: the warm cache exported once and imported into MeCo's own service, whose tasks then
+    run one at a time with admission on; plain planning runs the same tasks on the warm service."""
+    after: list = []
+
+    @contextmanager
+    def own_cache():
+        with running_service(tmp_path / f"copy{len(after)}", standin_url, local_workers=1) as svc, \
+                MeCoClient(svc.url, svc.admin_key) as arm:
+            yield arm
+            after.append(arm.stats().families["sort_cubes"])
+
+    with running_service(tmp_path / "warm", standin_url, local_workers=2) as svc, \
+            MeCoClient(svc.url, svc.admin_key) as client:
+        run = run_bench(client, ["sort_cubes"], ["S1", "S2"], tasks=2, warm=2, concurrency=2, progress=False,
+                        own_cache=own_cache, protocol="deployed")
+        warm = client.stats().families["sort_cubes"]
+        plain = [client.get(t["id"]) for t in run["tasks"] if t["method"] == "plain"]
+    assert run["protocol"] == "deployed" and run["methods"] == ["plain", "meco"]
+    assert run["copies"]["meco"]["sort_cubes"]["imported"] == run["warm"]["sort_cubes"]["global_table"] >= 1
+    assert warm.global_table == run["warm"]["sort_cubes"]["global_table"]  # plain planning added nothing there
+    assert len(plain) == 4 and all(not t.memoize for t in plain)
+    (copy,) = after  # one service for MeCo, every one of its tasks searched its copy of the cache
+    assert copy.hits + copy.misses + copy.failed_reuses == 4
+    assert copy.hits + copy.failed_reuses >= 2  # the S2 tasks were made similar to the warm cache: both found it
+    assert copy.entries == run["copies"]["meco"]["sort_cubes"]["entries_after"] >= warm.entries
+    # Admission on: every hit credited its reference in the copy (a read-only run credits none).
+    assert copy.frequency_sum == warm.frequency_sum + copy.hits + copy.global_hits
+    meco, plain_pairs = ({(t["scenario"], t["pair"]) for t in run["tasks"] if t["method"] == m} for m in ("meco",
+                                                                                                        "plain"))
+    assert meco == plain_pairs and len(meco) == 4  # paired: the same scenario tasks
