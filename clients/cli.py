@@ -91,6 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     pap.add_argument("--concurrency", type=int, default=2)
     pap.add_argument("--seed", type=int, default=0)
     pap.add_argument("--llm-latency", choices=LATENCY_MODES, default="model")
+    pap.add_argument("--protocol", default="read-only", help="read-only or deployed, as for meco bench")
     pap.add_argument("--out", default=None, help="write paper.json and paper.md here")
     pap.add_argument("--json", action="store_true")
     pap.set_defaults(run="clients.commands.bench:bench")

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from clients.bench import ABLATIONS, run_bench
+from clients.bench import ABLATIONS, PROTOCOLS, run_bench
 from clients.interval import paired_interval, ratio_of_sums, wilson
 from clients.report import METHOD_LABEL
 from clients.sdk import MeCoClient
@@ -25,16 +25,16 @@ COLUMNS = ("success_rate", "planning_time_s", "tokens")
 
 
 def run_paper(service: Callable[[], AbstractContextManager[MeCoClient]], families: list[str], tasks: int,
-              warm: int, planners: list[str], concurrency: int = 2,
-              progress: bool | None = None) -> dict[str, Any]:
+              warm: int, planners: list[str], concurrency: int = 2, progress: bool | None = None,
+              protocol: str = PROTOCOLS[0]) -> dict[str, Any]:
     """One bench per planner, each with every ablation, on a fresh service of its own (`service()`)."""
     runs = {}
     for planner in planners:
         with service() as client:
             runs[planner] = run_bench(client, families, list(SCENARIOS), tasks, warm, planner, concurrency,
-                                      progress, ABLATIONS, service)
+                                      progress, ABLATIONS, service, protocol)
     return {"families": families, "tasks_per_scenario": tasks, "warm_per_family": warm, "planners": planners,
-            "runs": runs, "paper": PAPER}
+            "protocol": protocol, "runs": runs, "paper": PAPER}
 
 
 def _row(run: dict[str, Any], family: str, scenario: str, method: str) -> dict[str, Any] | None:

@@ -102,21 +102,27 @@ def paper(args: argparse.Namespace) -> int:
     if args.url:
         print("meco bench paper starts an embedded service per planner; drop --url", file=sys.stderr)
         return 2
+    if args.protocol not in PROTOCOLS:
+        print(f"meco bench paper: unknown --protocol {args.protocol}; valid: {', '.join(PROTOCOLS)}",
+              file=sys.stderr)
+        return 2
 
     def service() -> contextlib.AbstractContextManager[MeCoClient]:
         args.data_dir = tempfile.mkdtemp(prefix="meco-paper-")
-        return _service(args, None, standin_latency=args.llm_latency, **meco_as(args))
+        return _service(args, None, admin=args.protocol == "deployed", standin_latency=args.llm_latency,
+                        **meco_as(args))
 
     families = args.families.split(",") if args.families else sorted(ALL)
     t0 = time.monotonic()
-    out = run_paper(service, families, args.tasks, args.warm, args.planners.split(","), args.concurrency)
+    out = run_paper(service, families, args.tasks, args.warm, args.planners.split(","), args.concurrency,
+                    protocol=args.protocol)
     with service() as client:
         meta = header(client.info(), client.url)
     out.update(meta=meta, wall_s=round(time.monotonic() - t0, 1))
     head = [f"- LLM backend: **{meta['llm_backend']}**", f"- machine: {meta['machine']['host']}, "
             f"{meta['machine']['cpus']} CPUs; date {meta['date']}; wall time {out['wall_s']} s",
             f"- {args.tasks} tasks per family and scenario, a warm cache of {args.warm}; planners "
-            f"{args.planners}; the paper: {PAPER['source']}"]
+            f"{args.planners}; protocol {args.protocol}; the paper: {PAPER['source']}"]
     text = paper_markdown(out, head)
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
