@@ -58,6 +58,8 @@ class Record:
     score: float | None = None  # its alpha or Pi score
     verdict: str = ""
     pair: int = -1  # the scenario task it ran (every method runs the same tasks): pairs methods by task
+    llm_time_s: float = 0.0  # the LLM's share of planning_time_s, its modelled latency included
+    sim_time_s: float = 0.0  # the twin's physics, outside planning_time_s
 
     @property
     def tokens(self) -> int:
@@ -71,7 +73,7 @@ class Record:
         return cls(task.id, task.family, scenario, method, task.status == "succeeded", task.source or "none",
                    m.planning_time_s if m else 0.0, m.llm_calls if m else 0, m.prompt_tokens if m else 0,
                    m.completion_tokens if m else 0, sim.reference if sim else None, sim.score if sim else None,
-                   sim.verdict if sim else "", pair)
+                   sim.verdict if sim else "", pair, m.llm_time_s if m else 0.0, m.sim_time_s if m else 0.0)
 
 
 def truncated_std(values: list[float], tau: float = TSTD_TAU) -> float:
@@ -104,6 +106,13 @@ def summary(records: list[Record]) -> dict[str, Any]:
         "completion_tokens": {"mean": round(mean(r.completion_tokens for r in records), 1) if n else 0.0},
         "tokens": {"mean": round(mean(tokens), 1) if n else 0.0, "tstd": round(truncated_std(tokens), 1)},
         "sources": {k: round(v / n, 3) for k, v in sorted(sources.items())},
+        # Time read two ways: the LLM's (its modelled wait included) and the twin's own planning make up
+        # planning_time_s; the twin's physics comes on top, and the sum is what a task took.
+        "time_split_s": {"llm": round(mean(r.llm_time_s for r in records), 3) if n else 0.0,
+                         "twin_planning": round(mean(r.planning_time_s - r.llm_time_s for r in records), 3) if n
+                         else 0.0,
+                         "physics": round(mean(r.sim_time_s for r in records), 3) if n else 0.0,
+                         "sum": round(mean(r.planning_time_s + r.sim_time_s for r in records), 3) if n else 0.0},
     }
 
 

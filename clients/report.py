@@ -83,6 +83,12 @@ def _protocol(report: dict[str, Any]) -> str:
             f"re-validated); plain planning ran them on the warm service ({copies})")
 
 
+def _split(row: dict[str, Any]) -> str:
+    """The means of a row's time split ('-' for a row from before the split was reported)."""
+    t = row.get("time_split_s")
+    return "-" if t is None else f"{t['llm']:.2f} / {t['twin_planning']:.2f} / {t['physics']:.2f} / {t['sum']:.2f}"
+
+
 def _ratio(row: dict[str, Any], key: str) -> str:
     """'0.19 [0.05, 0.60]': a ratio against plain with its paired bootstrap interval where the row has one; '-'
     where plain's value is 0."""
@@ -122,16 +128,18 @@ def markdown(report: dict[str, Any]) -> str:
                     and not report["warm"][family]["global_table"] else "")
             lines += [f"## {family}, {LABEL.get(scenario, scenario)}{note}", "",
                       "| method | tasks | success [95 % interval] | planning time s (mean / tstd / p50 / p95) "
-                      "| LLM calls | tokens (mean / tstd) | sources |", "| --- | --- | --- | --- | --- | --- | --- |"]
+                      "| LLM calls | tokens (mean / tstd) | sources | time s: LLM / twin planning / physics / sum |",
+                      "| --- | --- | --- | --- | --- | --- | --- | --- |"]
             for r in mine:
                 name, t = METHOD_LABEL.get(r["method"], r["method"]), r["planning_time_s"]
                 lines.append(f"| {name} | {r['tasks']} | {row_rate(r)} | {t['mean']:.2f} / {t['tstd']:.2f} "
                              f"/ {t['p50']:.2f} / {t['p95']:.2f} | {r['llm_calls']['mean']:.1f} | "
-                             f"{r['tokens']['mean']:,.0f} / {r['tokens']['tstd']:,.0f} | {_pct(r['sources'])} |")
+                             f"{r['tokens']['mean']:,.0f} / {r['tokens']['tstd']:,.0f} | {_pct(r['sources'])} | "
+                             f"{_split(r)} |")
 
             lines += [f"| {METHOD_LABEL.get(r['method'], r['method'])} / plain | | {_ratio(r, 'success_rate')} | "
                       f"{_ratio(r, 'planning_time_s')} | {_ratio(r, 'llm_calls')} | "
-                      f"{_ratio(r, 'tokens')} | |" for r in mine if r["method"] != "plain"] + [""]
+                      f"{_ratio(r, 'tokens')} | | |" for r in mine if r["method"] != "plain"] + [""]
     for key, why in report.get("scenarios_not_made", {}).items():
         lines += [f"- {key}: {len(why)} tasks not made ({why[0]})"]
     if report.get("alpha_bands"):

@@ -52,6 +52,12 @@ def test_report_numbers_are_the_tasks_own(report) -> None:
             t.metrics.prompt_tokens + t.metrics.completion_tokens for t in mine), 1)
         assert row["llm_calls"]["mean"] == round(statistics.fmean(t.metrics.llm_calls for t in mine), 3)
         assert sum(row["sources"].values()) == pytest.approx(1.0)
+        split = row["time_split_s"]  # the LLM's part and the twin's own planning, then its physics on top
+        assert split["llm"] == round(statistics.fmean(t.metrics.llm_time_s for t in mine), 3)
+        assert split["physics"] == round(statistics.fmean(t.metrics.sim_time_s for t in mine), 3) > 0
+        assert split["sum"] == round(statistics.fmean(t.metrics.planning_time_s + t.metrics.sim_time_s
+                                                      for t in mine), 3)
+        assert split["llm"] + split["twin_planning"] == pytest.approx(row["planning_time_s"]["mean"], abs=2e-3)
         for t in mine:
             assert t.memoize == (row["method"] == "meco") and (t.admit is False or not t.memoize)
     for t in rep["tasks"]:  # S2: sampled tasks Pi holds for, each naming the cache entry it holds against
@@ -96,6 +102,9 @@ def test_report_files(report, tmp_path) -> None:
             lo, hi = row["tokens_ratio_ci95"]
             assert f"| {row['tokens_ratio']:.2f} [{lo:.2f}, {hi:.2f}] |" in md
     assert "paired percentile bootstrap (2000 resamples of the tasks, seed 0)" in md
+    for row in rep["results"]:
+        t = row["time_split_s"]
+        assert f"| {t['llm']:.2f} / {t['twin_planning']:.2f} / {t['physics']:.2f} / {t['sum']:.2f} |" in md
     w, h = _png_size(tmp_path / "figure.png")
     assert w > 300 and h > 2 * w  # one family: a column of three panels
     assert _png_size(tmp_path / "tokens.png")[1] < h
