@@ -230,14 +230,14 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
     which then runs the same scenario tasks (one service per such ablation). `protocol` "deployed" runs
     run_deployed instead."""
     _checked((protocol,), PROTOCOLS, "protocol")
+    scenarios = _checked(tuple(ALIASES.get(s, s) for s in scenarios), MODES, "scenario", " (or S1, S2, S3)")
+    _checked(ablations, (*ABLATIONS, *ENGINE_ABLATION), "ablation")
     if protocol == "deployed":
         if own_cache is None:
             raise ValueError("the deployed protocol runs each method on a service of its own: give own_cache")
         return run_deployed(client, own_cache, families, scenarios, tasks, warm, planner, concurrency, progress,
                             ablations)
     show = sys.stderr.isatty() if progress is None else progress
-    scenarios = _checked(tuple(ALIASES.get(s, s) for s in scenarios), MODES, "scenario", " (or S1, S2, S3)")
-    _checked(ablations, (*ABLATIONS, *ENGINE_ABLATION), "ablation")
     methods = ("meco", "plain", *(a for a in ablations if a in SAME_CACHE))
     own = tuple(a for a in ablations if a not in SAME_CACHE) if own_cache is not None else ()
     selective = len(own)
@@ -299,10 +299,8 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[], Any], families: lis
     the warm cache exported and imported, every entry re-validated) and runs every task with admission on, one
     at a time, families and scenarios in order, so that LFU, selective caching and the cache's growth act as in
     a deployment, and every method sees the same tasks in the same order. A no-selective ablation warms its own
-    copy instead, as it admits differently."""
+    copy instead, as it admits differently. Scenarios and ablations are run_bench's, checked there."""
     show = sys.stderr.isatty() if progress is None else progress
-    scenarios = _checked(tuple(ALIASES.get(s, s) for s in scenarios), MODES, "scenario", " (or S1, S2, S3)")
-    _checked(ablations, (*ABLATIONS, *ENGINE_ABLATION), "ablation")
     arms = ("meco", *(a for a in ablations if a in SAME_CACHE))
     own = tuple(a for a in ablations if a not in SAME_CACHE)
     records: list[Record] = []

@@ -159,15 +159,15 @@ def headline(report: dict[str, Any]) -> list[str]:
         strata = _strata(report, c["scenario"], c["metric"], c.get("families", report["families"]))
         stat = STATS[c["kind"]]
         point = [stat(np.asarray(a), np.asarray(b)) for a, b in strata]
-        ci = paired_interval(strata, stat) if strata else None
         if not strata or any(math.isnan(v) for v in point):
             lines.append(f"| {c['name']} | {c['paper']:.2f} | - | {len(strata)} | - |")
             continue
-        lo, hi = ci if ci is not None else (math.nan, math.nan)
-        inside = "-" if ci is None else ("yes" if lo <= c["paper"] <= hi else "no")
-        interval = "" if ci is None else f" [{lo:.2f}, {hi:.2f}]"
-        lines.append(f"| {c['name']} | {c['paper']:.2f} | {sum(point) / len(point):.2f}{interval} | {len(strata)} "
-                     f"| {inside} |")
+        ours, inside = f"{sum(point) / len(point):.2f}", "-"
+        ci = paired_interval(strata, stat)
+        if ci is not None:
+            ours += f" [{ci[0]:.2f}, {ci[1]:.2f}]"
+            inside = "yes" if ci[0] <= c["paper"] <= ci[1] else "no"
+        lines.append(f"| {c['name']} | {c['paper']:.2f} | {ours} | {len(strata)} | {inside} |")
     return lines
 
 

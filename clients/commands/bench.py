@@ -47,8 +47,7 @@ def bench(args: argparse.Namespace) -> int:
         return sub[args.bench_command](args)
     ablations = tuple(a for a in (args.ablations or "").split(",") if a)
 
-    if args.protocol not in PROTOCOLS:
-        print(f"meco bench: unknown --protocol {args.protocol}; valid: {', '.join(PROTOCOLS)}", file=sys.stderr)
+    if _unknown_protocol(args, "meco bench"):
         return 2
     deployed = args.protocol == "deployed"
 
@@ -102,9 +101,7 @@ def paper(args: argparse.Namespace) -> int:
     if args.url:
         print("meco bench paper starts an embedded service per planner; drop --url", file=sys.stderr)
         return 2
-    if args.protocol not in PROTOCOLS:
-        print(f"meco bench paper: unknown --protocol {args.protocol}; valid: {', '.join(PROTOCOLS)}",
-              file=sys.stderr)
+    if _unknown_protocol(args, "meco bench paper"):
         return 2
 
     def service() -> contextlib.AbstractContextManager[MeCoClient]:
@@ -201,6 +198,14 @@ def meco_as(args: argparse.Namespace) -> dict[str, Any]:
     """The embedded service's settings for MeCo as the paper has it (no more references after an S-Planner
     failure, no LFU aging), unless --extensions asks for ours; the report says which (Info.extensions)."""
     return {} if getattr(args, "extensions", False) else {"more_references": 0, "lfu_aging_hits": 0}
+
+
+def _unknown_protocol(args: argparse.Namespace, command: str) -> bool:
+    """Says so on stderr if --protocol names none of PROTOCOLS."""
+    if args.protocol in PROTOCOLS:
+        return False
+    print(f"{command}: unknown --protocol {args.protocol}; valid: {', '.join(PROTOCOLS)}", file=sys.stderr)
+    return True
 
 
 @contextlib.contextmanager
