@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import statistics
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -15,6 +15,7 @@ import numpy as np
 from tqdm import tqdm
 
 from clients.interval import ratio_interval, wilson
+from clients.runlog import RunLog
 from clients.sdk import MeCoClient, ServerError
 from service.public import ScenarioPublic, TaskPublic
 
@@ -60,6 +61,7 @@ class Record:
     pair: int = -1  # the scenario task it ran (every method runs the same tasks): pairs methods by task
     llm_time_s: float = 0.0  # the LLM's share of planning_time_s, its modelled latency included
     sim_time_s: float = 0.0  # the twin's physics, outside planning_time_s
+    modelled_llm_time_s: float = 0.0  # the latency model's part of llm_time_s (the stand-in's; 0 for a real LLM)
 
     @property
     def tokens(self) -> int:
@@ -73,7 +75,8 @@ class Record:
         return cls(task.id, task.family, scenario, method, task.status == "succeeded", task.source or "none",
                    m.planning_time_s if m else 0.0, m.llm_calls if m else 0, m.prompt_tokens if m else 0,
                    m.completion_tokens if m else 0, sim.reference if sim else None, sim.score if sim else None,
-                   sim.verdict if sim else "", pair, m.llm_time_s if m else 0.0, m.sim_time_s if m else 0.0)
+                   sim.verdict if sim else "", pair, m.llm_time_s if m else 0.0, m.sim_time_s if m else 0.0,
+                   m.modelled_llm_time_s if m else 0.0)
 
 
 def truncated_std(values: list[float], tau: float = TSTD_TAU) -> float:
@@ -145,40 +148,58 @@ def parallel(fn: Callable[[Any], TaskPublic], items: Iterable[Any], concurrency:
         bar.update()
         return out
 
-    with ThreadPoolExecutor(max(1, concurrency)) as pool:
+    if concurrency <= 1:  # in this thread: one at a time, and a stop stops at once
+        return [step(item) for item in items]
+    pool = ThreadPoolExecutor(concurrency)
+    try:
         return list(pool.map(step, items))
+    finally:  # on a stop (Ctrl-C, an error): the tasks not yet submitted are not, the ones in flight end first
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def warm_up(client: MeCoClient, family: str, want: int, planner: str, concurrency: int, bar: tqdm,
-            ablation: str | None = None, identical: bool = False) -> dict[str, int]:
+            ablation: str | None = None, identical: bool = False, log: RunLog | None = None) -> dict[str, Any]:
     """Random tasks planned by the LLM and offered to the cache until the family's global table holds `want`
     entries (the LLM fails some, and S > S_base is refused), trying at most WARM_TRIES x want seeds. Counts the
     tasks that succeeded but were refused by selective caching, and why. `identical`: every try is the first
-    seed's scene (the A.2 case: with no-selective, the cache fills with copies of one task)."""
-    seed, stop = WARM_SEED, WARM_SEED + WARM_TRIES * want
+    seed's scene (the A.2 case: with no-selective, the cache fills with copies of one task). Each batch of seeds
+    is logged before it runs, so that a resumed warm-up tries the seeds the stopped one did."""
+    log = log if log is not None else RunLog()
+    arm = ablation or ""
+    if (warmed := log.get("warmed", arm, family)) is not None:
+        return warmed
+    seed, stop, n = WARM_SEED, WARM_SEED + WARM_TRIES * want, 0
     refused: dict[str, int] = {}
     options = {"ablation": ENGINE_ABLATION.get(ablation, ablation)} if ablation else {}
-    while (have := client.stats().families[family].global_table) < want and seed < stop:
-        batch = range(seed, min(seed + max(concurrency, want - have), stop))
-        done = parallel(lambda s: client.run({"family": family, "scene_seed": WARM_SEED if identical else s},
-                                             memoize=True, search_cache=False, planner=planner, **options),
-                        batch, concurrency, bar)
+    while seed < stop:
+        if (batch := log.get("warm-batch", arm, family, n)) is None:
+            if (have := client.stats().families[family].global_table) >= want:
+                break
+            batch = log.put("warm-batch", arm, family, n, value=[seed, min(seed + max(concurrency, want - have),
+                                                                           stop)])
+        done = parallel(lambda s: log.task(client, ("warm", arm, family, s),
+                                           {"family": family, "scene_seed": WARM_SEED if identical else s},
+                                           memoize=True, search_cache=False, planner=planner, **options),
+                        range(*batch), concurrency, bar)
         for t in done:
             if t.status == "succeeded" and t.admitted is False:
                 why = ("S > S_base" if "S_base" in (t.admission or "") else
                        "duplicate" if "duplicate" in (t.admission or "") else t.admission or "unknown")
                 refused[why] = refused.get(why, 0) + 1
-        seed = batch.stop
+        seed, n = batch[1], n + 1
     st = client.stats().families[family]
-    return {"wanted": want, "tried": seed - WARM_SEED, "global_table": st.global_table, "cache_entries": st.entries,
-            "refused": refused}
+    return log.put("warmed", arm, family, value={"wanted": want, "tried": seed - WARM_SEED,
+                                                 "global_table": st.global_table, "cache_entries": st.entries,
+                                                 "refused": refused})
 
 
 def run_pairs(client: MeCoClient, made: list[ScenarioPublic], scenario: str, planner: str, concurrency: int,
-              bar: tqdm, methods: tuple[str, ...] = ("meco", "plain"), admit: bool = False) -> list[Record]:
+              bar: tqdm, methods: tuple[str, ...] = ("meco", "plain"), admit: bool = False,
+              log: RunLog | None = None) -> list[Record]:
     """Each task with MeCo, with plain LLM planning, and with each ablation of MeCo in `methods`: the cache read
     but left as it was, or with `admit` offered every result (the deployed protocol: run one at a time, in
-    order, so that what each task meets is what the tasks before it left)."""
+    order, so that what each task meets is what the tasks before it left). Each is kept in `log` as it ends."""
+    log = log if log is not None else RunLog()
     jobs = [(i, method) for i in range(len(made)) for method in methods]
 
     def one(job: tuple[int, str]) -> TaskPublic:
@@ -186,21 +207,37 @@ def run_pairs(client: MeCoClient, made: list[ScenarioPublic], scenario: str, pla
         options: dict[str, Any] = {"memoize": False} if method == "plain" else {"memoize": True, "admit": admit}
         if method in ABLATIONS or method in ENGINE_ABLATION:
             options["ablation"] = ENGINE_ABLATION.get(method, method)
-        return client.run(made[i].task.model_dump(), planner=planner, **options)
+        return log.task(client, ("task", made[i].task.family, scenario, i, method), made[i].task.model_dump(),
+                        planner=planner, **options)
 
     tasks = parallel(one, jobs, concurrency, bar)
     return [Record.of(t, scenario, method, made[i], i) for t, (i, method) in zip(tasks, jobs, strict=True)]
 
 
-def make_scenarios(client: MeCoClient, family: str, mode: str, tasks: int) -> tuple[list[ScenarioPublic], list[str]]:
+def make_scenarios(client: MeCoClient, family: str, mode: str, tasks: int,
+                   log: RunLog | None = None) -> tuple[list[ScenarioPublic], list[str]]:
     """The scenario's tasks, seeds 0 to tasks - 1, and why the seeds that made none made none (a similar task
-    the sampler did not draw within its budget: the cache is too small to be similar to)."""
+    the sampler did not draw within its budget: the cache is too small to be similar to); each kept in `log`."""
+    log = log if log is not None else RunLog()
+    for seed in range(tasks):
+        if log.get("scenario", family, mode, seed) is None:
+            try:
+                got = {"made": client.make_scenario(family, mode, seed).model_dump(mode="json")}
+            except ServerError as e:
+                got = {"missing": f"seed {seed}: {e.detail}"}
+            log.put("scenario", family, mode, seed, value=got)
+    return scenarios_in(log, family, mode, tasks)
+
+
+def scenarios_in(log: RunLog, family: str, mode: str, tasks: int) -> tuple[list[ScenarioPublic], list[str]]:
+    """The scenario tasks the log holds for seeds 0 to tasks - 1, and why the others made none."""
     made, missing = [], []
     for seed in range(tasks):
-        try:
-            made.append(client.make_scenario(family, mode, seed))
-        except ServerError as e:
-            missing.append(f"seed {seed}: {e.detail}")
+        got = log.get("scenario", family, mode, seed) or {}
+        if "made" in got:
+            made.append(ScenarioPublic.model_validate(got["made"]))
+        elif "missing" in got:
+            missing.append(got["missing"])
     return made, missing
 
 
@@ -220,63 +257,82 @@ def by_band(records: list[Record]) -> list[dict[str, Any]]:
     return out
 
 
-def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tasks: int, warm: int,
+Warm = int | Mapping[str, int]  # the warm cache's size: one for every family, or each family's (its k)
+
+
+def wanted(warm: Warm, family: str) -> int:
+    return warm if isinstance(warm, int) else warm[family]
+
+
+def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tasks: int, warm: Warm,
               planner: str = "central", concurrency: int = 2, progress: bool | None = None,
-              ablations: tuple[str, ...] = (), own_cache: Callable[[], Any] | None = None,
-              protocol: str = PROTOCOLS[0]) -> dict[str, Any]:
+              ablations: tuple[str, ...] = (), own_cache: Callable[[str], Any] | None = None,
+              protocol: str = PROTOCOLS[0], log: RunLog | None = None) -> dict[str, Any]:
     """Per family: warm once, then per scenario `tasks` scenario tasks, each with MeCo, plain planning and
     every ablation of `ablations` that reads the same cache. A no-selective ablation changes what the warm-up
-    admits: `own_cache()` gives a context manager of a client of an empty service, warmed with that ablation,
-    which then runs the same scenario tasks (one service per such ablation). `protocol` "deployed" runs
-    run_deployed instead."""
+    admits: `own_cache(name)` gives a context manager of a client of an empty service of that name, warmed with
+    that ablation, which then runs the same scenario tasks (one service per such ablation). `protocol`
+    "deployed" runs run_deployed instead. Every step is kept in `log` (RunLog) and the results are made from it,
+    so a resumed run reports what an uninterrupted one would."""
     _checked((protocol,), PROTOCOLS, "protocol")
     scenarios = _checked(tuple(ALIASES.get(s, s) for s in scenarios), MODES, "scenario", " (or S1, S2, S3)")
     _checked(ablations, (*ABLATIONS, *ENGINE_ABLATION), "ablation")
+    log = log if log is not None else RunLog()
     if protocol == "deployed":
         if own_cache is None:
             raise ValueError("the deployed protocol runs each method on a service of its own: give own_cache")
         return run_deployed(client, own_cache, families, scenarios, tasks, warm, planner, concurrency, progress,
-                            ablations)
+                            ablations, log)
     show = sys.stderr.isatty() if progress is None else progress
     methods = ("meco", "plain", *(a for a in ablations if a in SAME_CACHE))
     own = tuple(a for a in ablations if a not in SAME_CACHE) if own_cache is not None else ()
-    selective = len(own)
-    records: list[Record] = []
-    warmed: dict[str, Any] = {}
-    missing: dict[str, list[str]] = {}
-    made_by: dict[tuple[str, str], list[ScenarioPublic]] = {}
-    per_task = len(methods) + selective
-    total = len(families) * ((1 + selective) * warm + per_task * tasks * len(scenarios))  # the warm-up may need more
+    per_task = len(methods) + len(own)
+    total = sum((1 + len(own)) * wanted(warm, f) for f in families) + len(families) * per_task * tasks * len(scenarios)
     with tqdm(total=total, desc="meco bench", disable=not show, unit="task") as bar:
         for family in families:
             bar.set_postfix_str(f"{family} warm-up")
-            warmed[family] = warm_up(client, family, warm, planner, concurrency, bar)
+            warm_up(client, family, wanted(warm, family), planner, concurrency, bar, log=log)
             for mode in scenarios:
                 bar.set_postfix_str(f"{family} {mode}")
-                made, why = make_scenarios(client, family, mode, tasks)
-                made_by[family, mode] = made
-                if why:
-                    missing[f"{family} {mode}"] = why
-                    bar.update(per_task * len(why))
-                records += run_pairs(client, made, mode, planner, concurrency, bar, methods)
+                made, why = make_scenarios(client, family, mode, tasks, log)
+                bar.update(per_task * len(why))
+                run_pairs(client, made, mode, planner, concurrency, bar, methods, log=log)
         for ablation in own:
-            with own_cache() as other:
+            with own_cache(ablation) as other:
                 for family in families:
                     bar.set_postfix_str(f"{family} warm-up, {ablation}")
-                    warmed[f"{family} {ablation}"] = warm_up(other, family, warm, planner, concurrency, bar,
-                                                             ablation, identical=ablation == IDENTICAL)
+                    warm_up(other, family, wanted(warm, family), planner, concurrency, bar, ablation,
+                            ablation == IDENTICAL, log)
                     for mode in scenarios:
-                        records += run_pairs(other, made_by[family, mode], mode, planner, concurrency, bar,
-                                             (ablation,))
-    return _results(families, scenarios, planner, (*methods, *own), records, warmed, missing)
+                        run_pairs(other, scenarios_in(log, family, mode, tasks)[0], mode, planner, concurrency, bar,
+                                  (ablation,), log=log)
+    return results_of(log, families, scenarios, tasks, planner, (*methods, *own))
 
 
-def _results(families: list[str], scenarios: list[str], planner: str, methods: tuple[str, ...],
-             records: list[Record], warmed: dict[str, Any], missing: dict[str, list[str]]) -> dict[str, Any]:
-    results, bands = [], []
+def method_order(protocol: str, ablations: tuple[str, ...]) -> tuple[str, ...]:
+    """The methods a run of `protocol` with `ablations` reports, in its order (the ones reading the warm cache,
+    then those on a cache of their own)."""
+    same = tuple(a for a in ablations if a in SAME_CACHE)
+    own = tuple(a for a in ablations if a not in SAME_CACHE)
+    return ("meco", "plain", *same, *own) if protocol == PROTOCOLS[0] else ("plain", "meco", *same, *own)
+
+
+def results_of(log: RunLog, families: list[str], scenarios: list[str], tasks: int, planner: str,
+               methods: tuple[str, ...]) -> dict[str, Any]:
+    """The run's results from what its log holds: all of them after a whole run, the finished ones of a stopped
+    run (each result row says how many tasks it has)."""
+    records, warmed, missing, bands, results = [], {}, {}, [], []
+    for (arm, family), value in log.items("warmed"):
+        warmed[f"{family} {arm}" if arm else family] = value
     for family in families:
         for mode in scenarios:
-            recs = [r for r in records if (r.family, r.scenario) == (family, mode)]
+            made, why = scenarios_in(log, family, mode, tasks)
+            if why:
+                missing[f"{family} {mode}"] = why
+            recs = [Record.of(TaskPublic.model_validate(done), mode, method, made[i], i)
+                    for i in range(len(made)) for method in methods
+                    if (done := log.get("done", "task", family, mode, i, method)) is not None]
+            records += recs
             bands += by_band(recs)
             results += compare(family, mode, planner, recs, methods)
     return {"results": results, "warm": warmed, "alpha_bands": bands, "scenarios_not_made": missing,
@@ -290,57 +346,66 @@ def _checked(args: tuple[str, ...], valid: tuple[str, ...], what: str, also: str
     return list(args)
 
 
-def run_deployed(client: MeCoClient, own_cache: Callable[[], Any], families: list[str], scenarios: list[str],
-                 tasks: int, warm: int, planner: str = "central", concurrency: int = 2,
-                 progress: bool | None = None, ablations: tuple[str, ...] = ()) -> dict[str, Any]:
+def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: list[str], scenarios: list[str],
+                 tasks: int, warm: Warm, planner: str = "central", concurrency: int = 2,
+                 progress: bool | None = None, ablations: tuple[str, ...] = (),
+                 log: RunLog | None = None) -> dict[str, Any]:
     """The deployed protocol (issue 24): the cache warmed once on `client` (an admin's) and every scenario's tasks
     made against it; plain planning runs them there (it neither reads nor writes the cache); then each method of
-    MeCo meets a copy of the warm cache on a service of its own (`own_cache()`, an admin's client: the copy is
-    the warm cache exported and imported, every entry re-validated) and runs every task with admission on, one
+    MeCo meets a copy of the warm cache on a service of its own (`own_cache(method)`, an admin's client: the copy
+    is the warm cache exported and imported, every entry re-validated) and runs every task with admission on, one
     at a time, families and scenarios in order, so that LFU, selective caching and the cache's growth act as in
     a deployment, and every method sees the same tasks in the same order. A no-selective ablation warms its own
     copy instead, as it admits differently. Scenarios and ablations are run_bench's, checked there."""
+    log = log if log is not None else RunLog()
     show = sys.stderr.isatty() if progress is None else progress
     arms = ("meco", *(a for a in ablations if a in SAME_CACHE))
     own = tuple(a for a in ablations if a not in SAME_CACHE)
-    records: list[Record] = []
-    warmed: dict[str, Any] = {}
-    missing: dict[str, list[str]] = {}
-    made_by: dict[tuple[str, str], list[ScenarioPublic]] = {}
     copies: dict[str, dict[str, dict[str, int]]] = {method: {} for method in (*arms, *own)}  # what each copy held
-    total = len(families) * ((1 + len(own)) * warm + (1 + len(arms) + len(own)) * tasks * len(scenarios))
+    total = sum((1 + len(own)) * wanted(warm, f) for f in families) + \
+        len(families) * (1 + len(arms) + len(own)) * tasks * len(scenarios)  # the warm-ups may need more
     with tqdm(total=total, desc="meco bench (deployed)", disable=not show, unit="task") as bar:
         for family in families:
             bar.set_postfix_str(f"{family} warm-up")
-            warmed[family] = warm_up(client, family, warm, planner, concurrency, bar)
+            warm_up(client, family, wanted(warm, family), planner, concurrency, bar, log=log)
             for mode in scenarios:
-                made_by[family, mode], why = make_scenarios(client, family, mode, tasks)
-                if why:
-                    missing[f"{family} {mode}"] = why
-                    bar.update((1 + len(arms) + len(own)) * len(why))
-        warm_caches = {family: client.export_cache(family) for family in families}
-        for (family, mode), made in made_by.items():
-            bar.set_postfix_str(f"{family} {mode} plain")
-            records += run_pairs(client, made, mode, planner, concurrency, bar, ("plain",))
+                bar.update((1 + len(arms) + len(own)) * len(make_scenarios(client, family, mode, tasks, log)[1]))
+        for family in families:
+            for mode in scenarios:
+                bar.set_postfix_str(f"{family} {mode} plain")
+                run_pairs(client, scenarios_in(log, family, mode, tasks)[0], mode, planner, concurrency, bar,
+                          ("plain",), log=log)
         for method in (*arms, *own):
-            with own_cache() as arm:
+            with own_cache(method) as arm:
                 for family in families:
                     if method in own:
                         bar.set_postfix_str(f"{family} warm-up, {method}")
-                        warmed[f"{family} {method}"] = warm_up(arm, family, warm, planner, concurrency, bar,
-                                                               method, identical=method == IDENTICAL)
+                        warm_up(arm, family, wanted(warm, family), planner, concurrency, bar, method,
+                                method == IDENTICAL, log)
                     else:
                         bar.set_postfix_str(f"{family} warm cache, {method}")
-                        done = arm.wait_import(arm.import_cache(warm_caches[family]))
-                        copies[method][family] = {"imported": len(done.imported), "refused": len(done.refused)}
-                for (family, mode), made in made_by.items():
-                    bar.set_postfix_str(f"{family} {mode} {method}")
-                    records += run_pairs(arm, made, mode, planner, 1, bar, (method,), admit=True)
+                        copies[method][family] = dict(_copied(log, client, arm, method, family))
+                for family in families:
+                    for mode in scenarios:
+                        bar.set_postfix_str(f"{family} {mode} {method}")
+                        run_pairs(arm, scenarios_in(log, family, mode, tasks)[0], mode, planner, 1, bar, (method,),
+                                  admit=True, log=log)
                 for family, st in arm.stats().families.items():
                     if family in families:
                         copies[method].setdefault(family, {})["entries_after"] = st.entries
-    return {**_results(families, scenarios, planner, ("plain", *arms, *own), records, warmed, missing),
-            "protocol": "deployed", "copies": copies}
+    return {**results_of(log, families, scenarios, tasks, planner, ("plain", *arms, *own)), "protocol": "deployed",
+            "copies": copies}
+
+
+def _copied(log: RunLog, warm: MeCoClient, arm: MeCoClient, method: str, family: str) -> dict[str, int]:
+    """The warm cache of `family` exported from `warm` and imported into `arm` (once: the log keeps the import's
+    job and what it added and refused)."""
+    if (done := log.get("copied", method, family)) is not None:
+        return done
+    if (job := log.get("import-job", method, family)) is None:
+        job = log.put("import-job", method, family, value=arm.import_cache(warm.export_cache(family)))
+    out = arm.wait_import(job)
+    return log.put("copied", method, family, value={"imported": len(out.imported), "refused": len(out.refused)})
 
 
 def format_table(backend: str, results: list[dict[str, Any]]) -> str:

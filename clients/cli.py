@@ -44,7 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="random, similar, dissimilar (or S1, S2, S3), near (an easier variant: a cached task "
                              "moved a little); commas")
     mbench.add_argument("--tasks", type=int, default=30, help="scenario tasks per family and scenario")
-    mbench.add_argument("--warm", type=int, default=10, help="random tasks the LLM solves into the cache first")
+    mbench.add_argument("--warm", default="10", help="random tasks the LLM solves into the cache first, per family: "
+                                                        "a number, or k (each family's k)")
     mbench.add_argument("--planner", default="central", choices=["central", "roco", "hmas2", "react"])
     mbench.add_argument("--concurrency", type=int, default=2, help="submissions in flight")
     mbench.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
@@ -64,6 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="the embedded stand-in's latency model: model (counted as LLM time, not waited), "
                              "sleep (really waited), off")
     mbench.add_argument("--out", default=None, help="write report.json, report.md and PNG figures here")
+    mbench.add_argument("--resume", action="store_true", help="continue the run kept under --out where it stopped")
+    mbench.add_argument("--report-only", action="store_true",
+                        help="run nothing: the report of what the run kept under --out holds (a stopped run too)")
     mbench.add_argument("--json", action="store_true")
     mbench.set_defaults(run="clients.commands.bench:bench")
     bsub = mbench.add_subparsers(dest="bench_command")
@@ -82,17 +86,25 @@ def build_parser() -> argparse.ArgumentParser:
     pap = bsub.add_parser("paper", help="every family x S1-S3 x MeCo, plain and the ablations, per planner, beside "
                                          "the paper's published numbers")
     pap.add_argument("--families", "--family", default=None, help="commas (default: every registered family)")
-    pap.add_argument("--tasks", type=int, default=30, help="tasks per family and scenario (the paper: 30)")
+    pap.add_argument("--scale", choices=["custom", "reduced", "full"], default="custom",
+                     help="presets of --tasks, --planners, --warm, --protocol (clients/paper.py SCALES): reduced 10 "
+                          "tasks, roco and central, a cache of 10; full (the paper's) 30 tasks, four planners, "
+                          "caches at k; custom 30 tasks, roco, a cache of 10. A flag given wins")
+    pap.add_argument("--tasks", type=int, default=None, help="tasks per family and scenario (the paper: 30)")
     pap.add_argument("--extensions", action="store_true",
                         help="run MeCo with our mechanisms beyond the paper (more references after an S-Planner "
                              "failure, the settings' LFU aging); default: the paper's MeCo (embedded service)")
-    pap.add_argument("--warm", type=int, default=10)
-    pap.add_argument("--planners", default="roco", help="commas: central, roco, hmas2, react (Table 1 used roco)")
+    pap.add_argument("--warm", default=None, help="warm cache per family: a number, or k (each family's k)")
+    pap.add_argument("--planners", default=None, help="commas: central, roco, hmas2, react (Table 1 used roco)")
     pap.add_argument("--concurrency", type=int, default=2)
     pap.add_argument("--seed", type=int, default=0)
     pap.add_argument("--llm-latency", choices=LATENCY_MODES, default="model")
-    pap.add_argument("--protocol", default="read-only", help="read-only or deployed, as for meco bench")
-    pap.add_argument("--out", default=None, help="write paper.json and paper.md here")
+    pap.add_argument("--protocol", default=None, help="deployed or read-only, as for meco bench")
+    pap.add_argument("--out", default=None, help="write paper.json and paper.md here; the run's results.jsonl and "
+                                                  "its services' data dirs are kept here as it goes")
+    pap.add_argument("--resume", action="store_true", help="continue the run kept under --out where it stopped")
+    pap.add_argument("--report-only", action="store_true",
+                     help="run nothing: the report of what the run kept under --out holds (a stopped run too)")
     pap.add_argument("--json", action="store_true")
     pap.set_defaults(run="clients.commands.bench:bench")
     phys = bsub.add_parser("physics", help="physics time of similar tasks: constant beside time-optimal timing")

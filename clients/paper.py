@@ -14,27 +14,48 @@ from typing import Any
 
 import numpy as np
 
-from clients.bench import ABLATIONS, PROTOCOLS, run_bench
+from clients.bench import ALIASES, PROTOCOLS, Warm, method_order, results_of, run_bench
 from clients.interval import paired_interval, ratio_of_sums, wilson
 from clients.report import METHOD_LABEL
+from clients.runlog import RunLog
 from clients.sdk import MeCoClient
 
 PAPER = json.loads((Path(__file__).parent / "data" / "paper_numbers.json").read_text())
 SCENARIOS = ("S1", "S2", "S3")
 COLUMNS = ("success_rate", "planning_time_s", "tokens")
+# Table 1's rows: the paper's four ablations, run with Table 1's planner only (Figure 3 sets MeCo beside each
+# planner without them); our own variants run under `meco bench --ablations`
+PAPER_ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective")
+# `meco bench paper --scale`: each a preset of --tasks, --planners, --warm and --protocol (a flag given wins). The
+# paper's protocol is `full`: 30 tasks a cell, four planners, each family's cache filled to its k, admission on.
+SCALES: dict[str, dict[str, Any]] = {
+    "custom": {"tasks": 30, "planners": "roco", "warm": "10", "protocol": "deployed"},
+    "reduced": {"tasks": 10, "planners": "roco,central", "warm": "10", "protocol": "deployed"},
+    "full": {"tasks": 30, "planners": "roco,central,hmas2,react", "warm": "k", "protocol": "deployed"},
+}
 
 
-def run_paper(service: Callable[[], AbstractContextManager[MeCoClient]], families: list[str], tasks: int,
-              warm: int, planners: list[str], concurrency: int = 2, progress: bool | None = None,
-              protocol: str = PROTOCOLS[0]) -> dict[str, Any]:
-    """One bench per planner, each with every ablation, on a fresh service of its own (`service()`)."""
+def run_paper(service: Callable[[str], AbstractContextManager[MeCoClient]], families: list[str], tasks: int,
+              warm: Warm, planners: list[str], concurrency: int = 2, progress: bool | None = None,
+              protocol: str = PROTOCOLS[0], log: RunLog | None = None, report_only: bool = False) -> dict[str, Any]:
+    """One bench per planner on services of its own (`service(name)`, a name per planner and copy), Table 1's
+    planner with the paper's ablations; every step kept in `log`. `report_only`: no run, the report of what the
+    log holds (a stopped run's finished tasks)."""
+    log = log if log is not None else RunLog()
     runs = {}
     for planner in planners:
-        with service() as client:
+        ablations = PAPER_ABLATIONS if planner == PAPER["table1"]["planner"] else ()
+        mine = log.scope(planner)
+        if report_only:
+            runs[planner] = results_of(mine, families, [ALIASES[s] for s in SCENARIOS], tasks, planner,
+                                       method_order(protocol, ablations))
+            continue
+        with service(f"{planner}-warm") as client:
             runs[planner] = run_bench(client, families, list(SCENARIOS), tasks, warm, planner, concurrency,
-                                      progress, ABLATIONS, service, protocol)
+                                      progress, ablations, lambda name, p=planner: service(f"{p}-{name}"), protocol,
+                                      mine)
     return {"families": families, "tasks_per_scenario": tasks, "warm_per_family": warm, "planners": planners,
-            "protocol": protocol, "runs": runs, "paper": PAPER}
+            "protocol": protocol, "runs": runs, "paper": PAPER, "complete": not report_only}
 
 
 def _row(run: dict[str, Any], family: str, scenario: str, method: str) -> dict[str, Any] | None:
@@ -171,11 +192,43 @@ def headline(report: dict[str, Any]) -> list[str]:
     return lines
 
 
+LATENCY_FACTORS = (0.5, 1.0, 2.0)  # the latency model's constants halved, as run, doubled
+
+
+def sensitivity(report: dict[str, Any]) -> list[str]:
+    """MeCo's planning time saved against plain planning per planner and scenario (over the families, ratio of
+    sums) with the latency model's two constants scaled by each of LATENCY_FACTORS: scaling both scales a
+    task's modelled wait, so each task's time is recomputed from what it modelled, without a rerun."""
+    lines = ["Planning time saved by MeCo against plain planning, over the families, with the stand-in's latency "
+             "model (per call and per completion token) halved, as run and doubled. A task's time is its "
+             "planning time with its modelled LLM wait scaled; nothing is rerun.", "",
+             "| planner | scenario | " + " | ".join(f"x{f:g}" for f in LATENCY_FACTORS) + " |",
+             "| --- | --- |" + " --- |" * len(LATENCY_FACTORS)]
+    for planner, run in report["runs"].items():
+        for scenario in ("random", "similar", "dissimilar"):
+            mine = [t for t in run.get("tasks", []) if t["scenario"] == scenario]
+            plain = {(t["family"], t["pair"]): t for t in mine if t["method"] == "plain"}
+            pairs = [(t, plain[t["family"], t["pair"]]) for t in mine
+                     if t["method"] == "meco" and (t["family"], t["pair"]) in plain]
+            cells = []
+            for f in LATENCY_FACTORS:
+                a, b = (sum(_scaled(x[i], f) for x in pairs) for i in (0, 1))
+                cells.append(f"{1 - a / b:.2f}" if pairs and b else "-")
+            lines.append(f"| {planner} | {scenario} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _scaled(task: dict[str, Any], factor: float) -> float:
+    modelled = task.get("modelled_llm_time_s", 0.0)
+    return task["planning_time_s"] + (factor - 1) * modelled
+
+
 def markdown(report: dict[str, Any], header: list[str]) -> str:
     a2 = report["paper"]["appendix_a2"]
     return "\n".join(["# MeCoBench beside the MeCo paper", "", *header, "", "## Headline claims", "",
                       *headline(report), "", "## Ablations", "",
                       *table1(report), "", "## Planning time saved", "", *reductions(report), "",
+                      "## Sensitivity to the latency model", "", *sensitivity(report), "",
                       f"The paper's selective-caching ablation ({a2['section']}) gives averages only: success "
                       f"+{a2['success_gain']:.0%}, planning time -{a2['planning_time_reduction']:.0%}, tokens "
                       f"-{a2['token_reduction']:.0%} with selective caching; ours are the 'w/o selective caching' "

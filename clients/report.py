@@ -61,6 +61,13 @@ def extensions_line(h: dict[str, Any]) -> str:
     return "our extensions on, beyond the paper's MeCo: " + ", ".join(f"{k} {v:g}" for k, v in sorted(on.items()))
 
 
+def warm_text(warm: int | dict[str, int]) -> str:
+    """The warm cache's size in words: one number for every family, or each family's k."""
+    if isinstance(warm, int):
+        return str(warm)
+    return "each family's k (" + ", ".join(f"{f} {k}" for f, k in warm.items()) + ")"
+
+
 def _refused(warm: dict[str, Any]) -> str:
     refused = warm.get("refused") or {}
     return f" ({', '.join(f'{n} refused: {why}' for why, n in refused.items())})" if refused else ""
@@ -115,7 +122,7 @@ def markdown(report: dict[str, Any]) -> str:
              f"- {report['tasks_per_scenario']} tasks per scenario, each with every method "
              f"({', '.join(METHOD_LABEL.get(x, x) for x in report.get('methods', ('meco', 'plain')))}); "
              "the cache warmed with "
-             f"up to {report['warm_per_family']} LLM-solved random tasks per family; {_protocol(report)}",
+             f"up to {warm_text(report['warm_per_family'])} LLM-solved random tasks per family; {_protocol(report)}",
              f"- ratios: a method's mean over plain's on the same tasks, with a 95 % interval by the paired "
              f"percentile bootstrap ({RESAMPLES} resamples of the tasks, seed 0)",
              "- warm-up: " + "; ".join(f"{f} {w['global_table']} entries from {w['tried']} tasks tried"

@@ -15,15 +15,16 @@ from typing import Any
 from clients.alpha_bench import format_table as format_alpha
 from clients.alpha_bench import plot as plot_alpha
 from clients.alpha_bench import run_alpha_bench
-from clients.bench import PROTOCOLS, format_table, run_bench
+from clients.bench import ALIASES, PROTOCOLS, SAME_CACHE, format_table, method_order, results_of, run_bench
 from clients.classes_bench import format_table as format_classes
 from clients.classes_bench import run_classes_bench
 from clients.embedded import serve_embedded
-from clients.paper import PAPER, run_paper
+from clients.paper import PAPER, SCALES, run_paper
 from clients.paper import markdown as paper_markdown
 from clients.physics_bench import format_table as format_physics
 from clients.physics_bench import run_physics_bench
-from clients.report import header, write
+from clients.report import header, warm_text, write
+from clients.runlog import LOG_NAME, RUN_DIR, RunLog, RunLogError
 from clients.sdk import MeCoClient
 from clients.search_bench import format_table as format_search
 from clients.search_bench import run_search_bench
@@ -50,12 +51,17 @@ def bench(args: argparse.Namespace) -> int:
     if _unknown_protocol(args, "meco bench"):
         return 2
     deployed = args.protocol == "deployed"
+    params = {"command": "bench", "families": args.families, "scenarios": args.scenarios, "tasks": args.tasks,
+              "warm": args.warm, "planner": args.planner, "ablations": args.ablations, "protocol": args.protocol,
+              "seed": args.seed, "extensions": args.extensions, "llm_latency": args.llm_latency, "url": args.url}
+    if (log := _log(args, params)) is None:
+        return 2
 
-    def own_cache() -> contextlib.AbstractContextManager[MeCoClient]:
+    def own_cache(name: str) -> contextlib.AbstractContextManager[MeCoClient]:
         """An empty embedded service of its own (the ablation without selective caching warms it; the deployed
         protocol imports the warm cache into it, as an admin)."""
-        args.data_dir = tempfile.mkdtemp(prefix="meco-bench-own-")
-        return _service(args, None, admin=deployed, standin_latency=args.llm_latency, **meco_as(args))
+        return _service(args, None, admin=deployed, data_dir=_data_dir(args, name),
+                        standin_latency=args.llm_latency, **meco_as(args))
 
     if any(a.startswith("no-selective") for a in ablations) and args.url:
         print("meco bench: the no-selective ablations need a cache of their own, so they run on the embedded "
@@ -64,14 +70,21 @@ def bench(args: argparse.Namespace) -> int:
         print("meco bench: the deployed protocol runs each method on a copy of the warm cache of its own, so it "
               "runs on the embedded service only; drop --url", file=sys.stderr)
         return 2
-    with _service(args, None, admin=deployed, standin_latency=args.llm_latency, **meco_as(args)) as client:
+    with _service(args, None, admin=deployed, data_dir=_data_dir(args, "warm"), standin_latency=args.llm_latency,
+                  **meco_as(args)) as client:
         info = client.info()
         meta = header(info, client.url)
         families = args.families.split(",") if args.families else sorted(info["k"])  # every family it serves
-        run = run_bench(client, families, args.scenarios.split(","), args.tasks, args.warm, args.planner,
-                        args.concurrency, ablations=ablations, own_cache=None if args.url else own_cache,
-                        protocol=args.protocol)
-    report = {"meta": meta, "planner": args.planner, "tasks_per_scenario": args.tasks, "warm_per_family": args.warm,
+        warm = {f: info["k"][f] for f in families} if args.warm == "k" else int(args.warm)
+        if args.report_only:
+            run = results_of(log, families, [ALIASES.get(s, s) for s in args.scenarios.split(",")], args.tasks,
+                             args.planner, method_order(args.protocol, ablations if not args.url else
+                                                        tuple(a for a in ablations if a in SAME_CACHE)))
+        else:
+            run = run_bench(client, families, args.scenarios.split(","), args.tasks, warm, args.planner,
+                            args.concurrency, ablations=ablations, own_cache=None if args.url else own_cache,
+                            protocol=args.protocol, log=log)
+    report = {"meta": meta, "planner": args.planner, "tasks_per_scenario": args.tasks, "warm_per_family": warm,
               **run}
     if args.out:
         for path in write(Path(args.out), report):
@@ -101,30 +114,49 @@ def paper(args: argparse.Namespace) -> int:
     if args.url:
         print("meco bench paper starts an embedded service per planner; drop --url", file=sys.stderr)
         return 2
+    scaled(args)
     if _unknown_protocol(args, "meco bench paper"):
         return 2
-
-    def service() -> contextlib.AbstractContextManager[MeCoClient]:
-        args.data_dir = tempfile.mkdtemp(prefix="meco-paper-")
-        return _service(args, None, admin=args.protocol == "deployed", standin_latency=args.llm_latency,
-                        **meco_as(args))
-
     families = args.families.split(",") if args.families else sorted(ALL)
+    params = {"command": "paper", "families": families, "tasks": args.tasks, "warm": args.warm,
+              "planners": args.planners, "protocol": args.protocol, "seed": args.seed, "extensions": args.extensions,
+              "llm_latency": args.llm_latency}
+    if (log := _log(args, params)) is None:
+        return 2
+
+    def service(name: str) -> contextlib.AbstractContextManager[MeCoClient]:
+        return _service(args, None, admin=args.protocol == "deployed", data_dir=_data_dir(args, name),
+                        standin_latency=args.llm_latency, **meco_as(args))
+
     t0 = time.monotonic()
-    out = run_paper(service, families, args.tasks, args.warm, args.planners.split(","), args.concurrency,
-                    protocol=args.protocol)
-    with service() as client:
+    with service("info") as client:
         meta = header(client.info(), client.url)
-    out.update(meta=meta, wall_s=round(time.monotonic() - t0, 1))
+    warm = {f: meta["k"][f] for f in families} if args.warm == "k" else int(args.warm)
+    try:
+        out = run_paper(service, families, args.tasks, warm, args.planners.split(","), args.concurrency,
+                        protocol=args.protocol, log=log, report_only=args.report_only)
+    finally:  # a stopped run's time counts too: the report gives the time of every part of a resumed run
+        if not args.report_only:
+            log.put("wall", len(log.items("wall")), value=round(time.monotonic() - t0, 1))
+    walls = [v for _, v in log.items("wall")]
+    out.update(meta=meta, wall_s=round(sum(walls), 1), wall_parts_s=walls)
     head = [f"- LLM backend: **{meta['llm_backend']}**", f"- machine: {meta['machine']['host']}, "
-            f"{meta['machine']['cpus']} CPUs; date {meta['date']}; wall time {out['wall_s']} s",
-            f"- {args.tasks} tasks per family and scenario, a warm cache of {args.warm}; planners "
-            f"{args.planners}; protocol {args.protocol}; the paper: {PAPER['source']}"]
+            f"{meta['machine']['cpus']} CPUs; date {meta['date']}; wall time {out['wall_s']} s"
+            + (f" in {len(walls)} parts (a run resumed)" if len(walls) > 1 else ""),
+            f"- {args.tasks} tasks per family and scenario, a warm cache of {warm_text(warm)}; planners "
+            f"{args.planners} (the paper's ablations with {PAPER['table1']['planner']}); protocol {args.protocol}; "
+            f"the paper: {PAPER['source']}"]
+    if args.report_only:
+        head.append("- **a partial report**: what the run kept under --out holds so far; each cell says how many "
+                    "tasks it has")
     text = paper_markdown(out, head)
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
         (Path(args.out) / "paper.json").write_text(json.dumps(out, indent=1))
         (Path(args.out) / "paper.md").write_text(text)
+        for planner, run in out["runs"].items():  # Figure 3's rows per planner, and its own tables
+            write(Path(args.out) / planner, {"meta": meta, "planner": planner, "tasks_per_scenario": args.tasks,
+                                             "warm_per_family": warm, **run})
         print(Path(args.out) / "paper.md", file=sys.stderr)
     print(json.dumps(out) if args.json else text)
     return 0
@@ -200,6 +232,40 @@ def meco_as(args: argparse.Namespace) -> dict[str, Any]:
     return {} if getattr(args, "extensions", False) else {"more_references": 0, "lfu_aging_hits": 0}
 
 
+def scaled(args: argparse.Namespace) -> argparse.Namespace:
+    """--scale's values for the flags not given (a flag given wins)."""
+    for name, value in SCALES[args.scale].items():
+        if getattr(args, name) is None:
+            setattr(args, name, value)
+    return args
+
+
+def _log(args: argparse.Namespace, params: dict[str, Any]) -> RunLog | None:
+    """The run's log: --out/run/results.jsonl (continued with --resume or read with --report-only), else one in
+    memory; None after saying why the one under --out cannot be used."""
+    if not args.out:
+        if args.resume or getattr(args, "report_only", False):
+            print("--resume and --report-only read the run kept under --out: give --out", file=sys.stderr)
+            return None
+        return RunLog()
+    try:
+        return RunLog(Path(args.out) / RUN_DIR / LOG_NAME, params,
+                      resume=args.resume or getattr(args, "report_only", False))
+    except RunLogError as e:
+        print(f"meco bench: {e}", file=sys.stderr)
+        return None
+
+
+def _data_dir(args: argparse.Namespace, name: str) -> Path:
+    """The embedded service `name`'s data dir: under --out/run/services, so that --resume reopens it with its
+    cache and its jobs; a fresh temporary one without --out."""
+    if not args.out:
+        return Path(tempfile.mkdtemp(prefix=f"meco-bench-{name}-"))
+    path = Path(args.out) / RUN_DIR / "services" / name
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
 def _unknown_protocol(args: argparse.Namespace, command: str) -> bool:
     """Says so on stderr if --protocol names none of PROTOCOLS."""
     if args.protocol in PROTOCOLS:
@@ -210,19 +276,19 @@ def _unknown_protocol(args: argparse.Namespace, command: str) -> bool:
 
 @contextlib.contextmanager
 def _service(args: argparse.Namespace, cache_k: dict[str, int] | None, admin: bool = False,
-             **settings_update: Any) -> Iterator[MeCoClient]:
-    """A client of the service at --url, or of the embedded service in a data dir kept for this run (with
-    `settings_update` on top of the environment's settings; with its admin key if `admin`)."""
+             data_dir: Path | None = None, **settings_update: Any) -> Iterator[MeCoClient]:
+    """A client of the service at --url, or of the embedded service in `data_dir` (or one kept for this run),
+    with `settings_update` on top of the environment's settings; with its admin key if `admin`."""
     if args.url:
         if not args.key:
             raise SystemExit("--url needs --key (an API key of the service: meco keys create --role submit)")
         with MeCoClient(args.url, args.key) as client:
             yield client
         return
-    if not getattr(args, "data_dir", None):
-        args.data_dir = tempfile.mkdtemp(prefix="meco-bench-")
+    if data_dir is None:
+        data_dir = Path(getattr(args, "data_dir", None) or tempfile.mkdtemp(prefix="meco-bench-"))
     settings = get_settings().model_copy(update={
-        "data_dir": Path(args.data_dir), "database_url": "", "redis_url": "", "port": 0,
+        "data_dir": data_dir, "database_url": "", "redis_url": "", "port": 0,
         "bootstrap_admin_key": False, "standin_seed": args.seed, **({"cache_k": cache_k} if cache_k else {}),
         **settings_update})
     with serve_embedded(settings) as svc, MeCoClient(svc.url, svc.admin_key if admin else svc.submit_key) as client:

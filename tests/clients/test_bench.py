@@ -20,6 +20,7 @@ from clients.report import extensions_line, header, write
 from clients.sdk import MeCoClient
 from clients.sweep import run_sweep
 from clients.sweep import write as write_sweep
+from service.public import TaskPublic
 from tests.embedded import running_service
 
 
@@ -146,9 +147,14 @@ class _Warming:
         table = argparse.Namespace(global_table=len(self.asked), entries=min(2, len(self.asked)))
         return argparse.Namespace(families={"sort_cubes": table})
 
-    def run(self, spec: dict, **options):  # noqa: ANN003, ANN201
+    def submit(self, spec: dict, **options):  # noqa: ANN003, ANN201
         self.asked.append((spec, options))
-        return argparse.Namespace(status="succeeded", admitted=True, admission="admitted")
+        return argparse.Namespace(id=str(len(self.asked)))
+
+    def wait(self, task_id: str, poll_s: float) -> TaskPublic:
+        spec, options = self.asked[int(task_id) - 1]
+        return TaskPublic(id=task_id, status="succeeded", family="sort_cubes", planner="central", spec=spec,
+                          memoize=options["memoize"], admitted=True, admission="admitted", created_at=0.0)
 
 
 @pytest.mark.parametrize(("ablation", "identical", "scenes"), [
@@ -199,8 +205,8 @@ def test_the_deployed_protocol_gives_each_method_a_copy_of_the_warm_cache_and_ad
     after: list = []
 
     @contextmanager
-    def own_cache():
-        with running_service(tmp_path / f"copy{len(after)}", standin_url, local_workers=1) as svc, \
+    def own_cache(name: str):
+        with running_service(tmp_path / name, standin_url, local_workers=1) as svc, \
                 MeCoClient(svc.url, svc.admin_key) as arm:
             yield arm
             after.append(arm.stats().families["sort_cubes"])

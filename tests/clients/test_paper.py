@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from clients.paper import PAPER, headline, markdown, reductions, table1
+import argparse
+
+from clients.commands.bench import scaled
+from clients.paper import PAPER, headline, markdown, reductions, sensitivity, table1
 
 
 def _row(family: str, scenario: str, method: str, success: float, time_s: float, tokens: float) -> dict:
@@ -74,3 +77,22 @@ def test_the_headline_claims_are_ours_beside_the_papers_with_paired_intervals() 
     assert rows["success gain, S1"].endswith("| 2 | yes |")  # plain 7 of 10, MeCo all: 0.29 lies in reach
     assert "make_sandwich" not in "".join(rows)  # a family the run did not have makes no row
     assert rows["tokens saved, S2"].endswith("| - | 0 | - |")  # no S2 tasks: nothing claimed
+
+
+def test_the_latency_sensitivity_rescales_each_tasks_modelled_wait() -> None:
+    """MeCo 10 s of which 4 modelled, plain 100 s of which 80: saved 1 - 10/100 as run; halved 1 - 8/60 (both
+    waits halved), doubled 1 - 14/180."""
+    tasks = [{"family": "sort_cubes", "scenario": "random", "method": m, "pair": 0, "planning_time_s": t,
+              "modelled_llm_time_s": w} for m, t, w in (("meco", 10.0, 4.0), ("plain", 100.0, 80.0))]
+    report = {**_report(), "runs": {"roco": {"results": [], "tasks": tasks}}}
+    row = next(line for line in sensitivity(report) if line.startswith("| roco | random |"))
+    assert row == f"| roco | random | {1 - 8 / 60:.2f} | 0.90 | {1 - 14 / 180:.2f} |"
+    assert next(line for line in sensitivity(report) if line.startswith("| roco | similar |")).endswith("- | - | - |")
+
+
+def test_a_scale_fills_the_flags_not_given_and_the_full_one_is_the_papers_protocol() -> None:
+    full = scaled(argparse.Namespace(scale="full", tasks=None, planners=None, warm=None, protocol=None))
+    assert (full.tasks, full.planners.split(","), full.warm, full.protocol) == (
+        30, ["roco", "central", "hmas2", "react"], "k", "deployed")
+    mine = scaled(argparse.Namespace(scale="reduced", tasks=4, planners=None, warm="3", protocol="read-only"))
+    assert (mine.tasks, mine.planners, mine.warm, mine.protocol) == (4, "roco,central", "3", "read-only")
