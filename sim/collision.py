@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
+from functools import cached_property
 
 import mujoco
 import numpy as np
@@ -34,9 +35,9 @@ class Held:
     q_tcp_obj: np.ndarray
     against: frozenset[str] = frozenset()  # objects it rested against when grasped: it may leave them touching
 
-    @property
+    @cached_property
     def p_obj_tcp(self) -> np.ndarray:
-        """The grasp point: the tcp's position in the object's frame."""
+        """The grasp point: the tcp's position in the object's frame (asked at every configuration checked)."""
         return relative_pose(self.p_tcp_obj, self.q_tcp_obj, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))[0]
 
 
@@ -49,10 +50,12 @@ def hinge_angle(model: mujoco.MjModel, data: mujoco.MjData, h: ObjectHandle, p_o
     grasp = data.xpos[h.body] + data.xmat[h.body].reshape(3, 3) @ p_obj_grasp
     u, v = grasp - anchor, p_world_tcp - anchor
     u, v = u - axis * (axis @ u), v - axis * (axis @ v)
-    turn = float(np.arctan2(axis @ np.cross(u, v), u @ v))
+    cross = np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
+    turn = float(np.arctan2(axis @ cross, u @ v))  # np.cross's own arithmetic, without its axis handling
     angle = float(data.qpos[h.qadr]) + turn
     if model.jnt_limited[jnt]:
-        angle = float(np.clip(angle, *model.jnt_range[jnt]))
+        lo, hi = model.jnt_range[jnt]
+        angle = min(max(angle, float(lo)), float(hi))  # np.clip's value, without its cost on a scalar
     return angle
 
 
