@@ -139,11 +139,10 @@ def compare(family: str, scenario: str, planner: str, records: list[Record],
     return out
 
 
-def parallel(fn: Callable[[Any], TaskPublic], items: Iterable[Any], concurrency: int,
-             bar: tqdm) -> list[TaskPublic]:
-    """fn over items with `concurrency` submissions in flight, in order, ticking the progress bar."""
+def parallel(fn: Callable[[Any], Any], items: Iterable[Any], concurrency: int, bar: tqdm) -> list[Any]:
+    """fn over items with `concurrency` of them at once, results in order, ticking the progress bar."""
 
-    def step(item: Any) -> TaskPublic:
+    def step(item: Any) -> Any:
         out = fn(item)
         bar.update()
         return out
@@ -324,6 +323,7 @@ def results_of(log: RunLog, families: list[str], scenarios: list[str], tasks: in
     records, warmed, missing, bands, results = [], {}, {}, [], []
     for (arm, family), value in log.items("warmed"):
         warmed[f"{family} {arm}" if arm else family] = value
+    complete = True  # every scenario made (or known not to be) and every task of every method finished
     for family in families:
         for mode in scenarios:
             made, why = scenarios_in(log, family, mode, tasks)
@@ -332,11 +332,12 @@ def results_of(log: RunLog, families: list[str], scenarios: list[str], tasks: in
             recs = [Record.of(TaskPublic.model_validate(done), mode, method, made[i], i)
                     for i in range(len(made)) for method in methods
                     if (done := log.get("done", "task", family, mode, i, method)) is not None]
+            complete &= len(made) + len(why) == tasks and len(recs) == len(made) * len(methods)
             records += recs
             bands += by_band(recs)
             results += compare(family, mode, planner, recs, methods)
     return {"results": results, "warm": warmed, "alpha_bands": bands, "scenarios_not_made": missing,
-            "methods": list(methods), "tasks": [asdict(r) for r in records]}
+            "methods": list(methods), "tasks": [asdict(r) for r in records], "complete": complete}
 
 
 def _checked(args: tuple[str, ...], valid: tuple[str, ...], what: str, also: str = "") -> list[str]:
@@ -375,7 +376,8 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
                 bar.set_postfix_str(f"{family} {mode} plain")
                 run_pairs(client, scenarios_in(log, family, mode, tasks)[0], mode, planner, concurrency, bar,
                           ("plain",), log=log)
-        for method in (*arms, *own):
+
+        def one_arm(method: str) -> None:
             with own_cache(method) as arm:
                 for family in families:
                     if method in own:
@@ -393,6 +395,9 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
                 for family, st in arm.stats().families.items():
                     if family in families:
                         copies[method].setdefault(family, {})["entries_after"] = st.entries
+
+        # The arms are independent (each a service of its own, its tasks one at a time): `concurrency` at once.
+        parallel(one_arm, (*arms, *own), concurrency, tqdm(disable=True))
     return {**results_of(log, families, scenarios, tasks, planner, ("plain", *arms, *own)), "protocol": "deployed",
             "copies": copies}
 

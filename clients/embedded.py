@@ -19,6 +19,9 @@ from worker.process import free_port
 from worker.storage.session import make_engine, sessions
 
 READY_TIMEOUT_S = 120
+# One service starts at a time in a process: startup runs Alembic's migrations, whose context is the process's
+# (two services started side by side, as a bench's arms are, failed with KeyError 'config').
+_STARTING = threading.Lock()
 
 
 @dataclass
@@ -42,10 +45,11 @@ def serve_embedded(settings: Any) -> Iterator[Embedded]:
     server = uvicorn.Server(uvicorn.Config(create_app(settings), host=settings.host, port=settings.port,
                                            log_level="warning"))
     thread = threading.Thread(target=server.run, daemon=True, name="meco-embedded")
-    thread.start()
     url = f"http://{settings.host}:{settings.port}"
     try:
-        _wait_ready(url, thread)
+        with _STARTING:
+            thread.start()
+            _wait_ready(url, thread)
         sm = sessions(make_engine(settings.sql_url))
         yield Embedded(url, settings, create_key(sm, "submit"), create_key(sm, "admin"), server)
     finally:

@@ -55,7 +55,8 @@ def run_paper(service: Callable[[str], AbstractContextManager[MeCoClient]], fami
                                       progress, ablations, lambda name, p=planner: service(f"{p}-{name}"), protocol,
                                       mine)
     return {"families": families, "tasks_per_scenario": tasks, "warm_per_family": warm, "planners": planners,
-            "protocol": protocol, "runs": runs, "paper": PAPER, "complete": not report_only}
+            "protocol": protocol, "runs": runs, "paper": PAPER,
+            "complete": all(run["complete"] for run in runs.values())}
 
 
 def _row(run: dict[str, Any], family: str, scenario: str, method: str) -> dict[str, Any] | None:

@@ -18,6 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from clients.bench import WARM_SEED  # noqa: E402
 from clients.interval import RESAMPLES, row_rate  # noqa: E402
 
 METRICS = (("success_rate", "success rate", lambda r: r["success_rate"]),
@@ -122,7 +123,10 @@ def markdown(report: dict[str, Any]) -> str:
              f"- {report['tasks_per_scenario']} tasks per scenario, each with every method "
              f"({', '.join(METHOD_LABEL.get(x, x) for x in report.get('methods', ('meco', 'plain')))}); "
              "the cache warmed with "
-             f"up to {warm_text(report['warm_per_family'])} LLM-solved random tasks per family; {_protocol(report)}",
+             f"up to {warm_text(report['warm_per_family'])} random tasks per family, planned by the planner under "
+             "test (as a deployment's cache is built by its own planner; the paper fills its caches with tasks "
+             f"'planned by LLM-empowered methods'), from seeds {WARM_SEED} on, disjoint from the scenario seeds 0 to "
+             f"{report['tasks_per_scenario'] - 1}; {_protocol(report)}",
              f"- ratios: a method's mean over plain's on the same tasks, with a 95 % interval by the paired "
              f"percentile bootstrap ({RESAMPLES} resamples of the tasks, seed 0)",
              "- warm-up: " + "; ".join(f"{f} {w['global_table']} entries from {w['tried']} tasks tried"

@@ -146,7 +146,7 @@ def paper(args: argparse.Namespace) -> int:
             f"- {args.tasks} tasks per family and scenario, a warm cache of {warm_text(warm)}; planners "
             f"{args.planners} (the paper's ablations with {PAPER['table1']['planner']}); protocol {args.protocol}; "
             f"the paper: {PAPER['source']}"]
-    if args.report_only:
+    if not out["complete"]:
         head.append("- **a partial report**: what the run kept under --out holds so far; each cell says how many "
                     "tasks it has")
     text = paper_markdown(out, head)

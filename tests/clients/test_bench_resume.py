@@ -16,7 +16,8 @@ from clients.sdk import MeCoClient
 from tests.embedded import running_service
 from worker.storage.models import JobRow
 
-PARAMS = {"families": ["sort_cubes"], "scenarios": ["S2"], "tasks": 2, "warm": 2, "protocol": "deployed"}
+PARAMS = {"families": ["sort_cubes"], "scenarios": ["S2"], "tasks": 2, "warm": 2, "protocol": "deployed",
+          "ablations": ["no-splanner"]}  # two arms: they run side by side, each on a service of its own
 SAME = ("family", "scenario", "method", "pair", "success", "source", "llm_calls", "prompt_tokens",
         "completion_tokens", "score", "verdict")  # not ids: each service names its entries
 
@@ -44,7 +45,8 @@ def _run(folder: Path, standin_url: str, log: RunLog) -> dict[str, Any]:
     with running_service(folder / "warm", standin_url, local_workers=2, **quick) as svc, \
             MeCoClient(svc.url, svc.admin_key) as client:
         return run_bench(client, PARAMS["families"], PARAMS["scenarios"], PARAMS["tasks"], PARAMS["warm"],
-                         concurrency=2, progress=False, own_cache=own_cache, protocol="deployed", log=log)
+                         concurrency=2, progress=False, ablations=tuple(PARAMS["ablations"]), own_cache=own_cache,
+                         protocol="deployed", log=log)
 
 
 def _tasks_run(db: Path) -> int:
@@ -63,17 +65,18 @@ def test_a_stopped_run_resumed_ends_as_an_uninterrupted_one(tmp_path, standin_ur
     log = RunLog(tmp_path / "cut.jsonl", PARAMS, resume=True)
     (pending,) = [k for k, _ in log.items("submitted") if log.get("done", *k) is None]  # the stop left one
     partial = results_of(log, PARAMS["families"], ["similar"], PARAMS["tasks"], "central",
-                         method_order("deployed", ()))  # the report of a stopped run: each row says what it has
-    assert [(r["method"], r["tasks"]) for r in partial["results"]] == [("plain", 2), ("meco", 0)]
+                         method_order("deployed", ("no-splanner",)))  # a stopped run's: each row says what it has
+    assert [(r["method"], r["tasks"]) for r in partial["results"]][:2] == [("plain", 2), ("meco", 0)]
+    assert not partial["complete"] and whole["complete"]
     resumed = _run(tmp_path / "cut", standin_url, log)
 
     def rows(run: dict[str, Any]) -> list[tuple[Any, ...]]:
         return sorted(tuple(t[f] for f in SAME) for t in run["tasks"])
 
-    assert len(whole["tasks"]) == 4 and rows(resumed) == rows(whole)
+    assert len(whole["tasks"]) == 6 and rows(resumed) == rows(whole)
     assert resumed["warm"] == whole["warm"] and resumed["copies"] == whole["copies"]
     assert [{k: v for k, v in r.items() if "time" not in k} for r in resumed["results"]] == \
         [{k: v for k, v in r.items() if "time" not in k} for r in whole["results"]]
     assert log.get("done", *pending) is not None
-    for arm in ("warm", "meco"):  # nothing ran twice: each service ran as many tasks as the uninterrupted one
+    for arm in ("warm", "meco", "no-splanner"):  # nothing ran twice: each service ran the uninterrupted one's count
         assert _tasks_run(tmp_path / "cut" / arm / "meco.db") == _tasks_run(tmp_path / "whole" / arm / "meco.db")
