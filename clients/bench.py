@@ -352,8 +352,8 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
                  progress: bool | None = None, ablations: tuple[str, ...] = (),
                  log: RunLog | None = None) -> dict[str, Any]:
     """The deployed protocol (issue 24): the cache warmed once on `client` (an admin's) and every scenario's tasks
-    made against it; plain planning runs them there (it neither reads nor writes the cache); then each method of
-    MeCo meets a copy of the warm cache on a service of its own (`own_cache(method)`, an admin's client: the copy
+    made against it; plain planning runs them there (it neither reads nor writes the cache); each method of MeCo
+    meets a copy of the warm cache on a service of its own (`own_cache(method)`, an admin's client: the copy
     is the warm cache exported and imported, every entry re-validated) and runs every task with admission on, one
     at a time, families and scenarios in order, so that LFU, selective caching and the cache's growth act as in
     a deployment, and every method sees the same tasks in the same order. A no-selective ablation warms its own
@@ -371,13 +371,14 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
             warm_up(client, family, wanted(warm, family), planner, concurrency, bar, log=log)
             for mode in scenarios:
                 bar.update((1 + len(arms) + len(own)) * len(make_scenarios(client, family, mode, tasks, log)[1]))
-        for family in families:
-            for mode in scenarios:
-                bar.set_postfix_str(f"{family} {mode} plain")
-                run_pairs(client, scenarios_in(log, family, mode, tasks)[0], mode, planner, concurrency, bar,
-                          ("plain",), log=log)
 
         def one_arm(method: str) -> None:
+            if method == "plain":  # on the warm service: it neither reads nor writes the cache the copies are of
+                for family in families:
+                    for mode in scenarios:
+                        run_pairs(client, scenarios_in(log, family, mode, tasks)[0], mode, planner, 1, bar,
+                                  ("plain",), log=log)
+                return
             with own_cache(method) as arm:
                 for family in families:
                     if method in own:
@@ -396,8 +397,9 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
                     if family in families:
                         copies[method].setdefault(family, {})["entries_after"] = st.entries
 
-        # The arms are independent (each a service of its own, its tasks one at a time): `concurrency` at once.
-        parallel(one_arm, (*arms, *own), concurrency, tqdm(disable=True))
+        # The arms are independent (plain on the warm service, each other on a service of its own, each arm's tasks
+        # one at a time): `concurrency` arms at once.
+        parallel(one_arm, ("plain", *arms, *own), concurrency, tqdm(disable=True))
     return {**results_of(log, families, scenarios, tasks, planner, ("plain", *arms, *own)), "protocol": "deployed",
             "copies": copies}
 

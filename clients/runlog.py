@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -68,7 +69,7 @@ class RunLog:
         with self._lock:
             self._steps[k] = value
             if self.path is not None:
-                self._append({"key": k, "value": value})
+                self._append({"key": k, "value": value, "t": round(time.time(), 2)})  # t: where a run's time goes
         return value
 
     def _append(self, line: dict[str, Any]) -> None:
