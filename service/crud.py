@@ -220,8 +220,9 @@ def export_cache(*, session: Session, family: str, tenant: str) -> CacheExport:
                            .order_by(CacheEntryRow.frequency.desc(), CacheEntryRow.id)).all()
     entries = []
     for row, plan in rows:
-        raw = ExportedEntry(id=row.id, spec=row.spec, plan=plan_public(plan.steps), frequency=row.frequency,
-                            pinned=bool(row.pinned), checksum="").model_dump(mode="json")
+        phases = [(st.get("trajectory") or {}).get("phases", []) for st in plan.steps]
+        raw = ExportedEntry(id=row.id, spec=row.spec, plan=plan_public(plan.steps), phases=phases,
+                            frequency=row.frequency, pinned=bool(row.pinned), checksum="").model_dump(mode="json")
         entries.append(ExportedEntry.model_validate({**raw, "checksum": digest(raw)}))
     return CacheExport(family=family, exported_at=time.time(), entries=entries)
 

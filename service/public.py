@@ -360,6 +360,12 @@ class EntryDetail(EntryPublic):
     plan: PlanPublic
 
 
+class PhaseMarkPublic(BaseModel):
+    end: Annotated[int, Field(ge=0, description="the trajectory point where the motion phase ends")]
+    goals: dict[str, list[float]] = Field(description="each robot's end-effector goal of the phase: x, y, z and "
+                                                      "its orientation as a quaternion")
+
+
 class ExportedEntry(BaseModel):
     """One cache entry as the exchange format carries it (worker/storage/exchange.py)."""
 
@@ -367,6 +373,10 @@ class ExportedEntry(BaseModel):
     id: Annotated[str, Field(min_length=1, max_length=64)]
     spec: dict[str, Any] = Field(description="the task, as GET /v1/tasks/{id} returns it")
     plan: PlanPublic
+    phases: list[list[PhaseMarkPublic]] = Field(
+        default_factory=list, description="per step, where each motion phase of its trajectory ends and each "
+        "robot's goal there: what the S-Planner and the search reuse a plan by (a controller's plan has none). An "
+        "entry without them imports, but the search can measure no reusable path on it")
     frequency: Annotated[int, Field(ge=0, le=2**31 - 1)] = 0
     pinned: bool = False
     checksum: str = Field(description="sha256 of the entry's other fields as canonical JSON (sorted keys, no "

@@ -70,8 +70,8 @@ def bench(args: argparse.Namespace) -> int:
         print("meco bench: the deployed protocol runs each method on a copy of the warm cache of its own, so it "
               "runs on the embedded service only; drop --url", file=sys.stderr)
         return 2
-    with _service(args, None, admin=deployed, data_dir=_data_dir(args, "warm"), standin_latency=args.llm_latency,
-                  **meco_as(args)) as client:
+    with _service(args, None, admin=deployed, data_dir=None if args.url else _data_dir(args, "warm"),
+                  standin_latency=args.llm_latency, **meco_as(args)) as client:
         info = client.info()
         meta = header(info, client.url)
         families = args.families.split(",") if args.families else sorted(info["k"])  # every family it serves

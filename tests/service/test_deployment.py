@@ -175,7 +175,8 @@ def test_the_benchmark_runs_against_the_deployment(cluster, tmp_path) -> None:
     assert [(r["scenario"], r["method"], r["tasks"]) for r in report["results"]] == [("similar", "meco", 1),
                                                                                    ("similar", "plain", 1)]
     assert {p.name for p in tmp_path.iterdir()} == {"report.json", "report.md", "figure.png", "success_rate.png",
-                                                   "planning_time.png", "tokens.png"}
+                                                   "planning_time.png", "tokens.png", "run"}
+    assert [p.name for p in (tmp_path / "run").iterdir()] == ["results.jsonl"]  # the run's log, for --resume
 
 
 def test_eight_concurrent_clients(cluster) -> None:

@@ -22,6 +22,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from sim.errors import CodedError, ErrorCode, MecoError, UnknownName
 from sim.families import load
+from sim.plan import PhaseMark
 from sim.render import png_bytes, render
 from sim.runner import Cell
 from sim.task import SAMPLERS, TaskSpec
@@ -296,6 +297,12 @@ def _imported(ctx: WorkerContext, store: SqlStore, cell: Cell, raw: dict) -> Cac
     plan = plan_from_public(family, raw["plan"]["steps"])
     if isinstance(plan, StepReason):
         return f"the plan does not read: {plan.text()}"
+    for i, (step, marks) in enumerate(zip(plan.steps, raw.get("phases") or [], strict=False)):
+        if step.trajectory is not None and marks:  # the public plan has no phases: the search needs them
+            if any(m["end"] >= len(step.trajectory.t) for m in marks):
+                return f"the plan does not read: step {i + 1}: a phase ends past the trajectory's end"
+            step.trajectory.phases = [PhaseMark(m["end"], {a: tuple(g) for a, g in m["goals"].items()})
+                                      for m in marks]
     task = replace(CachedTask.solved(family, spec, plan, cell.fingerprint), frequency=raw["frequency"],
                    pinned=raw["pinned"])
     same = store.exact_ids(family.name, task.exact_key)
