@@ -75,7 +75,7 @@ def bench(args: argparse.Namespace) -> int:
         info = client.info()
         meta = header(info, client.url)
         families = args.families.split(",") if args.families else sorted(info["k"])  # every family it serves
-        warm = {f: info["k"][f] for f in families} if args.warm == "k" else int(args.warm)
+        warm = _warm(args.warm, info["k"], families)
         if args.report_only:
             run = results_of(log, families, [ALIASES.get(s, s) for s in args.scenarios.split(",")], args.tasks,
                              args.planner, method_order(args.protocol, ablations if not args.url else
@@ -131,7 +131,7 @@ def paper(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     with service("info") as client:
         meta = header(client.info(), client.url)
-    warm = {f: meta["k"][f] for f in families} if args.warm == "k" else int(args.warm)
+    warm = _warm(args.warm, meta["k"], families)
     try:
         out = run_paper(service, families, args.tasks, warm, args.planners.split(","), args.concurrency,
                         protocol=args.protocol, log=log, report_only=args.report_only)
@@ -238,6 +238,11 @@ def scaled(args: argparse.Namespace) -> argparse.Namespace:
         if getattr(args, name) is None:
             setattr(args, name, value)
     return args
+
+
+def _warm(flag: str, k: dict[str, int], families: list[str]) -> int | dict[str, int]:
+    """--warm: one size for every family, or "k", each family's k as the service has it."""
+    return {f: k[f] for f in families} if flag == "k" else int(flag)
 
 
 def _log(args: argparse.Namespace, params: dict[str, Any]) -> RunLog | None:
