@@ -8,8 +8,9 @@ import statistics
 import sys
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import AbstractContextManager
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from tqdm import tqdm
@@ -37,6 +38,9 @@ ENGINE_ABLATION = {IDENTICAL: "no-selective"}  # a bench method -> the engine's 
 # How test tasks meet the cache: read-only (every scenario meets the same warm cache; nothing admitted), or as a
 # deployed cache would (run_deployed: admission on, in a fixed order, each method on its own copy)
 PROTOCOLS = ("read-only", "deployed")
+# Who plans the warm-up's tasks: the planner under test, or the family's expert (planner "expert", no LLM): "a
+# cache an earlier deployment built", the only way to fill caches at the paper's k here (run_deployed)
+FILLS = ("planner", "expert")
 RATIO_KEYS = ("planning_time_s", "tokens", "llm_calls")  # the means a method is compared with plain's by
 ALPHA_BANDS = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # the reference's score by band (Figure 2 tests alpha by interval)
 
@@ -263,17 +267,35 @@ def wanted(warm: Warm, family: str) -> int:
     return warm if isinstance(warm, int) else warm[family]
 
 
+class Stores(Protocol):
+    """Copies of the warm service's store (an embedded service's database file): `keep` takes one as the store is
+    now, `start(name)` serves a new service from it, so an arm meets the warm cache without an import that
+    re-validates every entry (at k, Sandwich's 700 entries, that is a solve each)."""
+
+    def keep(self) -> None: ...
+
+    def start(self, name: str) -> AbstractContextManager[MeCoClient]: ...
+
+
+def warm_planner(fill: str, planner: str) -> str:
+    """The planner of the warm-up's tasks (FILLS)."""
+    return "expert" if _checked((fill,), FILLS, "fill") == ["expert"] else planner
+
+
 def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tasks: int, warm: Warm,
               planner: str = "central", concurrency: int = 2, progress: bool | None = None,
               ablations: tuple[str, ...] = (), own_cache: Callable[[str], Any] | None = None,
-              protocol: str = PROTOCOLS[0], log: RunLog | None = None) -> dict[str, Any]:
+              protocol: str = PROTOCOLS[0], log: RunLog | None = None, fill: str = FILLS[0],
+              stores: Stores | None = None) -> dict[str, Any]:
     """Per family: warm once, then per scenario `tasks` scenario tasks, each with MeCo, plain planning and
     every ablation of `ablations` that reads the same cache. A no-selective ablation changes what the warm-up
     admits: `own_cache(name)` gives a context manager of a client of an empty service of that name, warmed with
     that ablation, which then runs the same scenario tasks (one service per such ablation). `protocol`
     "deployed" runs run_deployed instead. Every step is kept in `log` (RunLog) and the results are made from it,
-    so a resumed run reports what an uninterrupted one would."""
+    so a resumed run reports what an uninterrupted one would. `fill` (FILLS) says who plans the warm-up; `stores`
+    (the deployed protocol): copies of the warm store for the arms, instead of export and import."""
     _checked((protocol,), PROTOCOLS, "protocol")
+    filler = warm_planner(fill, planner)
     scenarios = _checked(tuple(ALIASES.get(s, s) for s in scenarios), MODES, "scenario", " (or S1, S2, S3)")
     _checked(ablations, (*ABLATIONS, *ENGINE_ABLATION), "ablation")
     log = log if log is not None else RunLog()
@@ -281,7 +303,7 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
         if own_cache is None:
             raise ValueError("the deployed protocol runs each method on a service of its own: give own_cache")
         return run_deployed(client, own_cache, families, scenarios, tasks, warm, planner, concurrency, progress,
-                            ablations, log)
+                            ablations, log, filler, stores)
     show = sys.stderr.isatty() if progress is None else progress
     methods = ("meco", "plain", *(a for a in ablations if a in SAME_CACHE))
     own = tuple(a for a in ablations if a not in SAME_CACHE) if own_cache is not None else ()
@@ -290,7 +312,7 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
     with tqdm(total=total, desc="meco bench", disable=not show, unit="task") as bar:
         for family in families:
             bar.set_postfix_str(f"{family} warm-up")
-            warm_up(client, family, wanted(warm, family), planner, concurrency, bar, log=log)
+            warm_up(client, family, wanted(warm, family), filler, concurrency, bar, log=log)
             for mode in scenarios:
                 bar.set_postfix_str(f"{family} {mode}")
                 made, why = make_scenarios(client, family, mode, tasks, log)
@@ -300,12 +322,12 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
             with own_cache(ablation) as other:
                 for family in families:
                     bar.set_postfix_str(f"{family} warm-up, {ablation}")
-                    warm_up(other, family, wanted(warm, family), planner, concurrency, bar, ablation,
+                    warm_up(other, family, wanted(warm, family), filler, concurrency, bar, ablation,
                             ablation == IDENTICAL, log)
                     for mode in scenarios:
                         run_pairs(other, scenarios_in(log, family, mode, tasks)[0], mode, planner, concurrency, bar,
                                   (ablation,), log=log)
-    return results_of(log, families, scenarios, tasks, planner, (*methods, *own))
+    return {**results_of(log, families, scenarios, tasks, planner, (*methods, *own)), "fill": filler}
 
 
 def method_order(protocol: str, ablations: tuple[str, ...]) -> tuple[str, ...]:
@@ -340,6 +362,22 @@ def results_of(log: RunLog, families: list[str], scenarios: list[str], tasks: in
             "methods": list(methods), "tasks": [asdict(r) for r in records], "complete": complete}
 
 
+def kept_run(log: RunLog, families: list[str], scenarios: list[str], tasks: int, planner: str, protocol: str,
+             ablations: tuple[str, ...], fill: str = FILLS[0]) -> dict[str, Any]:
+    """What run_bench returns, from what its log holds and without running anything (--report-only): the
+    results, the protocol, who filled the warm cache and what each copy of it held."""
+    out = {**results_of(log, families, [ALIASES.get(s, s) for s in scenarios], tasks, planner,
+                        method_order(protocol, ablations)), "fill": warm_planner(fill, planner)}
+    if protocol == "deployed":
+        copies: dict[str, dict[str, Any]] = {}
+        for (method, family), value in log.items("copied"):
+            copies.setdefault(method, {})[family] = dict(value)
+        for (method, family), value in log.items("after"):
+            copies.setdefault(method, {}).setdefault(family, {})["entries_after"] = value
+        out.update(protocol="deployed", copies=copies)
+    return out
+
+
 def _checked(args: tuple[str, ...], valid: tuple[str, ...], what: str, also: str = "") -> list[str]:
     bad = [a for a in args if a not in valid]
     if bad:
@@ -350,11 +388,13 @@ def _checked(args: tuple[str, ...], valid: tuple[str, ...], what: str, also: str
 def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: list[str], scenarios: list[str],
                  tasks: int, warm: Warm, planner: str = "central", concurrency: int = 2,
                  progress: bool | None = None, ablations: tuple[str, ...] = (),
-                 log: RunLog | None = None) -> dict[str, Any]:
-    """The deployed protocol (issue 24): the cache warmed once on `client` (an admin's) and every scenario's tasks
-    made against it; plain planning runs them there (it neither reads nor writes the cache); each method of MeCo
-    meets a copy of the warm cache on a service of its own (`own_cache(method)`, an admin's client: the copy
-    is the warm cache exported and imported, every entry re-validated) and runs every task with admission on, one
+                 log: RunLog | None = None, filler: str | None = None, stores: Stores | None = None) -> dict[str, Any]:
+    """The deployed protocol (issue 24): the cache warmed once on `client` (an admin's; its tasks planned by
+    `filler`, the planner under test by default) and every scenario's tasks made against it; plain planning runs
+    them there (it neither reads nor writes the cache); each method of MeCo meets a copy of the warm cache on a
+    service of its own (`stores.start(method)`, the warm store copied; without `stores`, `own_cache(method)`, an
+    admin's client, the warm cache exported and imported, every entry re-validated) and runs every task with
+    admission on, one
     at a time, families and scenarios in order, so that LFU, selective caching and the cache's growth act as in
     a deployment, and every method sees the same tasks in the same order. A no-selective ablation warms its own
     copy instead, as it admits differently. Scenarios and ablations are run_bench's, checked there."""
@@ -366,11 +406,14 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
     total = sum((1 + len(own)) * wanted(warm, f) for f in families) + \
         len(families) * (1 + len(arms) + len(own)) * tasks * len(scenarios)  # the warm-ups may need more
     with tqdm(total=total, desc="meco bench (deployed)", disable=not show, unit="task") as bar:
+        filler = filler or planner
         for family in families:
             bar.set_postfix_str(f"{family} warm-up")
-            warm_up(client, family, wanted(warm, family), planner, concurrency, bar, log=log)
+            warm_up(client, family, wanted(warm, family), filler, concurrency, bar, log=log)
             for mode in scenarios:
                 bar.update((1 + len(arms) + len(own)) * len(make_scenarios(client, family, mode, tasks, log)[1]))
+        if stores is not None:
+            stores.keep()  # before plain runs on the warm service: its jobs are no part of the copies
 
         def one_arm(method: str) -> None:
             if method == "plain":  # on the warm service: it neither reads nor writes the cache the copies are of
@@ -379,12 +422,16 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
                         run_pairs(client, scenarios_in(log, family, mode, tasks)[0], mode, planner, 1, bar,
                                   ("plain",), log=log)
                 return
-            with own_cache(method) as arm:
+            copy = stores is not None and method not in own
+            with stores.start(method) if copy else own_cache(method) as arm:  # type: ignore[union-attr]
                 for family in families:
                     if method in own:
                         bar.set_postfix_str(f"{family} warm-up, {method}")
-                        warm_up(arm, family, wanted(warm, family), planner, concurrency, bar, method,
+                        warm_up(arm, family, wanted(warm, family), filler, concurrency, bar, method,
                                 method == IDENTICAL, log)
+                    elif copy:  # what the copy held when it started (logged: a resumed arm holds more)
+                        copies[method][family] = dict(log.get("copied", method, family) or log.put(
+                            "copied", method, family, value={"copied": arm.stats().families[family].global_table}))
                     else:
                         bar.set_postfix_str(f"{family} warm cache, {method}")
                         copies[method][family] = dict(_copied(log, client, arm, method, family))
@@ -394,14 +441,15 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
                         run_pairs(arm, scenarios_in(log, family, mode, tasks)[0], mode, planner, 1, bar, (method,),
                                   admit=True, log=log)
                 for family, st in arm.stats().families.items():
-                    if family in families:
-                        copies[method].setdefault(family, {})["entries_after"] = st.entries
+                    if family in families:  # logged too: a report of the kept run says it
+                        copies[method].setdefault(family, {})["entries_after"] = log.put("after", method, family,
+                                                                                         value=st.entries)
 
         # The arms are independent (plain on the warm service, each other on a service of its own, each arm's tasks
         # one at a time): `concurrency` arms at once.
         parallel(one_arm, ("plain", *arms, *own), concurrency, tqdm(disable=True))
     return {**results_of(log, families, scenarios, tasks, planner, ("plain", *arms, *own)), "protocol": "deployed",
-            "copies": copies}
+            "copies": copies, "fill": filler}
 
 
 def _copied(log: RunLog, warm: MeCoClient, arm: MeCoClient, method: str, family: str) -> dict[str, int]:

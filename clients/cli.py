@@ -47,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     mbench.add_argument("--warm", default="10", help="random tasks the LLM solves into the cache first, per family: "
                                                         "a number, or k (each family's k)")
     mbench.add_argument("--planner", default="central", choices=["central", "roco", "hmas2", "react"])
+    mbench.add_argument("--fill", choices=["planner", "expert"], default="planner",  # clients.bench.FILLS
+                        help="who plans the warm-up's tasks: the planner under test, or the family's expert (no LLM: "
+                             "a cache an earlier deployment built)")
     mbench.add_argument("--concurrency", type=int, default=2, help="submissions in flight")
     mbench.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
     mbench.add_argument("--extensions", action="store_true",
@@ -96,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "failure, the settings' LFU aging); default: the paper's MeCo (embedded service)")
     pap.add_argument("--warm", default=None, help="warm cache per family: a number, or k (each family's k)")
     pap.add_argument("--planners", default=None, help="commas: central, roco, hmas2, react (Table 1 used roco)")
+    pap.add_argument("--fill", choices=["planner", "expert"], default=None,  # clients.bench.FILLS
+                     help="who plans the warm-up's tasks: planner (the one under test) or expert (no LLM: a cache an "
+                          "earlier deployment built; the full scale's, shared by the planners)")
     pap.add_argument("--concurrency", type=int, default=2)
     pap.add_argument("--seed", type=int, default=0)
     pap.add_argument("--llm-latency", choices=LATENCY_MODES, default="model")

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from clients.bench import ALIASES, PROTOCOLS, Warm, method_order, results_of, run_bench
+from clients.bench import FILLS, PROTOCOLS, Stores, Warm, kept_run, run_bench
 from clients.interval import paired_interval, ratio_of_sums, wilson
 from clients.report import METHOD_LABEL
 from clients.runlog import RunLog
@@ -29,31 +29,51 @@ PAPER_ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selectiv
 # `meco bench paper --scale`: each a preset of --tasks, --planners, --warm and --protocol (a flag given wins). The
 # paper's protocol is `full`: 30 tasks a cell, four planners, each family's cache filled to its k, admission on.
 SCALES: dict[str, dict[str, Any]] = {
-    "custom": {"tasks": 30, "planners": "roco", "warm": "10", "protocol": "deployed"},
-    "reduced": {"tasks": 10, "planners": "roco,central", "warm": "10", "protocol": "deployed"},
-    "full": {"tasks": 30, "planners": "roco,central,hmas2,react", "warm": "k", "protocol": "deployed"},
+    "custom": {"tasks": 30, "planners": "roco", "warm": "10", "protocol": "deployed", "fill": "planner"},
+    "reduced": {"tasks": 10, "planners": "roco,central", "warm": "10", "protocol": "deployed", "fill": "expert"},
+    "full": {"tasks": 30, "planners": "roco,central,hmas2,react", "warm": "k", "protocol": "deployed",
+             "fill": "expert"},
 }
 
 
-def run_paper(service: Callable[[str], AbstractContextManager[MeCoClient]], families: list[str], tasks: int,
+def families_of(planner: str, families: list[str]) -> list[str]:
+    """The families a planner runs: all with Table 1's planner; Figure 3's with the others (the paper sets Sweep
+    Floor and Arrange Cabinet against RoCo only, Appendix A.1), or all if none of Figure 3's was asked for."""
+    if planner == PAPER["table1"]["planner"]:
+        return families
+    return [f for f in families if f in PAPER["figure3"]["families"]] or families
+
+
+def run_paper(service: Callable[..., AbstractContextManager[MeCoClient]], families: list[str], tasks: int,
               warm: Warm, planners: list[str], concurrency: int = 2, progress: bool | None = None,
-              protocol: str = PROTOCOLS[0], log: RunLog | None = None, report_only: bool = False) -> dict[str, Any]:
-    """One bench per planner on services of its own (`service(name)`, a name per planner and copy), Table 1's
-    planner with the paper's ablations; every step kept in `log`. `report_only`: no run, the report of what the
-    log holds (a stopped run's finished tasks)."""
+              protocol: str = PROTOCOLS[0], log: RunLog | None = None, report_only: bool = False,
+              fill: str = FILLS[0], stores: Callable[[str], Stores] | None = None) -> dict[str, Any]:
+    """One bench per planner on services of its own (`service(name, copy_of=None)`, a name per planner and copy;
+    `copy_of`: started from that service's kept store), Table 1's planner with the paper's ablations, the others
+    on Figure 3's families; every step kept in `log`. `stores(planner)`: copies of the planner's warm store for
+    its arms. With the expert's fill (FILLS) the warm cache does not depend on the planner: the first planner's
+    is filled and every later planner's starts from its kept store. `report_only`: no run, the report of what
+    the log holds (a stopped run's finished tasks)."""
     log = log if log is not None else RunLog()
     runs = {}
+    source = None  # the planner whose expert-filled warm store the later ones start from
     for planner in planners:
         ablations = PAPER_ABLATIONS if planner == PAPER["table1"]["planner"] else ()
-        mine = log.scope(planner)
+        mine, own = log.scope(planner), families_of(planner, families)
         if report_only:
-            runs[planner] = results_of(mine, families, [ALIASES[s] for s in SCENARIOS], tasks, planner,
-                                       method_order(protocol, ablations))
+            runs[planner] = kept_run(mine, own, list(SCENARIOS), tasks, planner, protocol, ablations, fill)
             continue
-        with service(f"{planner}-warm") as client:
-            runs[planner] = run_bench(client, families, list(SCENARIOS), tasks, warm, planner, concurrency,
+        copy_of = (f"{source}-warm" if fill == "expert" and source is not None and stores is not None
+                   and all(log.scope(source).get("warmed", "", f) is not None for f in own) else None)
+        for family in own if copy_of else ():  # its warm-up is the source's: say so, and run none
+            if mine.get("warmed", "", family) is None:
+                mine.put("warmed", "", family, value={**log.scope(source).get("warmed", "", family),
+                                                      "copied_from": source})
+        with service(f"{planner}-warm", copy_of) as client:
+            runs[planner] = run_bench(client, own, list(SCENARIOS), tasks, warm, planner, concurrency,
                                       progress, ablations, lambda name, p=planner: service(f"{p}-{name}"), protocol,
-                                      mine)
+                                      mine, fill, stores(planner) if stores is not None else None)
+        source = source or planner
     return {"families": families, "tasks_per_scenario": tasks, "warm_per_family": warm, "planners": planners,
             "protocol": protocol, "runs": runs, "paper": PAPER,
             "complete": all(run["complete"] for run in runs.values())}
@@ -121,7 +141,7 @@ def reductions(report: dict[str, Any]) -> list[str]:
     lines = [f"Planning time saved by MeCo against plain planning ({paper['section']}); ours / paper.", "",
              "| planner | family | S1 random | S2 similar | S3 dissimilar |", "| --- | --- | --- | --- | --- |"]
     for planner, run in report["runs"].items():
-        for family in report["families"]:
+        for family in families_of(planner, report["families"]):
             cells = []
             for scenario in ("random", "similar", "dissimilar"):
                 meco, plain = _ours(run, family, scenario, "meco"), _ours(run, family, scenario, "plain")
@@ -165,20 +185,22 @@ def _strata(report: dict[str, Any], scenario: str, metric: str,
 
 
 def headline(report: dict[str, Any]) -> list[str]:
-    """The paper's headline claims beside ours: each the mean over the planners and families run of MeCo against
-    plain on the same tasks, with its 95 % interval (the paired bootstrap, resampling tasks within each
-    planner and family) and whether the paper's number lies inside it."""
+    """The paper's headline claims beside ours: each the mean over the planners and Figure 3's families run ("the
+    tasks shown") of MeCo against plain on the same tasks, with its 95 % interval (the paired bootstrap,
+    resampling tasks within each planner and family) and whether the paper's number lies inside it."""
     spec = report["paper"]["headline"]
     times = report["paper"]["planning_time_reduction"]["random"]
     claims = [*spec["claims"], *({"name": f"planning time saved, S1, {f}", "scenario": "random",
                                   "metric": "planning_time_s", "kind": "saved", "paper": times[f], "families": [f]}
                                  for f in spec["time_families"] if f in report["families"])]
+    shown = [f for f in report["families"] if f in report["paper"]["figure3"]["families"]] or report["families"]
     lines = [f"The paper's headline claims ({spec['section']}) beside ours: MeCo against plain planning on the same "
-             "tasks, averaged over our planners and families, with the 95 % interval of the paired bootstrap.", "",
+             f"tasks, averaged over our planners and Figure 3's families ({', '.join(shown)}), with the 95 % "
+             "interval of the paired bootstrap.", "",
              "| claim | paper | ours [95 %] | strata (planner x family) | paper inside |",
              "| --- | --- | --- | --- | --- |"]
     for c in claims:
-        strata = _strata(report, c["scenario"], c["metric"], c.get("families", report["families"]))
+        strata = _strata(report, c["scenario"], c["metric"], c.get("families", shown))
         stat = STATS[c["kind"]]
         point = [stat(np.asarray(a), np.asarray(b)) for a, b in strata]
         if not strata or any(math.isnan(v) for v in point):

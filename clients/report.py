@@ -69,6 +69,16 @@ def warm_text(warm: int | dict[str, int]) -> str:
     return "each family's k (" + ", ".join(f"{f} {k}" for f, k in warm.items()) + ")"
 
 
+def _filler(report: dict[str, Any]) -> str:
+    """Who planned the warm-up's tasks, and why that one."""
+    if report.get("fill") == "expert":
+        return ("planned by the family's expert (planner expert, no LLM: a cache an earlier deployment built; "
+                "filling caches at the paper's k with the stand-in's LLM planning costs hours here, Pack's plain "
+                "RoCo solving about one scene in six)")
+    return ("planned by the planner under test (as a deployment's cache is built by its own planner; the paper "
+            "fills its caches with tasks 'planned by LLM-empowered methods')")
+
+
 def _refused(warm: dict[str, Any]) -> str:
     refused = warm.get("refused") or {}
     return f" ({', '.join(f'{n} refused: {why}' for why, n in refused.items())})" if refused else ""
@@ -83,12 +93,19 @@ def _protocol(report: dict[str, Any]) -> str:
     if report.get("protocol") != "deployed":
         return ("protocol read-only: MeCo reads the cache but does not add to it, so every scenario meets the same "
                 "warm cache")
-    copies = "; ".join(f"{m}: " + ", ".join(f"{f} {c.get('imported', 'own warm-up')} imported, "
-                                             f"{c.get('entries_after', '?')} in its cache after"
-                                             for f, c in per.items()) for m, per in report["copies"].items())
+    def held(c: dict[str, Any]) -> str:
+        start = (f"{c['copied']} copied" if "copied" in c else f"{c['imported']} imported" if "imported" in c
+                 else "its own warm-up")
+        return f"{start}, {c.get('entries_after', '?')} in its cache after"
+
+    copies = "; ".join(f"{m}: " + ", ".join(f"{f} {held(c)}" for f, c in per.items())
+                       for m, per in report["copies"].items())
+    how = ("the warm service's store copied before any test task ran" if any(
+        "copied" in c for per in report["copies"].values() for c in per.values())
+        else "exported and imported, every entry re-validated")
     return ("protocol deployed: each method of MeCo ran every task with admission on, one at a time, families and "
-            "scenarios in order, on a copy of the warm cache of its own (exported and imported, every entry "
-            f"re-validated); plain planning ran them on the warm service ({copies})")
+            f"scenarios in order, on a copy of the warm cache of its own ({how}); plain planning ran them on the "
+            f"warm service ({copies})")
 
 
 def _split(row: dict[str, Any]) -> str:
@@ -123,13 +140,13 @@ def markdown(report: dict[str, Any]) -> str:
              f"- {report['tasks_per_scenario']} tasks per scenario, each with every method "
              f"({', '.join(METHOD_LABEL.get(x, x) for x in report.get('methods', ('meco', 'plain')))}); "
              "the cache warmed with "
-             f"up to {warm_text(report['warm_per_family'])} random tasks per family, planned by the planner under "
-             "test (as a deployment's cache is built by its own planner; the paper fills its caches with tasks "
-             f"'planned by LLM-empowered methods'), from seeds {WARM_SEED} on, disjoint from the scenario seeds 0 to "
-             f"{report['tasks_per_scenario'] - 1}; {_protocol(report)}",
+             f"up to {warm_text(report['warm_per_family'])} random tasks per family, {_filler(report)}, from seeds "
+             f"{WARM_SEED} on, disjoint from the scenario seeds 0 to {report['tasks_per_scenario'] - 1}; "
+             f"{_protocol(report)}",
              f"- ratios: a method's mean over plain's on the same tasks, with a 95 % interval by the paired "
              f"percentile bootstrap ({RESAMPLES} resamples of the tasks, seed 0)",
              "- warm-up: " + "; ".join(f"{f} {w['global_table']} entries from {w['tried']} tasks tried"
+                                       + (f" (the {w['copied_from']} run's, copied)" if "copied_from" in w else "")
                                        + _refused(w) for f, w in report["warm"].items()), ""]
     rows = report["results"]
     for family in dict.fromkeys(r["family"] for r in rows):

@@ -12,7 +12,8 @@ from sim.task import SAMPLERS
 
 Status = Literal["queued", "running", "succeeded", "failed"]
 # identical: a solved task's plan served as it is; s_planner: a similar task's plan adapted without the LLM;
-# s_planner+llm: adapted, then the LLM continued from the step that broke; llm: planned by the LLM.
+# s_planner+llm: adapted, then the LLM continued from the step that broke; llm: planned by the LLM. "llm" names
+# the planning module: a task whose planner is "expert" was planned by the family's expert there.
 Source = Literal["identical", "s_planner", "llm", "s_planner+llm", "replay", "replay+llm"]
 LegacySource = Literal["cache", "s_planner", "llm", "s_planner+llm", "replay", "replay+llm"]
 Finite = Annotated[float, Field(allow_inf_nan=False)]

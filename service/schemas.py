@@ -14,7 +14,8 @@ from service.public import Pose
 from sim.task import SAMPLERS
 
 FamilyName = Literal[tuple(sorted(families()))]  # type: ignore[valid-type]
-PlannerName = Literal["central", "roco", "hmas2", "react"]
+# the LLM planners, and "expert": the family's hand-written planner (no LLM; how a cache is built for a benchmark)
+PlannerName = Literal["central", "roco", "hmas2", "react", "expert"]
 Name = Annotated[str, Field(min_length=1, max_length=64)]
 JointValue = Annotated[float, Field(allow_inf_nan=False, ge=-100, le=100)]
 Fraction = Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]
@@ -117,7 +118,8 @@ class SceneCreate(BaseModel):
 class TaskCreate(SceneCreate):
     """A task: the scene, and how to plan it."""
 
-    planner: PlannerName = "central"
+    planner: PlannerName = Field("central", description="the LLM planner (central, roco, hmas2, react), or "
+                                                       "expert: the family's own hand-written planner, no LLM")
     seed: Annotated[int, Field(ge=0, le=2**31 - 1, description="the seed of every random choice while planning "
                                                                "(IK restarts, OMPL); the same task, seed and LLM "
                                                                "answers give the same plan")] = 0

@@ -9,16 +9,17 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterator
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 from clients.alpha_bench import format_table as format_alpha
 from clients.alpha_bench import plot as plot_alpha
 from clients.alpha_bench import run_alpha_bench
-from clients.bench import ALIASES, PROTOCOLS, SAME_CACHE, format_table, method_order, results_of, run_bench
+from clients.bench import PROTOCOLS, SAME_CACHE, format_table, kept_run, run_bench
 from clients.classes_bench import format_table as format_classes
 from clients.classes_bench import run_classes_bench
-from clients.embedded import serve_embedded
+from clients.embedded import KeptStores, seeded, serve_embedded
 from clients.paper import PAPER, SCALES, run_paper
 from clients.paper import markdown as paper_markdown
 from clients.physics_bench import format_table as format_physics
@@ -53,14 +54,15 @@ def bench(args: argparse.Namespace) -> int:
     deployed = args.protocol == "deployed"
     params = {"command": "bench", "families": args.families, "scenarios": args.scenarios, "tasks": args.tasks,
               "warm": args.warm, "planner": args.planner, "ablations": args.ablations, "protocol": args.protocol,
-              "seed": args.seed, "extensions": args.extensions, "llm_latency": args.llm_latency, "url": args.url}
+              "seed": args.seed, "extensions": args.extensions, "llm_latency": args.llm_latency, "url": args.url,
+              "fill": args.fill}
     if (log := _log(args, params)) is None:
         return 2
 
-    def own_cache(name: str) -> contextlib.AbstractContextManager[MeCoClient]:
-        """An empty embedded service of its own (the ablation without selective caching warms it; the deployed
-        protocol imports the warm cache into it, as an admin)."""
-        return _service(args, None, admin=deployed, data_dir=_data_dir(args, name),
+    def own_cache(name: str, copy_of: str | None = None) -> contextlib.AbstractContextManager[MeCoClient]:
+        """An embedded service of its own, empty (the ablation without selective caching warms it) or started
+        from `copy_of`'s kept store (the deployed protocol's copies of the warm cache), as an admin."""
+        return _service(args, None, admin=deployed, data_dir=seeded(partial(_data_dir, args), name, copy_of),
                         standin_latency=args.llm_latency, **meco_as(args))
 
     if any(a.startswith("no-selective") for a in ablations) and args.url:
@@ -77,13 +79,13 @@ def bench(args: argparse.Namespace) -> int:
         families = args.families.split(",") if args.families else sorted(info["k"])  # every family it serves
         warm = _warm(args.warm, info["k"], families)
         if args.report_only:
-            run = results_of(log, families, [ALIASES.get(s, s) for s in args.scenarios.split(",")], args.tasks,
-                             args.planner, method_order(args.protocol, ablations if not args.url else
-                                                        tuple(a for a in ablations if a in SAME_CACHE)))
+            run = kept_run(log, families, args.scenarios.split(","), args.tasks, args.planner, args.protocol,
+                           ablations if not args.url else tuple(a for a in ablations if a in SAME_CACHE), args.fill)
         else:
             run = run_bench(client, families, args.scenarios.split(","), args.tasks, warm, args.planner,
                             args.concurrency, ablations=ablations, own_cache=None if args.url else own_cache,
-                            protocol=args.protocol, log=log)
+                            protocol=args.protocol, log=log, fill=args.fill,
+                            stores=None if args.url else KeptStores(own_cache, partial(_data_dir, args), "warm"))
     report = {"meta": meta, "planner": args.planner, "tasks_per_scenario": args.tasks, "warm_per_family": warm,
               **run}
     if args.out:
@@ -120,13 +122,14 @@ def paper(args: argparse.Namespace) -> int:
     families = args.families.split(",") if args.families else sorted(ALL)
     params = {"command": "paper", "families": families, "tasks": args.tasks, "warm": args.warm,
               "planners": args.planners, "protocol": args.protocol, "seed": args.seed, "extensions": args.extensions,
-              "llm_latency": args.llm_latency}
+              "llm_latency": args.llm_latency, "fill": args.fill}
     if (log := _log(args, params)) is None:
         return 2
 
-    def service(name: str) -> contextlib.AbstractContextManager[MeCoClient]:
-        return _service(args, None, admin=args.protocol == "deployed", data_dir=_data_dir(args, name),
-                        standin_latency=args.llm_latency, **meco_as(args))
+    def service(name: str, copy_of: str | None = None) -> contextlib.AbstractContextManager[MeCoClient]:
+        return _service(args, None, admin=args.protocol == "deployed",
+                        data_dir=seeded(partial(_data_dir, args), name, copy_of), standin_latency=args.llm_latency,
+                        **meco_as(args))
 
     t0 = time.monotonic()
     with service("info") as client:
@@ -134,7 +137,9 @@ def paper(args: argparse.Namespace) -> int:
     warm = _warm(args.warm, meta["k"], families)
     try:
         out = run_paper(service, families, args.tasks, warm, args.planners.split(","), args.concurrency,
-                        protocol=args.protocol, log=log, report_only=args.report_only)
+                        protocol=args.protocol, log=log, report_only=args.report_only, fill=args.fill,
+                        stores=lambda planner: KeptStores(service, partial(_data_dir, args), f"{planner}-warm",
+                                                          f"{planner}-"))
     finally:  # a stopped run's time counts too: the report gives the time of every part of a resumed run
         if not args.report_only:
             log.put("wall", len(log.items("wall")), value=round(time.monotonic() - t0, 1))
@@ -264,9 +269,12 @@ def _log(args: argparse.Namespace, params: dict[str, Any]) -> RunLog | None:
 def _data_dir(args: argparse.Namespace, name: str) -> Path:
     """The embedded service `name`'s data dir: under --out/run/services, so that --resume reopens it with its
     cache and its jobs; a fresh temporary one without --out."""
-    if not args.out:
-        return Path(tempfile.mkdtemp(prefix=f"meco-bench-{name}-"))
-    path = Path(args.out) / RUN_DIR / "services" / name
+    if not args.out:  # one scratch folder a run, so that a name is the same dir each time it is asked
+        if getattr(args, "scratch", None) is None:
+            args.scratch = tempfile.mkdtemp(prefix="meco-bench-")
+        path = Path(args.scratch) / name
+    else:
+        path = Path(args.out) / RUN_DIR / "services" / name
     path.mkdir(parents=True, exist_ok=True)
     return path
 

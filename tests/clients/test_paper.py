@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from clients.commands.bench import scaled
-from clients.paper import PAPER, headline, markdown, reductions, sensitivity, table1
+from clients.paper import PAPER, families_of, headline, markdown, reductions, sensitivity, table1
+from sim.families import ALL
 
 
 def _row(family: str, scenario: str, method: str, success: float, time_s: float, tokens: float) -> dict:
@@ -91,8 +92,19 @@ def test_the_latency_sensitivity_rescales_each_tasks_modelled_wait() -> None:
 
 
 def test_a_scale_fills_the_flags_not_given_and_the_full_one_is_the_papers_protocol() -> None:
-    full = scaled(argparse.Namespace(scale="full", tasks=None, planners=None, warm=None, protocol=None))
-    assert (full.tasks, full.planners.split(","), full.warm, full.protocol) == (
-        30, ["roco", "central", "hmas2", "react"], "k", "deployed")
-    mine = scaled(argparse.Namespace(scale="reduced", tasks=4, planners=None, warm="3", protocol="read-only"))
-    assert (mine.tasks, mine.planners, mine.warm, mine.protocol) == (4, "roco,central", "3", "read-only")
+    full = scaled(argparse.Namespace(scale="full", tasks=None, planners=None, warm=None, protocol=None, fill=None))
+    assert (full.tasks, full.planners.split(","), full.warm, full.protocol, full.fill) == (
+        30, ["roco", "central", "hmas2", "react"], "k", "deployed", "expert")
+    mine = scaled(argparse.Namespace(scale="reduced", tasks=4, planners=None, warm="3", protocol="read-only",
+                                     fill="planner"))
+    assert (mine.tasks, mine.planners, mine.warm, mine.protocol, mine.fill) == (4, "roco,central", "3", "read-only",
+                                                                                 "planner")
+
+
+def test_table1s_planner_runs_every_family_and_the_others_figure_3s() -> None:
+    every = sorted(ALL)
+    assert families_of(PAPER["table1"]["planner"], every) == every
+    shown = families_of("central", every)
+    assert set(shown) == set(PAPER["figure3"]["families"]) and len(shown) == 4
+    left = [f for f in every if f not in shown]
+    assert families_of("central", left) == left  # none of Figure 3's asked for: what was asked

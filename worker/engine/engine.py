@@ -19,7 +19,7 @@ from sim.task import TaskSpec
 from sim.twin import Snapshot
 from worker.engine.ablations import ABLATIONS, NO_SPLANNER, nearest_reference
 from worker.engine.caching import Admission, admit, admit_fifo, record_hit
-from worker.engine.continuous import continue_plan
+from worker.engine.continuous import continue_plan, plan_task, planner_named
 from worker.engine.plans import unreadable
 from worker.engine.ranking import Ranking, rank
 from worker.engine.replay import replay_plan
@@ -30,9 +30,8 @@ from worker.engine.store import CacheStore, DecodedTasks
 from worker.engine.task_model import CachedTask, context_key, exact_key, signature
 from worker.engine.traces import TraceCache
 from worker.llm.client import BudgetedChat
-from worker.llm.loop import LoopResult, plan_with_llm
+from worker.llm.loop import LoopResult
 from worker.llm.planner import Chat
-from worker.llm.planners import PLANNERS
 from worker.llm.prompts import example_block
 
 
@@ -249,7 +248,7 @@ class Engine:
         if settling.refusal is not None:
             m.planning_time_s = time.perf_counter() - t0
             return Solution(False, None, Plan(), m, error=settling.refusal, code=settling.code)
-        llm_planner = PLANNERS[planner or self.planner]()
+        llm_planner = planner_named(planner or self.planner)
         client = BudgetedChat(self.client, self.llm_budget_s, sampling_seed(seed, spec))
         ranking = Ranking()
         if searching:
@@ -276,8 +275,7 @@ class Engine:
             match = ranking.best
             credited = match.task
             source = "llm"
-            loop = plan_with_llm(cell, llm_planner, client, seed, max_steps=family.max_steps,
-                                 example=example_block(match.task.plan.steps))
+            loop = plan_task(cell, llm_planner, client, seed, example=example_block(match.task.plan.steps))
             steps = list(loop.steps)
             m.add_llm(loop)
         elif ranking.matches:
@@ -290,7 +288,7 @@ class Engine:
             if not family.success(cell.twin.state()) and start is not None:
                 cell.twin.restore(start)  # the S-Planner's steps are thrown away: the LLM starts over
                 source, credited = "llm", None
-                loop = plan_with_llm(cell, llm_planner, client, seed, max_steps=family.max_steps)
+                loop = plan_task(cell, llm_planner, client, seed)
                 steps = list(loop.steps)
                 m.add_llm(loop)
             elif not family.success(cell.twin.state()):
@@ -300,7 +298,7 @@ class Engine:
                 m.add_llm(loop)
         else:
             source = "llm"
-            loop = plan_with_llm(cell, llm_planner, client, seed, max_steps=family.max_steps)
+            loop = plan_task(cell, llm_planner, client, seed)
             steps = list(loop.steps)
             m.add_llm(loop)
         success = family.success(cell.twin.state())
