@@ -80,6 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--tasks", type=int, default=10, help="scenario tasks per k")
     sweep.add_argument("--scenario", default="random", choices=["random", "similar", "dissimilar", "near"])
     sweep.add_argument("--planner", default="central", choices=["central", "roco", "hmas2", "react"])
+    sweep.add_argument("--fill", choices=["planner", "expert"], default="planner",  # clients.bench.FILLS
+                       help="who plans the warm-up's tasks: the planner under test or the family's expert")
     sweep.add_argument("--concurrency", type=int, default=2)
     sweep.add_argument("--seed", type=int, default=0)
     sweep.add_argument("--llm-latency", choices=LATENCY_MODES, default="model")

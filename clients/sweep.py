@@ -1,5 +1,6 @@
 """`meco bench sweep`: MeCo's success, planning time and tokens against the cache's task count k (paper,
-section 5.2). One cache is warmed with max(k) LLM-solved tasks; the service is then started once per k with
+section 5.2). One cache is warmed with max(k) solved tasks (by the planner under test, or by the family's expert:
+`fill`, clients.bench FILLS); the service is then started once per k with
 that bound, and the same scenario tasks run against each (MeCo reads the cache and leaves it as it is).
 Plain LLM planning on the same tasks is the k = 0 line."""
 
@@ -20,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from clients.bench import Record, parallel, summary, warm_up  # noqa: E402
+from clients.bench import FILLS, Record, parallel, summary, warm_planner, warm_up  # noqa: E402
 from clients.interval import row_rate  # noqa: E402
 from clients.report import header, save_png  # noqa: E402
 from clients.sdk import MeCoClient  # noqa: E402
@@ -29,13 +30,14 @@ Service = Callable[[int], AbstractContextManager[MeCoClient]]
 
 
 def run_sweep(service: Service, family: str, ks: list[int], tasks: int, scenario: str = "random",
-              planner: str = "central", concurrency: int = 2, progress: bool | None = None) -> dict[str, Any]:
+              planner: str = "central", concurrency: int = 2, progress: bool | None = None,
+              fill: str = FILLS[0]) -> dict[str, Any]:
     show = sys.stderr.isatty() if progress is None else progress
     ks = sorted(set(ks))
     rows, records = [], []
     with tqdm(total=None, desc=f"sweep {family}", disable=not show, unit="task") as bar:
         with service(ks[-1]) as client:
-            held = warm_up(client, family, ks[-1], planner, concurrency, bar)["global_table"]
+            held = warm_up(client, family, ks[-1], warm_planner(fill, planner), concurrency, bar)["global_table"]
             specs = [client.scenario(family, scenario, seed) for seed in range(tasks)]
             plain = parallel(lambda s: client.run(s, memoize=False, planner=planner), specs, concurrency, bar)
             plain_records = [Record.of(t, scenario, "plain") for t in plain]
@@ -49,7 +51,7 @@ def run_sweep(service: Service, family: str, ks: list[int], tasks: int, scenario
             recs = [Record.of(t, scenario, "meco") for t in done]
             records += [{"k": k, **asdict(r)} for r in recs]
             rows.append({"k": k, "cache_entries": cached, **summary(recs)})
-    return {"family": family, "scenario": scenario, "planner": planner, "warm_entries": held, "ks": ks,
+    return {"family": family, "scenario": scenario, "planner": planner, "fill": fill, "warm_entries": held, "ks": ks,
             "rows": rows, "plain": summary(plain_records), "meta": meta,
             "tasks": records + [{"k": 0, **asdict(r)} for r in plain_records]}
 
@@ -60,7 +62,9 @@ def markdown(sweep: dict[str, Any]) -> str:
              f"- LLM backend: **{h['llm_backend']}**; {h['queue']}; machine {h['machine']['host']} "
              f"({h['machine']['cpus']} CPUs); date {h['date']}",
              f"- {sweep['rows'][0]['tasks'] if sweep['rows'] else 0} tasks per k, the same for every k; the cache "
-             f"warmed to {sweep['warm_entries']} entries", "",
+             f"warmed to {sweep['warm_entries']} entries, planned by "
+             + ("the family's expert" if sweep.get("fill") == "expert" else "the planner under test")
+             + f" ({sweep['planner']})", "",
              "| k | cache entries | success [95 % interval] | planning time s (mean / p95) | LLM calls | tokens "
              "| sources |",
              "| --- | --- | --- | --- | --- | --- | --- |"]

@@ -104,7 +104,8 @@ def sweep(args: argparse.Namespace) -> int:
     def service(k: int) -> contextlib.AbstractContextManager[MeCoClient]:
         return _service(args, {args.family: k}, standin_latency=args.llm_latency)
 
-    out = run_sweep(service, args.family, ks, args.tasks, args.scenario, args.planner, args.concurrency)
+    out = run_sweep(service, args.family, ks, args.tasks, args.scenario, args.planner, args.concurrency,
+                    fill=args.fill)
     if args.out:
         for path in write_sweep(Path(args.out), out):
             print(path, file=sys.stderr)
