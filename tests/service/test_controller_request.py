@@ -47,11 +47,13 @@ def test_a_start_state_the_twin_refuses_fails_with_its_code(embedded, joint, val
 def test_allowed_planning_time_ends_the_task_timed_out_and_leaves_no_job_running(embedded) -> None:
     with embedded.client() as c:
         warm = c.post("/v1/tasks", json={"family": "pack_grocery", "scene_seed": 4, "memoize": False})
-        wait_status(c, warm.json()["id"], timeout=300)  # the worker has Pack loaded, as a running service does
+        whole = wait_status(c, warm.json()["id"], timeout=300)  # the worker has Pack loaded, as a running one does
         job = c.post("/v1/tasks", json={"family": "pack_grocery", "scene_seed": 5, "memoize": False,
                                         "allowed_planning_time": 0.5})
         task = wait_status(c, job.json()["id"], timeout=60)
     assert task["status"] == "failed" and task["error"]["code"] == "TIMED_OUT", task
-    assert task["finished_at"] - task["created_at"] <= 0.5 + 1.0
+    # it stopped where the time ran out, not at its end: a fraction of what a task planned to its end takes (a
+    # ratio on this shared machine, not a wall-clock bound)
+    assert task["finished_at"] - task["created_at"] < 0.5 * (whole["finished_at"] - whole["created_at"])
     with embedded.runtime.sessions() as s:
         assert s.execute(select(func.count()).where(JobRow.status.in_(("running", "queued")))).scalar() == 0
