@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from clients.bench import FILLS, PROTOCOLS, Stores, Warm, kept_run, run_bench
+from clients.bench import ALIASES, FILLS, PROTOCOLS, Stores, Warm, kept_run, run_bench
 from clients.interval import paired_interval, ratio_of_sums, wilson
 from clients.report import METHOD_LABEL
 from clients.runlog import RunLog
@@ -52,7 +52,8 @@ def run_paper(service: Callable[..., AbstractContextManager[MeCoClient]], famili
     `copy_of`: started from that service's kept store), Table 1's planner with the paper's ablations, the others
     on Figure 3's families; every step kept in `log`. `stores(planner)`: copies of the planner's warm store for
     its arms. With the expert's fill (FILLS) the warm cache does not depend on the planner: the first planner's
-    is filled and every later planner's starts from its kept store. `report_only`: no run, the report of what
+    is filled and every later planner's starts from its kept store, with its scenarios (a scenario is a function
+    of the store and the seed). `report_only`: no run, the report of what
     the log holds (a stopped run's finished tasks)."""
     log = log if log is not None else RunLog()
     runs = {}
@@ -65,10 +66,14 @@ def run_paper(service: Callable[..., AbstractContextManager[MeCoClient]], famili
             continue
         copy_of = (f"{source}-warm" if fill == "expert" and source is not None and stores is not None
                    and all(log.scope(source).get("warmed", "", f) is not None for f in own) else None)
-        for family in own if copy_of else ():  # its warm-up is the source's: say so, and run none
+        for family in own if copy_of else ():  # its warm-up and scenarios are the source's: say so, make none
             if mine.get("warmed", "", family) is None:
                 mine.put("warmed", "", family, value={**log.scope(source).get("warmed", "", family),
                                                       "copied_from": source})
+            for mode, seed in ((ALIASES[s], i) for s in SCENARIOS for i in range(tasks)):
+                made = log.scope(source).get("scenario", family, mode, seed)  # made from the same store and seed
+                if made is not None and mine.get("scenario", family, mode, seed) is None:
+                    mine.put("scenario", family, mode, seed, value=made)
         with service(f"{planner}-warm", copy_of) as client:
             runs[planner] = run_bench(client, own, list(SCENARIOS), tasks, warm, planner, concurrency,
                                       progress, ablations, lambda name, p=planner: service(f"{p}-{name}"), protocol,

@@ -63,10 +63,11 @@ def extensions_line(h: dict[str, Any]) -> str:
 
 
 def warm_text(warm: int | dict[str, int]) -> str:
-    """The warm cache's size in words: one number for every family, or each family's k."""
+    """The warm cache's size in words: one number for every family, or each family's."""
     if isinstance(warm, int):
         return str(warm)
-    return "each family's k (" + ", ".join(f"{f} {k}" for f, k in warm.items()) + ")"
+    lo, hi = min(warm.values()), max(warm.values())
+    return (f"{lo}" if lo == hi else f"{lo} to {hi}") + " (" + ", ".join(f"{f} {k}" for f, k in warm.items()) + ")"
 
 
 def _filler(report: dict[str, Any]) -> str:

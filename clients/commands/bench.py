@@ -247,8 +247,12 @@ def scaled(args: argparse.Namespace) -> argparse.Namespace:
 
 
 def _warm(flag: str, k: dict[str, int], families: list[str]) -> int | dict[str, int]:
-    """--warm: one size for every family, or "k", each family's k as the service has it."""
-    return {f: k[f] for f in families} if flag == "k" else int(flag)
+    """--warm: one size for every family (at most the family's k: a cache table holds no more, and a family with
+    fewer distinct scenes than that would be tried in vain), or "k", each family's k as the service has it."""
+    if flag == "k":
+        return {f: k[f] for f in families}
+    n = int(flag)
+    return {f: min(n, k[f]) for f in families} if any(k[f] < n for f in families) else n
 
 
 def _log(args: argparse.Namespace, params: dict[str, Any]) -> RunLog | None:
