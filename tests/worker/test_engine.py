@@ -175,6 +175,11 @@ def test_scenarios_are_reproducible_and_keep_their_promise(engine) -> None:
     assert not point_mapping(family, ref.spec, dissimilar.spec).similar
     assert dissimilar.verdict.startswith("nothing similar") and dissimilar.reference == ref.id
     assert scenario(cell, engine.store, "random", 3).spec == family.sample(3)
+    # S2 and S3 never draw a seed's own scene, S1's task of that seed: a deployed run admits S1's tasks, and a
+    # copy of one in S2 or S3 would be served as identical
+    for seed in range(4):
+        s1 = scenario(cell, engine.store, "random", seed).spec
+        assert all(scenario(cell, engine.store, mode, seed).spec != s1 for mode in ("similar", "dissimilar"))
     with pytest.raises(NoScenario):
         scenario(cell, engine.store, "similar", 3, draws=0)
 

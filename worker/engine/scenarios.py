@@ -101,7 +101,9 @@ def scenario(cell: Cell, store: CacheStore, mode: str, seed: int, attempts: int 
         return Scenario(family.draw(seed, sampler), verdict="empty cache: a random task")
     traces = traces or TraceCache()
     for k in range(draws):
-        spec = family.draw(int(rng.integers(1_000_000, 2_000_000)) if k else seed, sampler)
+        # Never the seed's own scene: that is S1's task of the seed, and a deployed run that admitted it in S1
+        # would meet it again in S2 or S3 as an identical task (15 of 40 MeCo S2 tasks of the reduced run did).
+        spec = family.draw(int(rng.integers(1_000_000, 2_000_000)), sampler)
         if mode == "similar" and family.overlap == "low" and not any(
                 point_mapping(family, c.spec, spec).similar for c in cached):
             continue  # Pi needs no physics: most draws are ruled out before a reset
