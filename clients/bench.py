@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import statistics
 import sys
+import threading
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import AbstractContextManager
@@ -143,21 +144,34 @@ def compare(family: str, scenario: str, planner: str, records: list[Record],
     return out
 
 
+class Stopped(Exception):
+    """The run is stopping (Ctrl-C, SIGTERM, an error in another thread): no further item starts."""
+
+
+_STOPPING = threading.Event()  # set by a stop; every parallel() in every thread starts no further item
+
+
 def parallel(fn: Callable[[Any], Any], items: Iterable[Any], concurrency: int, bar: tqdm) -> list[Any]:
-    """fn over items with `concurrency` of them at once, results in order, ticking the progress bar."""
+    """fn over items with `concurrency` of them at once, results in order, ticking the progress bar. A stop
+    anywhere stops every parallel() of the run: the items in flight end (a task is waited for, so the log keeps
+    it) and no other starts."""
 
     def step(item: Any) -> Any:
+        if _STOPPING.is_set():
+            raise Stopped
         out = fn(item)
         bar.update()
         return out
 
-    if concurrency <= 1:  # in this thread: one at a time, and a stop stops at once
-        return [step(item) for item in items]
-    pool = ThreadPoolExecutor(concurrency)
+    pool = ThreadPoolExecutor(concurrency) if concurrency > 1 else None
     try:
-        return list(pool.map(step, items))
-    finally:  # on a stop (Ctrl-C, an error): the tasks not yet submitted are not, the ones in flight end first
-        pool.shutdown(wait=True, cancel_futures=True)
+        return list(pool.map(step, items)) if pool is not None else [step(item) for item in items]
+    except BaseException:
+        _STOPPING.set()  # before waiting below, so that the items in flight stop at their next item
+        raise
+    finally:  # the items not yet started are not, the ones in flight end first
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def warm_up(client: MeCoClient, family: str, want: int, planner: str, concurrency: int, bar: tqdm,
@@ -295,6 +309,7 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
     so a resumed run reports what an uninterrupted one would. `fill` (FILLS) says who plans the warm-up; `stores`
     (the deployed protocol): copies of the warm store for the arms, instead of export and import."""
     _checked((protocol,), PROTOCOLS, "protocol")
+    _STOPPING.clear()  # a run starts: a stop of an earlier one in this process is over
     filler = warm_planner(fill, planner)
     scenarios = _checked(tuple(ALIASES.get(s, s) for s in scenarios), MODES, "scenario", " (or S1, S2, S3)")
     _checked(ablations, (*ABLATIONS, *ENGINE_ABLATION), "ablation")

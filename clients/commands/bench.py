@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import signal
 import sys
 import tempfile
 import time
@@ -132,6 +133,8 @@ def paper(args: argparse.Namespace) -> int:
                         data_dir=seeded(partial(_data_dir, args), name, copy_of), standin_latency=args.llm_latency,
                         **meco_as(args))
 
+    # SIGTERM (a session's end, `kill`) stops the run as Ctrl-C does: the time it ran is kept, and --resume goes on
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     t0 = time.monotonic()
     with service("info") as client:
         meta = header(client.info(), client.url)
