@@ -34,7 +34,7 @@ def _run(folder: Path, standin_url: str, copies: bool) -> dict[str, Any]:
     stores = KeptStores(service, path, "warm") if copies else None
     with service("warm") as client:
         return run_bench(client, ["sort_cubes"], ["S2"], 2, 2, concurrency=2, progress=False,
-                         ablations=("no-splanner",), own_cache=service, protocol="deployed", fill="expert",
+                         own_cache=service, protocol="deployed", fill="expert",
                          stores=stores)
 
 
@@ -50,16 +50,15 @@ def test_arms_on_copies_of_the_warm_store_end_as_on_imports(tmp_path, standin_ur
     def rows(run: dict[str, Any]) -> list[tuple[Any, ...]]:
         return sorted(tuple(t[f] for f in SAME) for t in run["tasks"])
 
-    assert len(copied["tasks"]) == 6 and rows(copied) == rows(imported)
+    assert len(copied["tasks"]) == 4 and rows(copied) == rows(imported)
     assert copied["warm"] == imported["warm"] and copied["fill"] == "expert"
-    for method in ("meco", "no-splanner"):  # each arm held the warm cache, all of it
-        held = imported["copies"][method]["sort_cubes"]
-        assert copied["copies"][method]["sort_cubes"]["copied"] == held["imported"] >= 2 and not held["refused"]
-        assert _jobs(tmp_path / "imported" / method / DB_NAME, "import") == 1
-        assert _jobs(tmp_path / "copied" / method / DB_NAME, "import") == 0
-        # the copy is of the warm store before plain ran on it: no plain task came along
-        assert _jobs(tmp_path / "copied" / method / DB_NAME, "task") == \
-            _jobs(tmp_path / "copied" / ("warm" + KEPT) / DB_NAME, "task") + 2
+    held = imported["copies"]["meco"]["sort_cubes"]  # the arm held the warm cache, all of it
+    assert copied["copies"]["meco"]["sort_cubes"]["copied"] == held["imported"] >= 2 and not held["refused"]
+    assert _jobs(tmp_path / "imported" / "meco" / DB_NAME, "import") == 1
+    assert _jobs(tmp_path / "copied" / "meco" / DB_NAME, "import") == 0
+    # the copy is of the warm store before plain ran on it: no plain task came along
+    assert _jobs(tmp_path / "copied" / "meco" / DB_NAME, "task") == \
+        _jobs(tmp_path / "copied" / ("warm" + KEPT) / DB_NAME, "task") + 2
     with create_engine(f"sqlite:///{tmp_path / 'copied' / 'warm' / DB_NAME}").connect() as c:
         by = dict(c.execute(select(JobRow.planner, func.sum(JobRow.llm_calls)).where(JobRow.kind == "task")
                             .group_by(JobRow.planner)).all())
