@@ -1,6 +1,6 @@
 # For users of the project (no Docker engine runs in our own CI): PostgreSQL, Redis, the offline LLM stand-in,
 # the service and two Celery workers. Point MECO_LLM_BASE_URL (and MECO_LLM_API_KEY) at a real endpoint to
-# plan with an LLM, e.g. https://api.deepseek.com. The first start prints an admin key in the api's log;
+# plan with an LLM, e.g. https://api.deepseek.com with MECO_LLM_MODEL=deepseek-chat. The first start prints an admin key in the api's log;
 # make more with `docker compose exec api meco keys create --role submit`.
 x-meco: &meco
   build: .
@@ -8,7 +8,7 @@ x-meco: &meco
     MECO_DATABASE_URL: postgresql+psycopg://meco:meco@postgres:5432/meco
     MECO_REDIS_URL: redis://redis:6379/0
     MECO_LLM_BASE_URL: ${MECO_LLM_BASE_URL:-http://standin:8800/v1}
-    MECO_LLM_MODEL: ${MECO_LLM_MODEL:-deepseek-chat}
+    MECO_LLM_MODEL: ${MECO_LLM_MODEL:-meco-standin}  # the stand-in's name; deepseek-chat with api.deepseek.com
     MECO_LLM_API_KEY: ${MECO_LLM_API_KEY:-}
     MUJOCO_GL: egl
 
