@@ -1,5 +1,5 @@
-"""The layers as DESIGN.md draws them: the HTTP edge never loads the twin or the engine (whatever needs them is
-a job), and the SDK has one method per API operation."""
+"""The layers as docs/architecture.md draws them: the HTTP edge never loads the twin or the engine (whatever needs
+them is a job), and the SDK has one method per API operation."""
 
 from __future__ import annotations
 
