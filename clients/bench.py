@@ -384,13 +384,18 @@ def kept_run(log: RunLog, families: list[str], scenarios: list[str], tasks: int,
     out = {**results_of(log, families, [ALIASES.get(s, s) for s in scenarios], tasks, planner,
                         method_order(protocol, ablations)), "fill": warm_planner(fill, planner)}
     if protocol == "deployed":
-        copies: dict[str, dict[str, Any]] = {}
-        for (method, family), value in log.items("copied"):
-            copies.setdefault(method, {})[family] = dict(value)
-        for (method, family), value in log.items("after"):
-            copies.setdefault(method, {}).setdefault(family, {})["entries_after"] = value
-        out.update(protocol="deployed", copies=copies)
+        out.update(protocol="deployed", copies=_copies_in(log))
     return out
+
+
+def _copies_in(log: RunLog) -> dict[str, dict[str, Any]]:
+    """What each arm's copy of the warm cache held when it started and after its tasks, as the log keeps it."""
+    copies: dict[str, dict[str, Any]] = {}
+    for (method, family), value in log.items("copied"):
+        copies.setdefault(method, {})[family] = dict(value)
+    for (method, family), value in log.items("after"):
+        copies.setdefault(method, {}).setdefault(family, {})["entries_after"] = value
+    return copies
 
 
 def _checked(args: tuple[str, ...], valid: tuple[str, ...], what: str, also: str = "") -> list[str]:
@@ -417,7 +422,6 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
     show = sys.stderr.isatty() if progress is None else progress
     arms = ("meco", *(a for a in ablations if a in SAME_CACHE))
     own = tuple(a for a in ablations if a not in SAME_CACHE)
-    copies: dict[str, dict[str, dict[str, int]]] = {method: {} for method in (*arms, *own)}  # what each copy held
     total = sum((1 + len(own)) * wanted(warm, f) for f in families) + \
         len(families) * (1 + len(arms) + len(own)) * tasks * len(scenarios)  # the warm-ups may need more
     with tqdm(total=total, desc="meco bench (deployed)", disable=not show, unit="task") as bar:
@@ -444,27 +448,27 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
                         bar.set_postfix_str(f"{family} warm-up, {method}")
                         warm_up(arm, family, wanted(warm, family), filler, concurrency, bar, method,
                                 method == IDENTICAL, log)
-                    elif copy:  # what the copy held when it started (logged: a resumed arm holds more)
-                        copies[method][family] = dict(log.get("copied", method, family) or log.put(
-                            "copied", method, family, value={"copied": arm.stats().families[family].global_table}))
+                    elif copy:  # what the copy held when it started (logged once: a resumed arm holds more)
+                        if log.get("copied", method, family) is None:
+                            log.put("copied", method, family,
+                                    value={"copied": arm.stats().families[family].global_table})
                     else:
                         bar.set_postfix_str(f"{family} warm cache, {method}")
-                        copies[method][family] = dict(_copied(log, client, arm, method, family))
+                        _copied(log, client, arm, method, family)
                 for family in families:
                     for mode in scenarios:
                         bar.set_postfix_str(f"{family} {mode} {method}")
                         run_pairs(arm, scenarios_in(log, family, mode, tasks)[0], mode, planner, 1, bar, (method,),
                                   admit=True, log=log)
                 for family, st in arm.stats().families.items():
-                    if family in families:  # logged too: a report of the kept run says it
-                        copies[method].setdefault(family, {})["entries_after"] = log.put("after", method, family,
-                                                                                         value=st.entries)
+                    if family in families:
+                        log.put("after", method, family, value=st.entries)
 
         # The arms are independent (plain on the warm service, each other on a service of its own, each arm's tasks
         # one at a time): `concurrency` arms at once.
         parallel(one_arm, ("plain", *arms, *own), concurrency, tqdm(disable=True))
     return {**results_of(log, families, scenarios, tasks, planner, ("plain", *arms, *own)), "protocol": "deployed",
-            "copies": copies, "fill": filler}
+            "copies": _copies_in(log), "fill": filler}
 
 
 def _copied(log: RunLog, warm: MeCoClient, arm: MeCoClient, method: str, family: str) -> dict[str, int]:
