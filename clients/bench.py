@@ -16,8 +16,9 @@ from typing import Any, Protocol
 import numpy as np
 from tqdm import tqdm
 
+from clients.carry import FORGOTTEN, arm_finished, same_fill
 from clients.interval import ratio_interval, wilson
-from clients.runlog import RunLog
+from clients.runlog import RunLog, RunLogError
 from clients.sdk import MeCoClient, ServerError
 from service.public import ScenarioPublic, TaskPublic
 
@@ -205,9 +206,12 @@ def warm_up(client: MeCoClient, family: str, want: int, planner: str, concurrenc
                 refused[why] = refused.get(why, 0) + 1
         seed, n = batch[1], n + 1
     st = client.stats().families[family]
-    return log.put("warmed", arm, family, value={"wanted": want, "tried": seed - WARM_SEED,
-                                                 "global_table": st.global_table, "cache_entries": st.entries,
-                                                 "refused": refused})
+    value = {"wanted": want, "tried": seed - WARM_SEED, "global_table": st.global_table, "cache_entries": st.entries,
+             "refused": refused}
+    if (lost := log.get(FORGOTTEN, arm, family)) is not None and not same_fill(lost, value):
+        raise RunLogError(f"{family}'s warm cache, filled again on this machine, is not the one the log's finished "
+                          f"tasks met ({value}, the log: {lost}): the run cannot go on here")
+    return log.put("warmed", arm, family, value=value)
 
 
 def run_pairs(client: MeCoClient, made: list[ScenarioPublic], scenario: str, planner: str, concurrency: int,
@@ -435,6 +439,8 @@ def run_deployed(client: MeCoClient, own_cache: Callable[[str], Any], families: 
             stores.keep()  # before plain runs on the warm service: its jobs are no part of the copies
 
         def one_arm(method: str) -> None:
+            if method != "plain" and arm_finished(log, method, families):
+                return  # its results are in the log (and its store may be on another machine: clients/carry.py)
             if method == "plain":  # on the warm service: it neither reads nor writes the cache the copies are of
                 for family in families:
                     for mode in scenarios:

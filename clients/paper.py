@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from collections.abc import Callable
 from contextlib import AbstractContextManager
 from pathlib import Path
@@ -14,7 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from clients.bench import ALIASES, FILLS, PROTOCOLS, Stores, Warm, kept_run, run_bench
+from clients.bench import ALIASES, FILLS, PROTOCOLS, Stores, Warm, kept_run, method_order, run_bench
+from clients.carry import arm_finished, forget_lost
+from clients.embedded import KEPT
 from clients.interval import paired_interval, ratio_of_sums, wilson
 from clients.report import METHOD_LABEL
 from clients.runlog import RunLog
@@ -47,25 +50,34 @@ def families_of(planner: str, families: list[str]) -> list[str]:
 def run_paper(service: Callable[..., AbstractContextManager[MeCoClient]], families: list[str], tasks: int,
               warm: Warm, planners: list[str], concurrency: int = 2, progress: bool | None = None,
               protocol: str = PROTOCOLS[0], log: RunLog | None = None, report_only: bool = False,
-              fill: str = FILLS[0], stores: Callable[[str], Stores] | None = None) -> dict[str, Any]:
+              fill: str = FILLS[0], stores: Callable[[str], Stores] | None = None,
+              present: Callable[[str], bool] | None = None) -> dict[str, Any]:
     """One bench per planner on services of its own (`service(name, copy_of=None)`, a name per planner and copy;
     `copy_of`: started from that service's kept store), Table 1's planner with the paper's ablations, the others
     on Figure 3's families; every step kept in `log`. `stores(planner)`: copies of the planner's warm store for
     its arms. With the expert's fill (FILLS) the warm cache does not depend on the planner: the first planner's
     is filled and every later planner's starts from its kept store, with its scenarios (a scenario is a function
-    of the store and the seed). `report_only`: no run, the report of what
-    the log holds (a stopped run's finished tasks)."""
+    of the store and the seed). `report_only`: no run, the report of what the log holds (a stopped run's
+    finished tasks). `present(name)`: whether the service `name`'s store is on this machine (all are, if not
+    given); a run carried here with its log only runs again what ran on a lost one (clients/carry.py)."""
     log = log if log is not None else RunLog()
+    present = present or (lambda name: True)
     runs = {}
     source = None  # the planner whose expert-filled warm store the later ones start from
     for planner in planners:
         ablations = PAPER_ABLATIONS if planner == PAPER["table1"]["planner"] else ()
         mine, own = log.scope(planner), families_of(planner, families)
-        if report_only:
-            runs[planner] = kept_run(mine, own, list(SCENARIOS), tasks, planner, protocol, ablations, fill)
+        runs[planner] = kept_run(mine, own, list(SCENARIOS), tasks, planner, protocol, ablations, fill)
+        finished = runs[planner]["complete"] and all(arm_finished(mine, m, own) for m in _arms(protocol, ablations))
+        if report_only or finished:
+            source = source or (planner if present(f"{planner}-warm{KEPT}") else None)
             continue
         copy_of = (f"{source}-warm" if fill == "expert" and source is not None and stores is not None
                    and all(log.scope(source).get("warmed", "", f) is not None for f in own) else None)
+        lost = not present(f"{planner}-warm")
+        for line in forget_lost(mine, lost, lost and copy_of is None,
+                                [m for m in _arms(protocol, ablations) if not present(f"{planner}-{m}")], own):
+            print(f"meco bench paper: {planner}: {line} (its store is not on this machine)", file=sys.stderr)
         for family in own if copy_of else ():  # its warm-up and scenarios are the source's: say so, make none
             if mine.get("warmed", "", family) is None:
                 mine.put("warmed", "", family, value={**log.scope(source).get("warmed", "", family),
@@ -82,6 +94,11 @@ def run_paper(service: Callable[..., AbstractContextManager[MeCoClient]], famili
     return {"families": families, "tasks_per_scenario": tasks, "warm_per_family": warm, "planners": planners,
             "protocol": protocol, "runs": runs, "paper": PAPER,
             "complete": all(run["complete"] for run in runs.values())}
+
+
+def _arms(protocol: str, ablations: tuple[str, ...]) -> tuple[str, ...]:
+    """The methods that run on a store of their own (the deployed protocol's arms: all but plain)."""
+    return tuple(m for m in method_order(protocol, ablations) if m != "plain") if protocol == "deployed" else ()
 
 
 def _row(run: dict[str, Any], family: str, scenario: str, method: str) -> dict[str, Any] | None:

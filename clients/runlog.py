@@ -1,5 +1,6 @@
 """A benchmark's results kept as they come: one JSON line per step that has happened (a warm-up batch planned, a
-scenario made, a task submitted, a task finished, a cache copied), flushed as it is written. A run stopped at any
+scenario made, a task submitted, a task finished (its plan left out: the reports need its outcome and metrics,
+and the service keeps the plan), a cache copied), flushed as it is written. A run stopped at any
 point continues where it stopped (`--resume`): what the log holds is read back instead of asked again, a task it
 saw submitted is waited for (the service keeps its jobs across a restart), and every other step runs as it would
 have, so a resumed run ends with the results an uninterrupted one has. A report can be made from a partial log."""
@@ -43,9 +44,15 @@ class RunLog:
         if held and held[0].get("params") != self._params:
             raise RunLogError(f"{path} holds a run with other parameters ({held[0].get('params')}); it cannot be "
                               "resumed with these")
+        fat = False
         for line in held[1:]:
+            if line.get("dropped"):
+                self._steps.pop(line["key"], None)
+                continue
+            if line["key"].startswith('["done"') and line["value"].pop("plan", None) is not None:
+                fat = True  # a log written before finished tasks left their plans out: made small once
             self._steps[line["key"]] = line["value"]
-        if not whole:  # drop the line a stop cut short, so that what follows it is read next time
+        if not whole or fat:  # drop the line a stop cut short, so that what follows it is read next time
             path.write_text("".join(json.dumps(line) + "\n" for line in held), encoding="utf-8")
         if not held:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -53,7 +60,7 @@ class RunLog:
 
     def scope(self, *prefix: Any) -> RunLog:
         """The same log with every key of the view below `prefix` (one planner's run within a paper run)."""
-        view = RunLog.__new__(RunLog)
+        view = type(self).__new__(type(self))
         view.__dict__.update(self.__dict__)
         view.prefix = (*self.prefix, *prefix)
         return view
@@ -71,6 +78,13 @@ class RunLog:
             if self.path is not None:
                 self._append({"key": k, "value": value, "t": round(time.time(), 2)})  # t: where a run's time goes
         return value
+
+    def drop(self, kind: str, *key: Any) -> None:
+        """Forget a step, so that it runs again (clients/carry.py: what ran on a store this machine does not have)."""
+        k = self._key(kind, key)
+        with self._lock:
+            if self._steps.pop(k, None) is not None and self.path is not None:
+                self._append({"key": k, "dropped": True, "t": round(time.time(), 2)})
 
     def _append(self, line: dict[str, Any]) -> None:
         with self.path.open("a", encoding="utf-8") as f:  # type: ignore[union-attr]
@@ -92,7 +106,7 @@ class RunLog:
         if (task_id := self.get("submitted", *key)) is None:
             task_id = self.put("submitted", *key, value=client.submit(spec, **options).id)
         task = client.wait(task_id, poll_s=POLL_S)
-        self.put("done", *key, value=task.model_dump(mode="json"))
+        self.put("done", *key, value=task.model_dump(mode="json", exclude={"plan"}))
         return task
 
 

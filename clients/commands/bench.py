@@ -20,7 +20,7 @@ from clients.alpha_bench import run_alpha_bench
 from clients.bench import PROTOCOLS, SAME_CACHE, format_table, kept_run, run_bench
 from clients.classes_bench import format_table as format_classes
 from clients.classes_bench import run_classes_bench
-from clients.embedded import KeptStores, seeded, serve_embedded
+from clients.embedded import DB_NAME, KeptStores, seeded, serve_embedded
 from clients.paper import PAPER, SCALES, run_paper
 from clients.paper import markdown as paper_markdown
 from clients.physics_bench import format_table as format_physics
@@ -143,7 +143,8 @@ def paper(args: argparse.Namespace) -> int:
         out = run_paper(service, families, args.tasks, warm, args.planners.split(","), args.concurrency,
                         protocol=args.protocol, log=log, report_only=args.report_only, fill=args.fill,
                         stores=lambda planner: KeptStores(service, partial(_data_dir, args), f"{planner}-warm",
-                                                          f"{planner}-"))
+                                                          f"{planner}-"),
+                        present=lambda name: (_data_dir(args, name) / DB_NAME).exists())
     finally:  # a stopped run's time counts too: the report gives the time of every part of a resumed run
         if not args.report_only:
             log.put("wall", len(log.items("wall")), value=round(time.monotonic() - t0, 1))

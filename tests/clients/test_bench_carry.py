@@ -1,0 +1,87 @@
+"""A paper run stopped on one machine goes on on another that has only its log (clients/carry.py): the warm
+cache is filled again and must come out as the lost one did, the arm that was cut runs again from its start on a
+copy of it, plain's finished tasks stay, and the run ends with the results of an uninterrupted one."""
+
+from __future__ import annotations
+
+import shutil
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import pytest
+from sqlalchemy import create_engine, func, select
+
+from clients.carry import FORGOTTEN
+from clients.embedded import DB_NAME, KeptStores, seeded
+from clients.paper import run_paper
+from clients.runlog import RunLog
+from clients.sdk import MeCoClient
+from tests.embedded import running_service
+from worker.storage.models import JobRow
+
+PARAMS = {"families": ["sort_cubes"], "tasks": 1, "warm": 2, "planners": ["central"]}  # plain and MeCo, S1-S3
+SAME = ("family", "scenario", "method", "pair", "success", "source", "llm_calls", "prompt_tokens",
+        "completion_tokens", "score", "verdict")  # not ids: each service names its entries
+
+
+class Stop(Exception):
+    """A stop in mid-run, the moment MeCo's S2 task has been submitted (its S1 task done)."""
+
+
+class StoppingLog(RunLog):
+    def put(self, kind: str, *key: Any, value: Any) -> Any:
+        out = super().put(kind, *key, value=value)
+        if kind == "submitted" and key[0] == "task" and key[2] == "similar" and key[-1] == "meco":
+            raise Stop
+        return out
+
+
+def _run(folder: Path, standin_url: str, log: RunLog) -> dict[str, Any]:
+    def path(name: str) -> Path:
+        (folder / name).mkdir(parents=True, exist_ok=True)
+        return folder / name
+
+    @contextmanager
+    def service(name: str, copy_of: str | None = None):
+        with running_service(seeded(path, name, copy_of), standin_url) as svc, \
+                MeCoClient(svc.url, svc.admin_key) as client:
+            yield client
+
+    return run_paper(service, PARAMS["families"], PARAMS["tasks"], PARAMS["warm"], PARAMS["planners"],
+                     progress=False, protocol="deployed", log=log, fill="expert",
+                     stores=lambda p: KeptStores(service, path, f"{p}-warm", f"{p}-"),
+                     present=lambda name: (folder / name / DB_NAME).exists())
+
+
+def _tasks_run(db: Path, planner: str) -> int:
+    with create_engine(f"sqlite:///{db}").connect() as c:
+        return c.execute(select(func.count()).select_from(JobRow)
+                         .where(JobRow.kind == "task", JobRow.planner == planner)).scalar_one()
+
+
+def test_a_run_carried_with_its_log_only_ends_as_an_uninterrupted_one(tmp_path, standin_url) -> None:
+    whole = _run(tmp_path / "whole", standin_url, RunLog(tmp_path / "whole.jsonl", PARAMS))
+    with pytest.raises(Stop):
+        _run(tmp_path / "cut", standin_url, StoppingLog(tmp_path / "cut.jsonl", PARAMS))
+    cut = RunLog(tmp_path / "cut.jsonl", PARAMS, resume=True).scope("central")
+    plain_done = sum(1 for k, _ in cut.items("done") if k[0] == "task" and k[-1] == "plain")
+    assert cut.get("done", "task", "sort_cubes", "random", 0, "meco") is not None  # MeCo's S1 task had ended
+    assert all("plan" not in v for _, v in cut.items("done"))  # the log keeps outcomes, not plans
+
+    shutil.copyfile(tmp_path / "cut.jsonl", tmp_path / "carried.jsonl")  # another machine: the log, no store
+    log = RunLog(tmp_path / "carried.jsonl", PARAMS, resume=True)
+    carried = _run(tmp_path / "carried", standin_url, log)
+
+    def rows(run: dict[str, Any]) -> list[tuple[Any, ...]]:
+        return sorted(tuple(t[f] for f in SAME) for t in run["runs"]["central"]["tasks"])
+
+    assert carried["complete"] and len(rows(whole)) == 6 and rows(carried) == rows(whole)
+    assert carried["runs"]["central"]["warm"] == whole["runs"]["central"]["warm"]
+    mine = log.scope("central")
+    assert mine.get(FORGOTTEN, "", "sort_cubes") == mine.get("warmed", "", "sort_cubes")  # filled again, the same
+    here = tmp_path / "carried"
+    assert _tasks_run(here / "central-warm" / DB_NAME, "expert") == whole["runs"]["central"]["warm"][
+        "sort_cubes"]["tried"]
+    assert _tasks_run(here / "central-warm" / DB_NAME, "central") == 3 - plain_done  # plain's finished ones stay
+    assert _tasks_run(here / "central-meco" / DB_NAME, "central") == 3  # the cut arm, again from its start
