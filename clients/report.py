@@ -9,7 +9,9 @@ import datetime as dt
 import json
 import os
 import platform
+import subprocess
 import textwrap
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +40,23 @@ METHOD_LABEL = {"meco": "MeCo", "plain": "plain", "no-similarity": "MeCo w/o sim
 def machine() -> dict[str, Any]:
     return {"host": platform.node(), "platform": platform.platform(), "python": platform.python_version(),
             "cpus": os.cpu_count(), "processor": platform.processor() or platform.machine()}
+
+
+def code() -> str:
+    """The code a run ran: its checkout's commit (with "+changes" if it had uncommitted ones), else the package's
+    version. A run resumed in parts names each part's, so that a reader can tell they planned alike."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        rev = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, check=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, check=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        try:
+            return f"meco {version('meco')}"
+        except PackageNotFoundError:
+            return "unknown"
+    return rev + ("+changes" if dirty else "")
 
 
 def header(info: dict[str, Any], url: str) -> dict[str, Any]:

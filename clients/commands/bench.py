@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import datetime as dt
 import json
+import platform
 import signal
 import sys
 import tempfile
@@ -25,7 +27,7 @@ from clients.paper import PAPER, SCALES, run_paper
 from clients.paper import markdown as paper_markdown
 from clients.physics_bench import format_table as format_physics
 from clients.physics_bench import run_physics_bench
-from clients.report import header, warm_text, write
+from clients.report import code, header, warm_text, write
 from clients.runlog import LOG_NAME, RUN_DIR, RunLog, RunLogError
 from clients.sdk import MeCoClient
 from clients.search_bench import format_table as format_search
@@ -136,6 +138,9 @@ def paper(args: argparse.Namespace) -> int:
     # SIGTERM (a session's end, `kill`) stops the run as Ctrl-C does: the time it ran is kept, and --resume goes on
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     t0 = time.monotonic()
+    if not args.report_only:  # what each part of a run ran: its code and when (a run resumed in parts)
+        log.put("part", len(log.items("part")), value={"code": code(), "started": dt.datetime.now(dt.UTC).isoformat(
+            timespec="seconds"), "host": platform.node()})
     with service("info") as client:
         meta = header(client.info(), client.url)
     warm = _warm(args.warm, meta["k"], families)
@@ -149,10 +154,13 @@ def paper(args: argparse.Namespace) -> int:
         if not args.report_only:
             log.put("wall", len(log.items("wall")), value=round(time.monotonic() - t0, 1))
     walls = [v for _, v in log.items("wall")]
-    out.update(meta=meta, wall_s=round(sum(walls), 1), wall_parts_s=walls)
+    parts = [v for _, v in log.items("part")]
+    out.update(meta=meta, wall_s=round(sum(walls), 1), wall_parts_s=walls, parts=parts)
     head = [f"- LLM backend: **{meta['llm_backend']}**", f"- machine: {meta['machine']['host']}, "
             f"{meta['machine']['cpus']} CPUs; date {meta['date']}; wall time {out['wall_s']} s"
             + (f" in {len(walls)} parts (a run resumed)" if len(walls) > 1 else ""),
+            *(["- parts: " + "; ".join(f"{p['started']} on {p['host']}, code {p['code']}" for p in parts)]
+              if len(parts) > 1 else []),
             f"- {args.tasks} tasks per family and scenario, a warm cache of {warm_text(warm)}; planners "
             f"{args.planners} (the paper's ablations with {PAPER['table1']['planner']}); protocol {args.protocol}; "
             f"the paper: {PAPER['source']}"]

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import subprocess
+from pathlib import Path
 
 from clients.commands.bench import scaled
 from clients.paper import PAPER, families_of, headline, markdown, reductions, sensitivity, table1
+from clients.report import code
 from sim.families import ALL
 
 
@@ -108,3 +111,10 @@ def test_table1s_planner_runs_every_family_and_the_others_figure_3s() -> None:
     assert set(shown) == set(PAPER["figure3"]["families"]) and len(shown) == 4
     left = [f for f in every if f not in shown]
     assert families_of("central", left) == left  # none of Figure 3's asked for: what was asked
+
+
+def test_a_part_names_the_commit_it_ran() -> None:
+    root = Path(__file__).resolve().parents[2]
+    head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                          check=True).stdout.strip()
+    assert code().split("+")[0] == head
