@@ -12,6 +12,7 @@ from fastapi.routing import APIRoute
 
 from service.errors import invalid_request
 from service.guard import BodyGuard
+from service.httpmetrics import RequestTimer, request_durations
 from service.routes import cache, dashboard, ops, plans, scenarios, tasks
 from service.runtime import start
 from worker.storage.settings import Settings, get_settings
@@ -39,6 +40,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   redirect_slashes=False)  # /v1/tasks/ names no task: a 404, not a redirect to another route
     app.add_exception_handler(RequestValidationError, invalid_request)
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes)
+    app.state.http_durations = request_durations()  # read by /metrics
+    app.add_middleware(RequestTimer, histogram=app.state.http_durations)  # outermost: a refused body is timed too
     for r in (tasks.router, plans.router, scenarios.router, cache.router, ops.router, dashboard.router):
         app.include_router(r)
     return app

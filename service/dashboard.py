@@ -10,7 +10,7 @@ from html import escape
 
 from service.board import Board
 from service.chart import chart
-from service.public import CacheStats
+from service.public import CacheStats, Percentiles
 
 REFRESH_S = 5
 ROWS = (("entries", "cache table entries"), ("k", "k (bound)"), ("global_table", "global table"),
@@ -19,6 +19,7 @@ ROWS = (("entries", "cache table entries"), ("k", "k (bound)"), ("global_table",
         ("tokens", "tokens spent"), ("tokens_saved_estimate", "tokens saved (est.)"),
         ("time_saved_estimate_s", "planning time saved (est.) [s]"))
 THUMB_W = 120  # [px]
+SMALL = 20  # tasks below which a p95 is not shown
 STYLE = """body{font:15px system-ui,sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:1em 0}
 td,th{border:1px solid #ccc;padding:.3em .7em;text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}
 .bar{fill:#3a7bd5}.bg{fill:#e8e8e8}small{color:#666}.row{display:flex;flex-wrap:wrap;gap:2em}
@@ -30,10 +31,13 @@ h3{margin:.5em 0 0}"""
 
 
 def _fmt(v: object) -> str:
+    """A number as people read it: thousands separated, at most three decimals, "-" for none."""
     if v is None:
         return "-"
     if isinstance(v, float):
-        return f"{v:.3f}".rstrip("0").rstrip(".") if v % 1 else f"{v:.0f}"
+        return f"{v:,.3f}".rstrip("0").rstrip(".") if v % 1 else f"{v:,.0f}"
+    if isinstance(v, int):
+        return f"{v:,}"
     return str(v)
 
 
@@ -53,9 +57,9 @@ def _families_table(stats: CacheStats) -> str:
             st = stats.families[f]
             v = st.prompt_tokens + st.completion_tokens if field == "tokens" else getattr(st, field)
             cells.append(f'<td data-family="{escape(f)}" data-field="{field}">{escape(_fmt(v))}</td>')
+            if field == "hit_rate":  # the rate and its bar in one row
+                cells[-1] = cells[-1][:-len("</td>")] + f'<br>{_bar(v)}</td>'
         body.append(f'<tr><th class="l">{escape(label)}</th>{"".join(cells)}</tr>')
-    bars = "".join(f'<td>{_bar(stats.families[f].hit_rate)}</td>' for f in fams)
-    body.append(f'<tr><th class="l">hit rate</th>{bars}</tr>')
     return f'<table id="families"><tr><th class="l">family</th>{head}</tr>{"".join(body)}</table>'
 
 
@@ -64,10 +68,17 @@ def _planning_table(stats: CacheStats) -> str:
     for f, st in stats.families.items():
         for src, p in st.planning_time_s.items():
             cells = "".join(f'<td data-family="{escape(f)}" data-source="{escape(src)}" data-field="{k}">'
-                            f'{escape(_fmt(getattr(p, k)))}</td>' for k in ("count", "p50", "p95"))
+                            f'{escape(_percentile_text(p, k))}</td>' for k in ("count", "p50", "p95"))
             rows.append(f'<tr><td class="l">{escape(f)}</td><td class="l">{escape(src)}</td>{cells}</tr>')
     return ('<table id="planning"><tr><th class="l">family</th><th class="l">source</th><th>tasks</th>'
             f'<th>p50 [s]</th><th>p95 [s]</th></tr>{"".join(rows) or "<tr><td colspan=5>none yet</td></tr>"}</table>')
+
+
+def _percentile_text(p: Percentiles, field: str) -> str:
+    """A p95 of fewer than SMALL tasks is their slowest, read from a bucket: the page says n instead."""
+    if field == "p95" and 1 < p.count < SMALL:
+        return f"n < {SMALL}"
+    return _fmt(getattr(p, field))
 
 
 def _picture(entry_id: str, ready: bool) -> str:

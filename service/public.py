@@ -304,6 +304,7 @@ class Percentiles(BaseModel):
     count: int
     p50: float | None
     p95: float | None
+    exact: bool = Field(False, description="the times themselves (one task), not read from histogram buckets")
 
 
 class FamilyStats(BaseModel):

@@ -22,10 +22,13 @@ QUANTILES = (0.5, 0.95)
 
 
 def _percentiles(t: tallies.Tallies, source: str) -> Percentiles:
-    """p50 and p95 read from the source's histogram (exact to within a bucket)."""
+    """p50 and p95 read from the source's histogram (exact to within a bucket); of one task, its own time."""
     count = int(t.cumulative(source)[-1][1])
     if not count:
         return Percentiles(count=0, p50=None, p95=None)
+    if count == 1:  # the sum is the one value: no bucket needs reading
+        one = round(t.sums.get(source, 0.0), 4)
+        return Percentiles(count=1, p50=one, p95=one, exact=True)
     p50, p95 = (round(float(t.quantile(source, q)), 4) for q in QUANTILES)
     return Percentiles(count=count, p50=p50, p95=p95)
 

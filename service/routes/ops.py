@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import itertools
 
-from fastapi import APIRouter, Response
+from fastapi import APIRouter, Request, Response
 from fastapi.responses import JSONResponse
 from prometheus_client import CollectorRegistry, generate_latest
 from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily, HistogramMetricFamily
@@ -79,12 +79,11 @@ class _CacheCollector:
         gauges = {n: GaugeMetricFamily(f"meco_cache_{n}", d, labels=labels) for n, d in (
             ("entries", "tasks in the cache table"), ("global_table", "tasks in the global table"),
             ("k", "size bound of the cache table"))}
+        # hits and misses are meco_cache_requests_total{result}, tokens meco_llm_tokens_total{kind}: one series each
         counters = {n: CounterMetricFamily(f"meco_{n}", d, labels=labels) for n, d in (
-            ("cache_hits", "tasks that succeeded with a cached reference"), ("cache_misses", "tasks with no reference"),
             ("cache_global_hits", "misses credited to a similar entry further down the global table"),
             ("cache_near_misses", "misses whose search found a candidate that came close"),
-            ("llm_calls", "LLM calls made by finished tasks"), ("prompt_tokens", "prompt tokens sent"),
-            ("completion_tokens", "completion tokens received"))}
+            ("llm_calls", "LLM calls made by finished tasks"))}
         requests = CounterMetricFamily("meco_cache_requests", "finished tasks that searched the cache, by result",
                                        labels=[*labels, "result"])
         tokens = CounterMetricFamily("meco_llm_tokens", "LLM tokens of finished tasks", labels=[*labels, "kind"])
@@ -98,9 +97,8 @@ class _CacheCollector:
             gauges["entries"].add_metric(at, in_table)
             gauges["global_table"].add_metric(at, n_entries)
             gauges["k"].add_metric(at, k)
-            for n, v in (("cache_hits", t.hits), ("cache_misses", t.misses), ("cache_global_hits", t.global_hits),
-                         ("cache_near_misses", t.near_misses), ("llm_calls", t.llm_calls),
-                         ("prompt_tokens", t.prompt_tokens), ("completion_tokens", t.completion_tokens)):
+            for n, v in (("cache_global_hits", t.global_hits), ("cache_near_misses", t.near_misses),
+                         ("llm_calls", t.llm_calls)):
                 counters[n].add_metric(at, v)
             requests.add_metric([*at, "hit"], t.hits)
             requests.add_metric([*at, "miss"], t.misses)
@@ -117,10 +115,26 @@ class _CacheCollector:
         yield from (requests, tokens, planning, jobs)
 
 
+class _BuildCollector:
+    """meco_build_info: 1, labelled with what this service is: its version and the LLM model it asks."""
+
+    def __init__(self, rt: RuntimeDep) -> None:
+        self.rt = rt
+
+    def collect(self):  # noqa: ANN201 (a generator of metric families)
+        info = GaugeMetricFamily("meco_build_info", "the running service: its version and LLM model",
+                                 labels=["version", "llm_model"])
+        info.add_metric([self.rt.version, self.rt.settings.llm_model], 1)
+        yield info
+
+
 @router.get("/metrics", response_class=Response, responses={200: {"content": {"text/plain": {}}}})
-def metrics(rt: RuntimeDep, caller: OptionalCaller) -> Response:
-    """Prometheus text format, labelled by tenant: the key's tenant's series (an operator key: every tenant's;
-    no key: the default tenant's)."""
+def metrics(request: Request, rt: RuntimeDep, caller: OptionalCaller) -> Response:
+    """Prometheus text format. The cache's series are labelled by tenant: the key's tenant's (an operator key:
+    every tenant's; no key: the default tenant's); the HTTP request durations and the build info are the
+    process's."""
     registry = CollectorRegistry()
     registry.register(_CacheCollector(rt, reader(caller)))
+    registry.register(_BuildCollector(rt))
+    registry.register(request.app.state.http_durations)
     return Response(generate_latest(registry), media_type=CONTENT_TYPE_LATEST)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import time
 
 import pytest
@@ -145,7 +146,6 @@ def test_cache_entries_stats_and_admin_delete(embedded) -> None:
         assert stats["planning_time_s"]["identical"]["count"] >= 1
         metrics = c.get("/metrics").text  # summed in SQL, not from the stats: the two must agree
         at = 'family="sort_cubes",tenant="default"'
-        assert f'meco_cache_hits_total{{{at}}} {float(stats["hits"])}' in metrics
         assert f'meco_llm_calls_total{{{at}}} {float(stats["llm_calls"])}' in metrics
         assert f'meco_cache_global_table{{{at}}} {float(stats["global_table"])}' in metrics
         for result in ("hit", "miss"):
@@ -205,7 +205,23 @@ def test_health_readiness_and_metrics(embedded) -> None:
         ready = c.get("/readyz")
         assert ready.status_code == 200 and ready.json()["checks"] == {"database": "ok", "workers": "ok"}
         text = c.get("/metrics").text
-    assert 'meco_cache_k{family="sort_cubes",tenant="default"} 50.0' in text and "meco_cache_hits_total" in text
+    assert 'meco_cache_k{family="sort_cubes",tenant="default"} 50.0' in text
+    names = [line.split()[2] for line in text.splitlines() if line.startswith("# TYPE")]
+    assert len(names) == len(set(names))  # one family of series a name
+    for twin in ("meco_cache_hits_total", "meco_prompt_tokens_total"):  # the same numbers as a labelled series
+        assert twin not in text
+    assert 'meco_build_info{llm_model="meco-standin",version="0.1.0"} 1.0' in text
+    def answered(scrape: str, route: str, status: int) -> float:  # requests timed under a route's template
+        found = re.findall(rf'^meco_http_request_duration_seconds_count\{{method="GET",route="{re.escape(route)}",'
+                           rf'status="{status}"\}} (\S+)$', scrape, re.MULTILINE)
+        return float(found[0]) if found else 0.0
+
+    assert answered(text, "/readyz", 200) >= 1
+    with embedded.client() as c:
+        c.get("/v1/tasks/no-such-task")
+        again = c.get("/metrics").text
+    assert answered(again, "/v1/tasks/{job_id}", 404) == answered(text, "/v1/tasks/{job_id}", 404) + 1
+    assert "no-such-task" not in again
 
 
 def test_openapi_lists_the_routes(embedded) -> None:

@@ -10,7 +10,8 @@ from html import unescape
 
 import httpx
 
-from service.dashboard import ROWS, _fmt
+from service.dashboard import ROWS, SMALL, _fmt, _percentile_text
+from service.public import Percentiles
 from tests.servers import chromium_dump_dom, chromium_screenshot
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -42,7 +43,8 @@ def test_dashboard_renders_the_stats_in_chromium(embedded, tmp_path) -> None:
         assert c.get("/dashboard/thumbnails/0123abcd.png").status_code == 404
         assert c.get("/dashboard/thumbnails/not-hex!.png").status_code == 422
     dom = chromium_dump_dom(f"{embedded.url}/dashboard?key={embedded.submit_key}")  # kept in a cookie, redirected
-    found = re.findall(r'<td(?: class="l")? data-family="([^"]+)" data-field="([^"]+)">([^<]*)</td>', dom)
+    found = re.findall(r'<td(?: class="l")? data-family="([^"]+)" data-field="([^"]+)">([^<]*)(?:<br><svg.*?</svg>)?'
+                       r'</td>', dom)
     cells = {(f, k): unescape(v) for f, k, v in found}
     assert "<h1>MeCo task cache</h1>" in dom
     for family, st in stats["families"].items():
@@ -61,6 +63,13 @@ def test_dashboard_renders_the_stats_in_chromium(embedded, tmp_path) -> None:
     for src, p in pack["planning_time_s"].items():
         got = re.search(rf'data-family="pack_grocery" data-source="{re.escape(src)}" data-field="p50">([^<]*)<', dom)
         assert got and got.group(1) == _fmt(p["p50"]), src
+        if p["count"] == 1:  # one task: its own time, not a bucket's reading
+            assert p["exact"] and p["p50"] == p["p95"] > 0, src
+            one = re.search(rf'data-family="pack_grocery" data-source="{re.escape(src)}" data-field="p95">([^<]*)<',
+                            dom)
+            assert one and one.group(1) == _fmt(p["p95"]), src
+    assert any(p["count"] == 1 for p in pack["planning_time_s"].values())
+    assert dom.count(">hit rate</th>") == 1  # one row: the rate and its bar
     # The top entry's picture is shown; the last tasks carry their source, and the miss says why.
     assert f'<img class="thumb" data-entry="{top}" src="/dashboard/thumbnails/{top}.png"' in dom
     for t in tasks:
@@ -82,3 +91,10 @@ def test_dashboard_renders_the_stats_in_chromium(embedded, tmp_path) -> None:
     assert bare["top_entries"] == {} and bare["families"] == stats["families"]
     assert top not in json.dumps(bare)
     assert httpx.get(f"{embedded.url}/dashboard", params={"key": "meco_not-a-key"}).status_code == 401
+
+
+def test_numbers_read_as_people_read_them() -> None:
+    assert (_fmt(997915), _fmt(1234.5), _fmt(0.25), _fmt(None)) == ("997,915", "1,234.5", "0.25", "-")
+    few = Percentiles(count=SMALL - 1, p50=1.5, p95=6.25)  # a p95 of 19 tasks would be a bucket's guess
+    assert (_percentile_text(few, "p50"), _percentile_text(few, "p95")) == ("1.5", f"n < {SMALL}")
+    assert _percentile_text(Percentiles(count=SMALL, p50=1.5, p95=6.25), "p95") == "6.25"

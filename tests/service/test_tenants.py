@@ -76,7 +76,9 @@ def test_stats_metrics_and_the_dashboard_of_one_tenant_show_nothing_of_the_other
     assert [e["id"] for e in stats["top_entries"]["sort_cubes"]] == [done["b2"]["reference_task"]]
     assert 'tenant="b"' in metrics and 'tenant="a"' not in metrics
     assert _series(metrics, "meco_cache_global_table") == {"b": 1.0}
-    assert _series(metrics, "meco_cache_hits_total") == {"b": 1.0}
+    assert _series(metrics, "meco_llm_calls_total").keys() == {"b"}
+    assert re.findall(r'^meco_cache_requests_total\{family="sort_cubes",result="hit",tenant="(\w+)"\} (\S+)$', metrics,
+                      re.MULTILINE) == [("b", "1.0")]
     a_ids = {done[n]["id"] for n in ("a1", "a2", "a3")} | {done["a2"]["reference_task"]}
     assert done["b1"]["id"][:8] in page and not any(i[:8] in page for i in a_ids)
     with embedded.client(keys["a"]) as c:
