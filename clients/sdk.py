@@ -115,10 +115,11 @@ class MeCoClient:
     def get(self, task_id: str) -> TaskPublic:
         return TaskPublic.model_validate_json(self._call("GET", f"/v1/tasks/{task_id}").content)
 
-    def trajectories(self, task_id: str, format: str = "joint_trajectory") -> TrajectoriesPublic:
-        """A finished task's plan per robot and step as trajectory_msgs/JointTrajectory, with the joint names of
-        each robot's own controller and grasp times."""
-        r = self._call("GET", f"/v1/tasks/{task_id}/trajectories", params={"format": format})
+    def trajectories(self, task_id: str, format: str = "joint_trajectory", partial: bool = False
+                     ) -> TrajectoriesPublic:
+        """A succeeded task's plan per robot and step as trajectory_msgs/JointTrajectory, with the joint names of
+        each robot's own controller and grasp times; `partial`: a failed task's steps that ran before it failed."""
+        r = self._call("GET", f"/v1/tasks/{task_id}/trajectories", params={"format": format, "partial": partial})
         return TrajectoriesPublic.model_validate(r.json())
 
     def wait(self, task_id: str, timeout_s: float = 900.0, poll_s: float = 0.5) -> TaskPublic:

@@ -106,7 +106,8 @@ def validation_public(job: JobRow) -> ValidationPublic:
     out = job.result or {}
     return ValidationPublic(id=job.id, status=job.status, family=job.family, spec=job.spec, valid=out.get("valid"),
                             success=out.get("success"), steps_checked=out.get("steps_checked"),
-                            reasons=out.get("reasons", []), sim_time_s=out.get("sim_time_s"),
+                            reasons=out.get("reasons", []), unmet=out.get("unmet", []),
+                            sim_time_s=out.get("sim_time_s"),
                             error=ErrorPublic.of(job.error, job.error_code),
                             created_at=job.created_at, finished_at=job.finished_at)
 

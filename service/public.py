@@ -260,6 +260,8 @@ class ValidationPublic(BaseModel):
     success: bool | None = None
     steps_checked: int | None = None
     reasons: list[ValidationReason] = Field(default_factory=list)
+    unmet: list[str] = Field(default_factory=list, description="a valid plan that does not complete the task: what "
+                             "the family's success rule finds wrong after its last step, object by object")
     sim_time_s: float | None = None
     error: ErrorPublic | None = None
     created_at: float

@@ -59,6 +59,7 @@ class PlanVerdict:
     sim_time_s: float = 0.0  # simulated time of the executed steps [s]
     physics_s: float = 0.0  # wall time of their physics [s]
     time_s: float = 0.0  # wall time of the whole check [s]
+    unmet: list[str] = field(default_factory=list)  # a valid plan that fails: what the success rule finds wrong
 
     @property
     def ok(self) -> bool:
@@ -67,7 +68,8 @@ class PlanVerdict:
     def summary(self) -> str:
         if self.ok:
             return f"valid: {self.steps_checked} steps, the task succeeds"
-        return "; ".join(r.text() for r in self.reasons) or "the task is not complete after the last step"
+        return "; ".join(r.text() for r in self.reasons) or \
+            "the task is not complete after the last step: " + "; ".join(self.unmet)
 
 
 def _joint(twin: Twin, j: int) -> tuple[str, str]:
@@ -262,5 +264,7 @@ def validate_plan(cell: Cell, spec: TaskSpec, plan: Plan) -> PlanVerdict:
             verdict.reasons += [StepReason(i + 1, r) for r in reasons]
             break
     verdict.success = verdict.valid and cell.family.success(cell.twin.state())
+    if verdict.valid and not verdict.success:
+        verdict.unmet = cell.family.unmet(cell.twin.state())
     verdict.time_s = time.perf_counter() - t0
     return verdict

@@ -79,7 +79,7 @@ def validate(args: argparse.Namespace) -> int:
             print(f"step {r.step} ({r.reason.kind}{', ' + who if who else ''}): {r.reason.message.strip()}")
         print(verdict.summary() if verdict.ok else
               f"invalid: {len(verdict.reasons)} reason(s)" if not verdict.valid else
-              "valid, but the task is not complete after the last step")
+              "valid, but " + verdict.summary())
     return 0 if verdict.ok else 1
 
 

@@ -112,17 +112,23 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     with MeCoClient(args.url, args.key) as client:
         family = args.family or sorted(client.info()["k"])[0]
+        failed = False
         try:
             task = client.run({"family": family, "scene_seed": args.seed})
-            trajectories = client.trajectories(task.id) if task.status == "succeeded" else None
+            m = task.metrics
+            print(f"task {task.id}: {task.status}, source {task.source}, {len(task.plan.steps) if task.plan else 0} "
+                  f"steps, planning {m.planning_time_s:.2f} s, {m.llm_calls} LLM calls" if m else
+                  f"task {task.id}: {task.status}")
+            if task.status != "succeeded":  # why, and what ran before it failed (to look at, not to run)
+                failed = True
+                print(f"the task failed ({task.error.code}): {task.error.message}" if task.error else
+                      "the task failed", file=sys.stderr)
+                if not task.plan or not task.plan.steps:
+                    print("no step ran before it failed: nothing to follow or plot", file=sys.stderr)
+                    return 1
+            trajectories = client.trajectories(task.id, partial=failed)
         except APIError as e:
             print(f"the service refused the task: {e}", file=sys.stderr)
-            return 1
-        m = task.metrics
-        print(f"task {task.id}: {task.status}, source {task.source}, {len(task.plan.steps) if task.plan else 0} "
-              f"steps, planning {m.planning_time_s:.2f} s, {m.llm_calls} LLM calls" if m else
-              f"task {task.id}: {task.status}")
-        if not trajectories or not trajectories.steps:
             return 1
         wall = time.perf_counter()
         servos, columns, followed = follow_plan(task.plan, trajectories)
@@ -133,17 +139,17 @@ def main(argv: list[str] | None = None) -> int:
                 print_step(robot, servos[robot.robot], followed[step.step][robot.robot])
         goals_met = print_summary(trajectories, servos, followed, wall)
         try:
-            verdict = client.validate({"family": family, "scene_seed": args.seed},
-                                      plan=followed_plan(task.plan, columns, followed))
+            verdict = None if failed else client.validate({"family": family, "scene_seed": args.seed},
+                                                          plan=followed_plan(task.plan, columns, followed))
         except APIError as e:
             print(f"the validator refused the plan as followed: {e}", file=sys.stderr)
             return 1
-    succeeded = print_verdict(verdict)
+    succeeded = print_verdict(verdict) if verdict is not None else False
     if args.plot:
         step = trajectories.steps[min(max(args.step, 1), len(trajectories.steps)) - 1]
         robot = next((r for r in step.robots if r.robot == args.robot), None) or max(step.robots, key=travel)
-        title = (f"task {task.id[:8]} step {step.step + 1}: {robot.robot} {robot.action.split(' PATH')[0]}, "
-                 f"followed in MuJoCo ({servos[robot.robot].scene.parent.name})")
+        title = (f"task {task.id[:8]}{' (failed)' if failed else ''} step {step.step + 1}: {robot.robot} "
+                 f"{robot.action.split(' PATH')[0]}, followed in MuJoCo ({servos[robot.robot].scene.parent.name})")
         plot(title, robot, followed[step.step][robot.robot], args.plot)
         print(f"plot of {robot.robot} in step {step.step + 1}: {args.plot}")
     return 0 if goals_met and succeeded else 1

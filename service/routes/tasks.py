@@ -41,13 +41,18 @@ def read_task(job_id: JobId, session: SessionDep, caller: Submitter) -> Response
 def read_trajectories(job_id: JobId, session: SessionDep, caller: Submitter,
                       format: Annotated[Literal["joint_trajectory"], Query(
                           description="joint_trajectory: trajectory_msgs/JointTrajectory per robot and step")]
-                      = "joint_trajectory") -> TrajectoriesPublic:
+                      = "joint_trajectory",
+                      partial: Annotated[bool, Query(description="a failed task's steps that ran before it failed "
+                                                     "(they do not complete the task): to look at, not to run")]
+                      = False) -> TrajectoriesPublic:
     """The task's plan per robot and step, with its controller's joint names, velocities, accelerations and
-    grasp times: what a ROS 2 joint trajectory controller takes. Only a succeeded task's plan: 409 before that."""
+    grasp times: what a ROS 2 joint trajectory controller takes. Only a succeeded task's plan (409 before that),
+    or with `partial` a failed one's executed steps."""
     task = crud.get_task(session=session, job_id=job_id, caller=caller)
     if task is None:
         raise HTTPException(404, f"no task {job_id}")
-    if task.status != "succeeded" or task.plan is None:
+    failed_steps = partial and task.status == "failed" and task.plan is not None and bool(task.plan.steps)
+    if (task.status != "succeeded" or task.plan is None) and not failed_steps:
         raise HTTPException(409, f"task {job_id} has not succeeded ({task.status}"
                                  f"{': ' + task.error.message[:300] if task.error else ''}): no plan to follow")
     return joint_trajectories(task.id, task.plan, families()[task.family].controller_joints)

@@ -340,6 +340,11 @@ class ArrangeCabinet(Family):
     def success(self, state: SceneState) -> bool:
         return all(_in_place(state, item) for item in ITEMS)
 
+    def unmet(self, state: SceneState) -> list[str]:
+        return [f"{item} is {float(np.linalg.norm(state.objects[item].position - _goal(item))):.2f} m from its "
+                f"coaster" + (f", held by {state.holder(item)}" if state.holder(item) is not None else "")
+                + f" (in place: let go within {SUCCESS_RADIUS} m)" for item in ITEMS if not _in_place(state, item)]
+
     def s_base(self, task: TaskSpec) -> int:
         """Pick both handles, open both doors, then one item per round (Chad alone may take them)."""
         return 2 + sum(1 for item in ITEMS if self.region_of(item, task.objects[item].position) == "cabinet")

@@ -190,6 +190,11 @@ class Family(ABC):
     def success(self, state: SceneState) -> bool:
         """The family's success rule on a (final) state."""
 
+    def unmet(self, state: SceneState) -> list[str]:
+        """What the success rule still finds wrong on `state`, a line an object, naming it and the rule: why a
+        failed task failed (its error), never shown to the LLM. A family without its own says only that."""
+        return [] if self.success(state) else [f"{self.name}'s success rule does not hold"]
+
     @abstractmethod
     def expert_step(self, state: SceneState) -> Step | None:
         """A correct next step from this state, or None when the task is done."""

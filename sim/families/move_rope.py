@@ -299,6 +299,14 @@ class MoveRope(Family):
         free = all(state.holder(e) is None for e in ENDS)
         return free and self._ends_placed(state) and "groove_bottom" in state.objects["rope"].touching
 
+    def unmet(self, state: SceneState) -> list[str]:
+        out = [f"{e} is still held by {state.holder(e)}" for e in ENDS if state.holder(e) is not None]
+        if not self._ends_placed(state):
+            out.append(f"the rope's ends are not each within {SUCCESS_XY} m of a groove end")
+        if "groove_bottom" not in state.objects["rope"].touching:
+            out.append("the rope does not lie on the groove's floor")
+        return out
+
     def s_base(self, task: TaskSpec) -> int:
         """One PICK of both ends, one PUT of both."""
         return 2

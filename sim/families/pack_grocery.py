@@ -236,6 +236,15 @@ class PackGrocery(Family):
     def success(self, state: SceneState) -> bool:
         return all(self._packed(state, i) for i in ITEMS)
 
+    def unmet(self, state: SceneState) -> list[str]:
+        out = []
+        for item in (i for i in ITEMS if not self._packed(state, i)):
+            p = state.objects[item].position
+            out.append(f"{item} is still held by {state.holder(item)}" if state.holder(item) is not None else
+                       f"{item} is not in the bin: {math.hypot(p[0] - BIN_CENTRE[0], p[1] - BIN_CENTRE[1]):.2f} m "
+                       f"from its centre, touching none of it (packed: in the bin, or within {SUCCESS_RADIUS} m)")
+        return out
+
     def _travel_z(self, state: SceneState, held: str | None) -> float:
         """Carry height: above every other item (packed ones too) by what hangs below the gripper."""
         tops = [self._top(state, i)[2] for i in ITEMS if i != held]

@@ -221,12 +221,17 @@ class SortCubes(Family):
         return out
 
     def success(self, state: SceneState) -> bool:
-        for cube, panel in GOAL.items():
-            o = state.objects[cube]
-            d = math.hypot(o.position[0] - PANEL_X[panel], o.position[1] - LINE_Y)
-            if d > SUCCESS_RADIUS and panel not in o.touching:
-                return False
-        return True
+        return all(self._sorted(state, cube, panel) for cube, panel in GOAL.items())
+
+    def unmet(self, state: SceneState) -> list[str]:
+        return [f"{cube} is on {self._panel_of(state, cube)}, not on {panel} (each cube ends on its own panel, within "
+                f"{SUCCESS_RADIUS} m of its centre)" for cube, panel in GOAL.items()
+                if not self._sorted(state, cube, panel)]
+
+    def _sorted(self, state: SceneState, cube: str, panel: str) -> bool:
+        o = state.objects[cube]
+        return math.hypot(o.position[0] - PANEL_X[panel], o.position[1] - LINE_Y) <= SUCCESS_RADIUS \
+            or panel in o.touching
 
     def s_base(self, task: TaskSpec) -> int:
         where = tuple(self.region_of(c, task.objects[c].position) for c in self.objects)

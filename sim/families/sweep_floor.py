@@ -330,6 +330,10 @@ class SweepFloor(Family):
         """Facts 6.6: every cube within 0.2 m (3-D) of the bin floor's centre."""
         return all(math.dist(state.objects[c].position, BIN_BOTTOM) <= SUCCESS_RADIUS for c in CUBES)
 
+    def unmet(self, state: SceneState) -> list[str]:
+        return [f"{c} is {d:.2f} m from the bin floor's centre (at most {SUCCESS_RADIUS} m)" for c in CUBES
+                if (d := math.dist(state.objects[c].position, BIN_BOTTOM)) > SUCCESS_RADIUS]
+
     def s_base(self, task: TaskSpec) -> int:
         """MOVE and SWEEP per cube on the table, then one DUMP."""
         n = sum(not _in_bin(p.position) for p in task.objects.values())

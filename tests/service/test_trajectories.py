@@ -3,8 +3,11 @@ joint names of the robot's own controller, and grasps as times."""
 
 from __future__ import annotations
 
+from sqlalchemy import update
+
 from clients.sdk import MeCoClient
 from tests.service.procs import wait_status
+from worker.storage.models import JobRow
 
 UR5E = ["rail_joint", "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
         "wrist_3_joint"]
@@ -59,3 +62,9 @@ def test_a_task_without_a_plan_or_an_unknown_format_is_refused(embedded) -> None
         assert r.status_code == 409 and r.json()["detail"].startswith(f"task {task['id']} has not succeeded (failed: ")
         r = c.get(f"/v1/tasks/{first['id']}/trajectories", params={"format": "ros1"})
         assert r.status_code == 422 and "format" in r.text
+        assert c.get(f"/v1/tasks/{task['id']}/trajectories", params={"partial": True}).status_code == 409  # no step
+        with embedded.runtime.sessions.begin() as s:  # a task that failed after its steps ran (a plan kept)
+            s.execute(update(JobRow).where(JobRow.id == first["id"]).values(status="failed"))
+        assert c.get(f"/v1/tasks/{first['id']}/trajectories").status_code == 409
+        r = c.get(f"/v1/tasks/{first['id']}/trajectories", params={"partial": True})
+        assert r.status_code == 200 and len(r.json()["steps"]) == len(first["plan"]["steps"])

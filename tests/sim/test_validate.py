@@ -230,3 +230,19 @@ def test_an_expert_step_without_its_velocities_still_passes(cell_of, pack_plan) 
         step.trajectory.qd = step.trajectory.qdd = None
     verdict = validate_plan(cell_of("pack_grocery"), spec, bare)
     assert verdict.ok, verdict.summary()
+
+
+@pytest.mark.parametrize("family", ["pack_grocery", "sort_cubes"])
+def test_a_valid_plan_that_stops_short_names_each_object_and_the_rule(cell_of, family: str) -> None:
+    cell = cell_of(family)
+    spec = cell.family.sample(1)
+    outcome = cell.run_expert(spec, 1)
+    assert outcome.success, outcome.reason
+    verdict = validate_plan(cell, spec, Plan([]))  # nothing done: valid, and every object where it started
+    assert verdict.valid and not verdict.success
+    objects = set(cell.family.sample(1).objects)
+    named = {o for line in verdict.unmet for o in objects if line.startswith(o)}
+    assert verdict.unmet and named and len(named) == len(verdict.unmet)  # a line per object still wrong
+    rule = {"pack_grocery": "packed: in the bin", "sort_cubes": "each cube ends on its own panel"}[family]
+    assert all(rule in line for line in verdict.unmet) and rule in verdict.summary()
+    assert validate_plan(cell, spec, outcome.plan).unmet == []

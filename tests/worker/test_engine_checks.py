@@ -12,7 +12,7 @@ import worker.engine.engine
 from sim.task import ObjectPose, TaskSpec
 from sim.validate import StepReason, validate_plan
 from sim.validation import Reason
-from tests.worker.rig import Rig
+from tests.worker.rig import Rig, Unhelpful
 from worker.engine.engine import Engine, Solution
 from worker.engine.store import InMemoryStore
 from worker.engine.task_model import CachedTask, signature
@@ -116,3 +116,15 @@ def test_a_task_stops_asking_the_llm_once_its_budget_is_spent(cells) -> None:  #
     with pytest.raises(LLMError, match="LLM time budget of 1 s is used up"):
         engine.solve(InMemoryStore(), engine.cell("sort_cubes").family.sample(4), seed=4)
     assert 3 <= slow.calls <= 5
+
+
+@pytest.mark.parametrize("family", ["pack_grocery", "sort_cubes"])
+def test_a_failed_task_says_which_object_breaks_which_rule_and_why_the_llm_failed(cells, family: str) -> None:  # noqa: ANN001
+    engine = Engine(Unhelpful(), "central")
+    engine.cells = cells
+    spec = engine.cell(family).family.sample(4)
+    solution = engine.solve(InMemoryStore(), spec, seed=4)
+    assert not solution.success and solution.error.startswith("the task is not complete after the last step (0 ")
+    rule = {"pack_grocery": "packed: in the bin", "sort_cubes": "each cube ends on its own panel"}[family]
+    assert rule in solution.error and any(f"{o} is " in solution.error for o in spec.objects)
+    assert "was refused: " in solution.error  # the planner's last attempt, and why

@@ -15,6 +15,7 @@ from sim.families import load
 from sim.families.family import Family
 from sim.plan import Plan
 from sim.runner import Cell
+from sim.state import SceneState
 from sim.task import TaskSpec
 from sim.twin import Snapshot
 from worker.engine.ablations import ABLATIONS, NO_SPLANNER, nearest_reference
@@ -58,6 +59,15 @@ def failure_code(loop: LoopResult | None) -> ErrorCode:
     if loop is not None and loop.last_kinds and set(loop.last_kinds) <= UNREACHABLE:
         return ErrorCode.NO_IK_SOLUTION
     return ErrorCode.PLANNING_FAILED
+
+
+def not_complete(family: Family, state: SceneState, steps: int, loop: LoopResult | None) -> str:
+    """A failed task's error: what the success rule finds wrong after the last step, object by object, and why
+    the planner's last attempts were refused, so that a caller need not resubmit to learn it."""
+    text = f"the task is not complete after the last step ({steps} executed): " + "; ".join(family.unmet(state))
+    if loop is not None and loop.last_reasons:
+        text += f". The last attempt after step {steps} was refused: {loop.last_reasons[-1]}"
+    return text
 
 
 def sampling_seed(seed: int, spec: TaskSpec) -> int:
@@ -303,7 +313,7 @@ class Engine:
             m.add_llm(loop)
         success = family.success(cell.twin.state())
         plan = Plan(steps)
-        error = None if success else "the task is not complete after the last step"
+        error = None if success else not_complete(family, cell.twin.state(), len(steps), loop)
         code = None if success else failure_code(loop)
         # Every step ran through the validator's checks and physics as it is served (Cell.run_step), one run
         # from the initial scene: that run is the plan's validation. What is served must read back as it.

@@ -68,6 +68,6 @@ def unreadable(family: Family, plan: Plan) -> StepReason | None:
 def verdict_public(verdict: PlanVerdict) -> dict[str, Any]:
     """The verdict as the API's ValidationPublic fields."""
     return {"valid": verdict.valid, "success": verdict.success, "steps_checked": verdict.steps_checked,
-            "sim_time_s": round(verdict.sim_time_s, 4),
+            "sim_time_s": round(verdict.sim_time_s, 4), "unmet": verdict.unmet,
             "reasons": [{"step": r.step, "kind": r.reason.kind, "robot": r.reason.agent, "object": r.reason.obj,
                          "where": r.reason.where, "message": r.reason.message.strip()} for r in verdict.reasons]}

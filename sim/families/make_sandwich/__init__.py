@@ -245,6 +245,13 @@ class MakeSandwich(Family):
         """Facts 4.6: every recipe item rests on the one before it, the first on the board, none held."""
         return stacked_count(state) == len(recipe_of(state.constraints))
 
+    def unmet(self, state: SceneState) -> list[str]:
+        recipe, done = recipe_of(state.constraints), stacked_count(state)
+        if done == len(recipe):
+            return []
+        return [f"the stack holds {done} of the recipe's {len(recipe)} items: {recipe[done]} is not on "
+                f"{recipe[done - 1] if done else BOARD} (each item on the one before it, the first on {BOARD})"]
+
     # ------------------------------------------------------------------------------------------------ the expert
 
     def expert_step(self, state: SceneState) -> Step | None:
