@@ -4,6 +4,7 @@ Everything goes over HTTP through the SDK, so the same run works on the embedded
 
 from __future__ import annotations
 
+import json
 import statistics
 import sys
 import threading
@@ -361,11 +362,13 @@ def results_of(log: RunLog, families: list[str], scenarios: list[str], tasks: in
                methods: tuple[str, ...]) -> dict[str, Any]:
     """The run's results from what its log holds: all of them after a whole run, the finished ones of a stopped
     run (each result row says how many tasks it has)."""
-    records, warmed, missing, bands, results = [], {}, {}, [], []
+    records, warmed, missing, bands, results, same = [], {}, {}, [], [], {}
     for (arm, family), value in log.items("warmed"):
         warmed[f"{family} {arm}" if arm else family] = value
     complete = True  # every scenario made (or known not to be) and every task of every method finished
     for family in families:
+        if said := same_draws({mode: scenarios_in(log, family, mode, tasks)[0] for mode in scenarios}):
+            same[family] = said
         for mode in scenarios:
             made, why = scenarios_in(log, family, mode, tasks)
             if why:
@@ -378,7 +381,19 @@ def results_of(log: RunLog, families: list[str], scenarios: list[str], tasks: in
             bands += by_band(recs)
             results += compare(family, mode, planner, recs, methods)
     return {"results": results, "warm": warmed, "alpha_bands": bands, "scenarios_not_made": missing,
+            "same_draws": same,
             "methods": list(methods), "tasks": [asdict(r) for r in records], "complete": complete}
+
+
+def same_draws(made: Mapping[str, list[ScenarioPublic]]) -> list[str]:
+    """Where two scenario tasks of a family are one scene (two scenarios, or two seeds of one), said so: their
+    results are then not independent."""
+    seen: dict[str, list[str]] = {}
+    for mode, tasks in made.items():
+        for m in tasks:
+            if m.task is not None:
+                seen.setdefault(json.dumps(m.task.model_dump(), sort_keys=True), []).append(f"{mode} seed {m.seed}")
+    return [" = ".join(where) for where in seen.values() if len(where) > 1]
 
 
 def kept_run(log: RunLog, families: list[str], scenarios: list[str], tasks: int, planner: str, protocol: str,

@@ -190,6 +190,10 @@ def markdown(report: dict[str, Any]) -> str:
                       f"{_ratio(r, 'tokens')} | | |" for r in mine if r["method"] != "plain"] + [""]
     for key, why in report.get("scenarios_not_made", {}).items():
         lines += [f"- {key}: {len(why)} tasks not made ({why[0]})"]
+    for family, where in report.get("same_draws", {}).items():
+        lines += [f"- {family}: {len(where)} scene(s) drawn more than once (scenario and seed): {'; '.join(where)}"]
+    if not report.get("same_draws"):
+        lines += ["- no two scenario tasks of a family are the same scene"]
     if report.get("alpha_bands"):
         lines += ["", "## MeCo by the reference's alpha when the task was made", "",
                   "| family | scenario | alpha | tasks | success [95 % interval] | S-Planner alone | LLM calls |",

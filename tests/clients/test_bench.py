@@ -13,14 +13,14 @@ import png
 import pytest
 from tqdm import tqdm
 
-from clients.bench import IDENTICAL, format_table, run_bench, warm_up
+from clients.bench import IDENTICAL, format_table, run_bench, same_draws, warm_up
 from clients.commands.bench import meco_as
 from clients.interval import rate_text, ratio_interval, wilson
 from clients.report import extensions_line, header, write
 from clients.sdk import MeCoClient
 from clients.sweep import run_sweep
 from clients.sweep import write as write_sweep
-from service.public import TaskPublic
+from service.public import ScenarioPublic, TaskPublic
 from tests.embedded import running_service
 
 
@@ -230,3 +230,14 @@ def test_the_deployed_protocol_gives_each_method_a_copy_of_the_warm_cache_and_ad
     meco, plain_pairs = ({(t["scenario"], t["pair"]) for t in run["tasks"] if t["method"] == m} for m in ("meco",
                                                                                                         "plain"))
     assert meco == plain_pairs and len(meco) == 4  # paired: the same scenario tasks
+
+
+def test_two_scenario_tasks_of_one_scene_are_said_to_be_one() -> None:
+    def made(mode: str, seed: int, x: float) -> ScenarioPublic:
+        spec = {"family": "sort_cubes", "objects": {"blue_square": {"position": [x, 0.5, 0.1], "yaw": 0.0}}}
+        return ScenarioPublic(id=f"{mode}{seed}", status="succeeded", family="sort_cubes", mode=mode, seed=seed,
+                              task=spec, created_at=0.0)
+
+    assert same_draws({"random": [made("random", 0, 0.1)], "dissimilar": [made("dissimilar", 0, 0.2)]}) == []
+    assert same_draws({"random": [made("random", 0, 0.1), made("random", 1, 0.3)],
+                       "dissimilar": [made("dissimilar", 0, 0.3)]}) == ["random seed 1 = dissimilar seed 0"]
