@@ -13,6 +13,13 @@ from sim.errors import UnknownName
 from worker.standin.config import LATENCY_FIXED_S, LATENCY_MODES, LATENCY_PER_TOKEN_S
 
 
+def database_options(parser: argparse.ArgumentParser) -> None:
+    """Where a command's database is, as `meco serve` takes it (else MECO_DATA_DIR, MECO_DATABASE_URL)."""
+    parser.add_argument("--data-dir", type=Path, default=None,
+                        help="the embedded SQLite's folder (its meco.db); default MECO_DATA_DIR or ./var")
+    parser.add_argument("--database-url", default=None, help="a SQLAlchemy URL instead (PostgreSQL)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="meco", description="MeCo planning service for multi-robot cells")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -213,6 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--host", default=None)
     serve.add_argument("--port", type=int, default=None)
     serve.add_argument("--log-level", default="info")
+    database_options(serve)
     serve.set_defaults(run="clients.commands.serve:serve")
 
     work = sub.add_parser("worker", help="a Celery worker (needs MECO_REDIS_URL)")
@@ -228,6 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "who reads every tenant")
     kc.add_argument("--tenant", default="default", help="whose key it is: a tenant's tasks, cache and stats are "
                                                         "its own (default: %(default)s, the embedded one)")
+    database_options(kc)
     kc.set_defaults(run="clients.commands.serve:keys_create")
 
     cache = sub.add_parser("cache", help="move a cache between services (an admin key)").add_subparsers(

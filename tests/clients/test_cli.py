@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import json
 import shutil
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
 
 import png
+
+from clients.cli import main
 
 MECO = shutil.which("meco") or str(Path(sys.executable).with_name("meco"))
 
@@ -90,3 +93,15 @@ def test_sim_validate_accepts_a_plan_on_its_scene_and_names_what_breaks_on_anoth
     assert (first["step"], first["kind"], first["robot"], first["object"]) == (1, "grasp", "Bob", "apple")
     run = _meco("sim", "validate", str(path), "--scene", str(moved))
     assert run.returncode == 1 and "step 1 (grasp, Bob apple): Grasp failed" in run.stdout
+
+
+def test_keys_create_opens_the_database_it_is_told_and_says_which(tmp_path: Path, monkeypatch, capsys) -> None:  # noqa: ANN001
+    monkeypatch.chdir(tmp_path)  # run elsewhere than the service: ./var must not be made
+    there = tmp_path / "service-data"
+    assert main(["keys", "create", "--role", "submit", "--data-dir", str(there)]) == 0
+    out = capsys.readouterr()
+    key = out.out.strip()
+    assert key.startswith("meco_") and str((there / "meco.db").resolve()) in out.err and "tenant default" in out.err
+    assert not (tmp_path / "var").exists()
+    with sqlite3.connect(there / "meco.db") as db:
+        assert db.execute("SELECT count(*) FROM api_keys WHERE role = 'submit'").fetchone() == (1,)
