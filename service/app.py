@@ -10,6 +10,7 @@ from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
 from fastapi.routing import APIRoute
 
+from service.docs import serve_docs
 from service.errors import invalid_request
 from service.guard import BodyGuard
 from service.httpmetrics import RequestTimer, request_durations
@@ -36,7 +37,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title="MeCo planning service", version="0.1.0", lifespan=lifespan,
                   description="Memoized multi-robot task planning: similar solved tasks are adapted without the LLM "
                               "and every plan is validated in a MuJoCo twin of the cell.",
-                  generate_unique_id_function=_operation_id,
+                  generate_unique_id_function=_operation_id, docs_url=None, redoc_url=None,  # service/docs.py
                   redirect_slashes=False)  # /v1/tasks/ names no task: a 404, not a redirect to another route
     app.add_exception_handler(RequestValidationError, invalid_request)
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes)
@@ -44,4 +45,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(RequestTimer, histogram=app.state.http_durations)  # outermost: a refused body is timed too
     for r in (tasks.router, plans.router, scenarios.router, cache.router, ops.router, dashboard.router):
         app.include_router(r)
+    serve_docs(app)
     return app

@@ -499,10 +499,13 @@ def _run_chromium(extra: list[str], url: str, timeout: float, workdir: Path) -> 
     return stdout_path.read_bytes()
 
 
-def chromium_dump_dom(url: str, timeout: float = 60) -> str:
-    """The DOM of url after its scripts ran (``--dump-dom`` with a 3 s virtual time budget), as HTML text."""
+def chromium_dump_dom(url: str, timeout: float = 60, offline: bool = False) -> str:
+    """The DOM of url after its scripts ran (``--dump-dom`` with a 3 s virtual time budget), as HTML text.
+    `offline`: every request but to 127.0.0.1 goes to a proxy that is not there (a CDN would not load), the
+    page's own server still answers."""
+    cut = ["--proxy-server=127.0.0.1:9", "--proxy-bypass-list=127.0.0.1"] if offline else []
     with tempfile.TemporaryDirectory(prefix="meco-chromium-") as tmp:
-        out = _run_chromium(["--dump-dom", "--virtual-time-budget=3000"], url, timeout, Path(tmp))
+        out = _run_chromium(["--dump-dom", "--virtual-time-budget=3000", *cut], url, timeout, Path(tmp))
     return out.decode("utf-8", errors="replace")
 
 
