@@ -229,6 +229,10 @@ def build_parser() -> argparse.ArgumentParser:
     work.add_argument("--log-level", default="info")
     work.set_defaults(run="clients.commands.worker:worker")
 
+    mig = sub.add_parser("migrate", help="bring the database's schema to this version (meco serve does it too)")
+    database_options(mig)
+    mig.set_defaults(run="clients.commands.serve:migrate_database")
+
     keys = sub.add_parser("keys", help="API keys").add_subparsers(dest="keys_command", required=True)
     kc = keys.add_parser("create", help="make a key and print it (it is stored hashed and shown only once)")
     kc.add_argument("--role", required=True, choices=["viewer", "submit", "admin", "operator"],

@@ -28,6 +28,14 @@ def serve(args: argparse.Namespace) -> int:
     return 0
 
 
+def migrate_database(args: argparse.Namespace) -> int:
+    """The migrations alone: a deployment runs them once before the service and the workers start."""
+    settings = settings_of(args)
+    migrate(settings.sql_url)
+    print(f"meco migrate: {settings.database_label} is at the head migration", file=sys.stderr)
+    return 0
+
+
 def keys_create(args: argparse.Namespace) -> int:
     settings = settings_of(args)
     migrate(settings.sql_url)

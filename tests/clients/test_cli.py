@@ -105,3 +105,12 @@ def test_keys_create_opens_the_database_it_is_told_and_says_which(tmp_path: Path
     assert not (tmp_path / "var").exists()
     with sqlite3.connect(there / "meco.db") as db:
         assert db.execute("SELECT count(*) FROM api_keys WHERE role = 'submit'").fetchone() == (1,)
+
+
+def test_migrate_brings_the_named_database_to_the_head(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    assert main(["migrate", "--data-dir", str(tmp_path)]) == 0
+    assert "is at the head migration" in capsys.readouterr().err
+    with sqlite3.connect(tmp_path / "meco.db") as db:
+        (head,) = db.execute("SELECT version_num FROM alembic_version").fetchone()
+    assert head == sorted(p.name.split("_")[0] for p in (Path(__file__).parents[2] / "migrations" / "versions")
+                          .glob("0*.py"))[-1]
