@@ -325,8 +325,9 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
         return run_deployed(client, own_cache, families, scenarios, tasks, warm, planner, concurrency, progress,
                             ablations, log, filler, stores)
     show = sys.stderr.isatty() if progress is None else progress
-    methods = ("meco", "plain", *(a for a in ablations if a in SAME_CACHE))
     own = tuple(a for a in ablations if a not in SAME_CACHE) if own_cache is not None else ()
+    order = method_order(PROTOCOLS[0], tuple(a for a in ablations if a in SAME_CACHE or a in own))
+    methods = tuple(m for m in order if m not in own)
     per_task = len(methods) + len(own)
     total = sum((1 + len(own)) * wanted(warm, f) for f in families) + len(families) * per_task * tasks * len(scenarios)
     with tqdm(total=total, desc="meco bench", disable=not show, unit="task") as bar:
@@ -347,7 +348,7 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
                     for mode in scenarios:
                         run_pairs(other, scenarios_in(log, family, mode, tasks)[0], mode, planner, concurrency, bar,
                                   (ablation,), log=log)
-    return {**results_of(log, families, scenarios, tasks, planner, (*methods, *own)), "fill": filler}
+    return {**results_of(log, families, scenarios, tasks, planner, order), "fill": filler}
 
 
 def method_order(protocol: str, ablations: tuple[str, ...]) -> tuple[str, ...]:
