@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import math
 import os
 import platform
 import subprocess
@@ -21,7 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from clients.bench import WARM_SEED  # noqa: E402
-from clients.interval import RESAMPLES, row_rate  # noqa: E402
+from clients.interval import RESAMPLES, row_rate, wilson  # noqa: E402
 
 METRICS = (("success_rate", "success rate", lambda r: r["success_rate"]),
            ("planning_time", "planning time [s]", lambda r: r["planning_time_s"]["mean"]),
@@ -203,7 +204,26 @@ def markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def figure(results: list[dict[str, Any]], metrics: tuple = METRICS, title: str = "") -> plt.Figure:
+def interval(row: dict[str, Any], key: str) -> tuple[float, float] | None:
+    """A figure's whisker for one bar: Wilson's 95 % interval of a success rate, mean +- 1.96 tstd / sqrt(n)
+    for a mean (a normal approximation); None where the row does not say enough."""
+    n = row.get("tasks", 0)
+    if key == "success_rate":
+        return wilson(row["successes"], n) if "successes" in row and n else None
+    part = row["planning_time_s" if key == "planning_time" else key]
+    if not n or "tstd" not in part:
+        return None
+    half = 1.96 * part["tstd"] / math.sqrt(n)
+    return max(0.0, part["mean"] - half), part["mean"] + half
+
+
+WHISKERS = "whiskers: 95 % intervals (Wilson's for success, mean +- 1.96 tstd / sqrt(n) otherwise)"
+
+
+def figure(results: list[dict[str, Any]], metrics: tuple = METRICS, title: str = "",
+           caption: str = "") -> plt.Figure:
+    """MeCo beside plain per family (columns), metric (rows) and scenario, each bar with its interval and each
+    scenario with its task counts; a short `title`, and the backend and the whiskers in the `caption`."""
     families = list(dict.fromkeys(r["family"] for r in results))
     scenarios = list(dict.fromkeys(r["scenario"] for r in results))
     fig, axes = plt.subplots(len(metrics), len(families), figsize=(4.2 * len(families), 3.0 * len(metrics)),
@@ -212,12 +232,21 @@ def figure(results: list[dict[str, Any]], metrics: tuple = METRICS, title: str =
     for col, family in enumerate(families):
         for row, (key, label, value) in enumerate(metrics):
             ax = axes[row][col]
+            counts = {}
             for i, method in enumerate(("meco", "plain")):
-                ys = [value(next(r for r in results if (r["family"], r["scenario"], r["method"]) ==
-                                 (family, s, method))) for s in scenarios]
+                rows = [next(r for r in results if (r["family"], r["scenario"], r["method"]) == (family, s, method))
+                        for s in scenarios]
+                ys = [value(r) for r in rows]
                 xs = [j + (i - 0.5) * width for j in range(len(scenarios))]
-                ax.bar(xs, ys, width, color=COLOURS[method], label="MeCo" if method == "meco" else "plain LLM")
-            ax.set_xticks(range(len(scenarios)), [LABEL.get(s, s).split()[0] for s in scenarios])
+                whiskers = [interval(r, key) or (y, y) for r, y in zip(rows, ys, strict=True)]
+                ax.bar(xs, ys, width, color=COLOURS[method], label="MeCo" if method == "meco" else "plain LLM",
+                       yerr=[[max(0.0, y - lo) for (lo, _), y in zip(whiskers, ys, strict=True)],
+                             [max(0.0, hi - y) for (_, hi), y in zip(whiskers, ys, strict=True)]],
+                       capsize=2, error_kw={"elinewidth": 0.8})
+                for s, r in zip(scenarios, rows, strict=True):
+                    counts.setdefault(s, []).append(str(r.get("tasks", "?")))
+            ax.set_xticks(range(len(scenarios)), [f"{LABEL.get(s, s).split()[0]}\nn {'/'.join(counts[s])}"
+                                                  for s in scenarios], fontsize=8)
             if row == 0:
                 ax.set_title(family)
             if key == "success_rate":
@@ -227,7 +256,9 @@ def figure(results: list[dict[str, Any]], metrics: tuple = METRICS, title: str =
             ax.grid(axis="y", alpha=0.3)
     axes[0][0].legend(loc="upper right", fontsize=8)
     if title:
-        fig.suptitle(textwrap.fill(title, 34 * len(families) + 10), fontsize=9)
+        fig.suptitle(title, fontsize=10)
+    if caption:
+        fig.supxlabel(textwrap.fill(caption, 40 * len(families) + 20), fontsize=7, color="#555555")
     return fig
 
 
@@ -245,7 +276,8 @@ def write(out: Path, report: dict[str, Any]) -> list[Path]:
     paths = [out / "report.json", out / "report.md"]
     paths[0].write_text(json.dumps(report, indent=2))
     paths[1].write_text(markdown(report))
-    title = f"MeCoBench, {report['planner']} planner; LLM: {report['meta']['llm_backend']}"
+    title = f"MeCoBench: MeCo beside plain, {report['planner']} planner"
+    caption = f"LLM: {report['meta']['llm_backend']}. n: tasks of MeCo / plain. Bars: means; {WHISKERS}"
     for name, metrics in (("figure", METRICS), *((key, (m,)) for m in METRICS for key in [m[0]])):
-        paths.append(save_png(figure(report["results"], metrics, title), out / f"{name}.png"))
+        paths.append(save_png(figure(report["results"], metrics, title, caption), out / f"{name}.png"))
     return paths

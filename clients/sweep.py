@@ -23,7 +23,7 @@ from tqdm import tqdm  # noqa: E402
 
 from clients.bench import FILLS, Record, parallel, summary, warm_planner, warm_up  # noqa: E402
 from clients.interval import row_rate  # noqa: E402
-from clients.report import header, save_png  # noqa: E402
+from clients.report import METRICS, WHISKERS, header, interval, save_png  # noqa: E402
 from clients.sdk import MeCoClient  # noqa: E402
 
 Service = Callable[[int], AbstractContextManager[MeCoClient]]
@@ -82,20 +82,25 @@ def markdown(sweep: dict[str, Any]) -> str:
 def plot(sweep: dict[str, Any]) -> plt.Figure:
     ks = [r["k"] for r in sweep["rows"]]
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
-    for ax, (label, get) in zip(axes, (("success rate", lambda r: r["success_rate"]),
-                                       ("planning time [s]", lambda r: r["planning_time_s"]["mean"]),
-                                       ("tokens per task", lambda r: r["tokens"]["mean"])), strict=True):
-        ax.plot(ks, [get(r) for r in sweep["rows"]], "o-", color="#2c7fb8", label="MeCo")
+    for ax, (key, label, get) in zip(axes, METRICS, strict=True):
+        ys = [get(r) for r in sweep["rows"]]
+        whiskers = [interval(r, key) or (y, y) for r, y in zip(sweep["rows"], ys, strict=True)]
+        ax.errorbar(ks, ys, yerr=[[max(0.0, y - lo) for (lo, _), y in zip(whiskers, ys, strict=True)],
+                                  [max(0.0, hi - y) for (_, hi), y in zip(whiskers, ys, strict=True)]],
+                    fmt="o-", color="#2c7fb8", capsize=2, label="MeCo")
         ax.axhline(get(sweep["plain"]), color="#888888", linestyle="--", label="plain LLM")
         ax.set_xscale("log")
         ax.set_xticks(ks, [str(k) for k in ks])
+        ax.minorticks_off()
         ax.set_xlabel("cache task count k")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0].set_ylim(0, 1.05)
     axes[0].legend(fontsize=8)
-    fig.suptitle(textwrap.fill(f"{sweep['family']}: MeCo against k ({sweep['scenario']} tasks); LLM: "
-                               f"{sweep['meta']['llm_backend']}", 130), fontsize=9)
+    n = "/".join(str(r.get("tasks", "?")) for r in sweep["rows"])
+    fig.suptitle(f"{sweep['family']}: MeCo against the cache task count k ({sweep['scenario']} tasks)", fontsize=10)
+    fig.supxlabel(textwrap.fill(f"LLM: {sweep['meta']['llm_backend']}. n per k: {n}; plain: "
+                                f"{sweep['plain'].get('tasks', '?')}. Points: means; {WHISKERS}", 160), fontsize=7, color="#555555")
     return fig
 
 
