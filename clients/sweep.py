@@ -100,7 +100,8 @@ def plot(sweep: dict[str, Any]) -> plt.Figure:
     n = "/".join(str(r.get("tasks", "?")) for r in sweep["rows"])
     fig.suptitle(f"{sweep['family']}: MeCo against the cache task count k ({sweep['scenario']} tasks)", fontsize=10)
     fig.supxlabel(textwrap.fill(f"LLM: {sweep['meta']['llm_backend']}. n per k: {n}; plain: "
-                                f"{sweep['plain'].get('tasks', '?')}. Points: means; {WHISKERS}", 160), fontsize=7, color="#555555")
+                                f"{sweep['plain'].get('tasks', '?')}. Points: means; {WHISKERS}", 160),
+                  fontsize=7, color="#555555")
     return fig
 
 
