@@ -4,7 +4,7 @@
 # MECO_LLM_MODEL=deepseek-chat. The first start prints an admin key in the api's log; make more with
 # `docker compose exec api meco keys create --role submit`.
 x-meco: &meco
-  image: meco:0.1.0
+  image: meco:0.2.0
   pull_policy: never  # built here by `migrate`, never pulled
   environment:
     MECO_DATABASE_URL: postgresql+psycopg://meco:meco@postgres:5432/meco

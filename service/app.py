@@ -15,7 +15,7 @@ from service.errors import invalid_request
 from service.guard import BodyGuard
 from service.httpmetrics import RequestTimer, request_durations
 from service.routes import cache, dashboard, ops, plans, scenarios, tasks
-from service.runtime import start
+from service.runtime import package_version, start
 from worker.storage.settings import Settings, get_settings
 
 
@@ -34,7 +34,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         finally:
             app.state.runtime.close()
 
-    app = FastAPI(title="MeCo planning service", version="0.1.0", lifespan=lifespan,
+    app = FastAPI(title="MeCo planning service", version=package_version(), lifespan=lifespan,
                   description="Memoized multi-robot task planning: similar solved tasks are adapted without the LLM "
                               "and every plan is validated in a MuJoCo twin of the cell.",
                   generate_unique_id_function=_operation_id, docs_url=None, redoc_url=None,  # service/docs.py

@@ -41,7 +41,7 @@ class Runtime:
     k_of: Callable[[str], int]
     backend: str
     stops: list[Callable[[], None]] = field(default_factory=list)
-    version: str = field(default_factory=lambda: _version())
+    version: str = field(default_factory=lambda: package_version())
 
     def close(self) -> None:
         self.sweeper.stopped.set()
@@ -50,7 +50,8 @@ class Runtime:
             stop()
 
 
-def _version() -> str:
+def package_version() -> str:
+    """The installed package's version (pyproject.toml), the one /v1/info, /openapi.json and /metrics give."""
     try:
         return version("meco")
     except PackageNotFoundError:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import re
 import time
+from importlib.metadata import version
 
 import pytest
 
@@ -210,7 +211,7 @@ def test_health_readiness_and_metrics(embedded) -> None:
     assert len(names) == len(set(names))  # one family of series a name
     for twin in ("meco_cache_hits_total", "meco_prompt_tokens_total"):  # the same numbers as a labelled series
         assert twin not in text
-    assert 'meco_build_info{llm_model="meco-standin",version="0.1.0"} 1.0' in text
+    assert f'meco_build_info{{llm_model="meco-standin",version="{version("meco")}"}} 1.0' in text
     def answered(scrape: str, route: str, status: int) -> float:  # requests timed under a route's template
         found = re.findall(rf'^meco_http_request_duration_seconds_count\{{method="GET",route="{re.escape(route)}",'
                            rf'status="{status}"\}} (\S+)$', scrape, re.MULTILINE)
