@@ -149,7 +149,8 @@ def markdown(report: dict[str, Any]) -> str:
     m = h["machine"]
     lines = [f"# MeCoBench: MeCo beside plain LLM planning ({report['planner']} planner)", "",
              f"- LLM backend: **{h['llm_backend']}**",
-             f"- service: {h['service']} (database {h['database']}; {h['queue']}; k {h['k']})",
+             f"- service: {h['service']} (database {h['database']}; {h['queue']}; k {h['k']})"
+             + (f"; as tenant {h['tenant']}, whose cache and stats its tasks entered" if h.get("tenant") else ""),
              f"- {extensions_line(h)}",
              "- scenes: MeCoBench's sampler (the paper's appendix), for the warm-up and every scenario; S1 draws it "
              "as it is, S2 and S3 keep the draws similarity testing calls similar or dissimilar to the cache",

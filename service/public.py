@@ -340,6 +340,8 @@ class TopEntry(BaseModel):
 
 
 class CacheStats(BaseModel):
+    tenant: str | None = Field(None, description="whose numbers these are (the key's tenant; no key: the default "
+                                                 "tenant's); none for an operator's key, which sums every tenant")
     families: dict[str, FamilyStats]
     top_entries: dict[str, list[TopEntry]] = Field(description="per family the most used entries; empty without a "
                                                                "key (a viewer, submit or admin key)")

@@ -42,6 +42,7 @@ from clients.sweep import write as write_sweep
 from clients.wait_bench import format_table as format_wait
 from clients.wait_bench import run_wait_bench
 from sim.families import ALL
+from worker.storage.models import DEFAULT_TENANT
 from worker.storage.settings import get_settings
 
 
@@ -79,6 +80,13 @@ def bench(args: argparse.Namespace) -> int:
                   standin_latency=args.llm_latency, **meco_as(args)) as client:
         info = client.info()
         meta = header(info, client.url)
+        if args.url:  # a deployment: whose cache and stats the bench's tasks enter
+            meta["tenant"] = client.stats().tenant
+            if meta["tenant"] in (None, DEFAULT_TENANT):
+                whose = "an operator's" if meta["tenant"] is None else f"tenant {DEFAULT_TENANT}'s"
+                print(f"meco bench: this key is {whose}: the warm-up enters that cache and every task counts in its "
+                      "stats and on its dashboard. To keep bench traffic apart, use a key of a tenant of its own "
+                      "(meco keys create --role admin --tenant bench)", file=sys.stderr)
         families = args.families.split(",") if args.families else sorted(info["k"])  # every family it serves
         warm = _warm(args.warm, info["k"], families)
         if args.report_only:

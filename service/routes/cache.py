@@ -44,7 +44,8 @@ def read_stats(rt: RuntimeDep, session: SessionDep, caller: OptionalCaller) -> C
     """Per family: entries, k, global table, hits, misses, hit rate, LLM cost, planning time by source, of the
     key's tenant (an operator: of every tenant; no key: of the default tenant); the most used entries (their
     ids) only with a key: a cache's contents are a customer's cell layouts."""
-    return cache_stats(session, rt.k_of, entries=caller is not None, tenant=reader(caller).scope)
+    scope = reader(caller).scope
+    return cache_stats(session, rt.k_of, entries=caller is not None, tenant=scope).model_copy(update={"tenant": scope})
 
 
 @router.get("/entries", response_model=EntriesPublic)

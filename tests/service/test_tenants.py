@@ -82,8 +82,10 @@ def test_stats_metrics_and_the_dashboard_of_one_tenant_show_nothing_of_the_other
     a_ids = {done[n]["id"] for n in ("a1", "a2", "a3")} | {done["a2"]["reference_task"]}
     assert done["b1"]["id"][:8] in page and not any(i[:8] in page for i in a_ids)
     with embedded.client(keys["a"]) as c:
-        fam_a = c.get("/v1/cache/stats").json()["families"]["sort_cubes"]
+        stats_a = c.get("/v1/cache/stats").json()
+        fam_a = stats_a["families"]["sort_cubes"]
     assert (fam_a["global_table"], fam_a["hits"], fam_a["misses"]) == (2, 1, 2)
+    assert (stats_a["tenant"], stats["tenant"]) == ("a", "b")  # whose numbers (the bench says whose it ran as)
 
 
 def test_an_operator_sees_every_tenant_and_no_key_sees_the_default_one(embedded, tenants) -> None:  # noqa: ANN001
@@ -91,8 +93,10 @@ def test_an_operator_sees_every_tenant_and_no_key_sees_the_default_one(embedded,
     with embedded.client(keys["ops"]) as c:
         assert c.get(f"/v1/tasks/{done['a1']['id']}").json()["tenant"] == "a"
         entries = c.get("/v1/cache/entries", params={"family": "sort_cubes"}).json()
-        fam = c.get("/v1/cache/stats").json()["families"]["sort_cubes"]
+        every = c.get("/v1/cache/stats").json()
+        fam = every["families"]["sort_cubes"]
         metrics = c.get("/metrics").text
+    assert every["tenant"] is None  # an operator's numbers sum every tenant
     assert {e["tenant"] for e in entries["data"]} >= {"a", "b"} and entries["count"] >= 3
     assert fam["global_table"] == entries["count"] and fam["hits"] >= 2
     assert {"a", "b"} <= set(_series(metrics, "meco_cache_global_table"))
