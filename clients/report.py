@@ -148,7 +148,7 @@ def markdown(report: dict[str, Any]) -> str:
     h = report["meta"]
     m = h["machine"]
     lines = [f"# MeCoBench: MeCo beside plain LLM planning ({report['planner']} planner)", "",
-             f"- LLM backend: **{h['llm_backend']}**",
+             f"- LLM backend: **{h['llm_backend']}**" + (f" ({h['latency_note']})" if h.get("latency_note") else ""),
              f"- service: {h['service']} (database {h['database']}; {h['queue']}; k {h['k']})"
              + (f"; as tenant {h['tenant']}, whose cache and stats its tasks entered" if h.get("tenant") else ""),
              f"- {extensions_line(h)}",

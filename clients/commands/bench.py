@@ -80,8 +80,10 @@ def bench(args: argparse.Namespace) -> int:
                   standin_latency=args.llm_latency, **meco_as(args)) as client:
         info = client.info()
         meta = header(info, client.url)
-        if args.url:  # a deployment: whose cache and stats the bench's tasks enter
+        if args.url:  # a deployment: whose cache and stats the bench's tasks enter, and whose latency model
             meta["tenant"] = client.stats().tenant
+            meta["latency_note"] = ("--llm-latency had no effect: the service's own LLM (or stand-in) and its "
+                                    "latency model, in the backend line, applied")
             if meta["tenant"] in (None, DEFAULT_TENANT):
                 whose = "an operator's" if meta["tenant"] is None else f"tenant {DEFAULT_TENANT}'s"
                 print(f"meco bench: this key is {whose}: the warm-up enters that cache and every task counts in its "
