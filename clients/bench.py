@@ -22,16 +22,13 @@ from clients.interval import ratio_interval, wilson
 from clients.runlog import RunLog, RunLogError
 from clients.sdk import MeCoClient, ServerError
 from service.public import ScenarioPublic, TaskPublic
+from sim.names import ABLATIONS, SCENARIO_ALIASES, SCENARIO_MODES
 
 WARM_SEED = 10_000  # warm-up tasks use other seeds than the scenarios
 WARM_TRIES = 6  # warm-up seeds tried per wanted cache entry: at the paper's rates (Pack 0.24 plain success) and with
 # S > S_base refused, three per entry often filled nothing
 TSTD_TAU = 5.0  # the paper's truncated std: drop values more than 5 std from the mean
-ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}
-MODES = ("random", "similar", "dissimilar", "near")
-# worker/engine/ablations.py: the paper's, then our own variants (reported under their own names)
-ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective", "no-splanner-example",
-             "no-selective-fifo")
+ALIASES, MODES = SCENARIO_ALIASES, SCENARIO_MODES
 # the no-selective ablations change what the warm-up admits, so each runs against a cache of its own (run_bench)
 SAME_CACHE = ("no-similarity", "no-splanner", "no-continuous", "no-splanner-example")
 # The paper's appendix A.2 case: no-selective against a cache warmed with copies of one task (its warm-up repeats

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from sim.errors import UnknownName
+from sim.names import LLM_PLANNERS
 from worker.standin.config import LATENCY_FIXED_S, LATENCY_MODES, LATENCY_PER_TOKEN_S
 
 
@@ -53,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     mbench.add_argument("--tasks", type=int, default=30, help="scenario tasks per family and scenario")
     mbench.add_argument("--warm", default="10", help="random tasks the LLM solves into the cache first, per family: "
                                                         "a number, or k (each family's k)")
-    mbench.add_argument("--planner", default="central", choices=["central", "roco", "hmas2", "react"])
+    mbench.add_argument("--planner", default="central", choices=LLM_PLANNERS)
     mbench.add_argument("--fill", choices=["planner", "expert"], default="planner",  # clients.bench.FILLS
                         help="who plans the warm-up's tasks: the planner under test, or the family's expert (no LLM: "
                              "a cache an earlier deployment built)")
@@ -86,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--k", default="1,5,10,20,40", help="cache bounds, commas")
     sweep.add_argument("--tasks", type=int, default=10, help="scenario tasks per k")
     sweep.add_argument("--scenario", default="random", choices=["random", "similar", "dissimilar", "near"])
-    sweep.add_argument("--planner", default="central", choices=["central", "roco", "hmas2", "react"])
+    sweep.add_argument("--planner", default="central", choices=LLM_PLANNERS)
     sweep.add_argument("--fill", choices=["planner", "expert"], default="planner",  # clients.bench.FILLS
                        help="who plans the warm-up's tasks: the planner under test or the family's expert")
     sweep.add_argument("--concurrency", type=int, default=2)

@@ -22,13 +22,13 @@ from clients.interval import paired_interval, ratio_of_sums, wilson
 from clients.report import METHOD_LABEL
 from clients.runlog import RunLog
 from clients.sdk import MeCoClient
+from sim.names import PAPER_ABLATIONS
 
 PAPER = json.loads((Path(__file__).parent / "data" / "paper_numbers.json").read_text())
 SCENARIOS = ("S1", "S2", "S3")
 COLUMNS = ("success_rate", "planning_time_s", "tokens")
-# Table 1's rows: the paper's four ablations, run with Table 1's planner only (Figure 3 sets MeCo beside each
-# planner without them); our own variants run under `meco bench --ablations`
-PAPER_ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective")
+# Table 1's rows are the paper's four ablations (sim/names.py PAPER_ABLATIONS), run with Table 1's planner only
+# (Figure 3 sets MeCo beside each planner without them); our own variants run under `meco bench --ablations`
 # `meco bench paper --scale`: each a preset of --tasks, --planners, --warm and --protocol (a flag given wins). The
 # paper's protocol is `full`: 30 tasks a cell, four planners, each family's cache filled to its k, admission on.
 SCALES: dict[str, dict[str, Any]] = {

@@ -8,13 +8,14 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from sim.errors import CODE_MEANINGS, ErrorCode
+from sim.names import SOURCES, STATUSES
 from sim.task import SAMPLERS
 
-Status = Literal["queued", "running", "succeeded", "failed"]
+Status = Literal[STATUSES]  # type: ignore[valid-type]
 # identical: a solved task's plan served as it is; s_planner: a similar task's plan adapted without the LLM;
 # s_planner+llm: adapted, then the LLM continued from the step that broke; llm: planned by the LLM. "llm" names
 # the planning module: a task whose planner is "expert" was planned by the family's expert there.
-Source = Literal["identical", "s_planner", "llm", "s_planner+llm", "replay", "replay+llm"]
+Source = Literal[SOURCES]  # type: ignore[valid-type]
 LegacySource = Literal["cache", "s_planner", "llm", "s_planner+llm", "replay", "replay+llm"]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 

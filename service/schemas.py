@@ -11,11 +11,12 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from service.families import families
 from service.public import Pose
+from sim.names import ABLATIONS, PLANNERS, SCENARIO_ALIASES, SCENARIO_MODES
 from sim.task import SAMPLERS
 
 FamilyName = Literal[tuple(sorted(families()))]  # type: ignore[valid-type]
 # the LLM planners, and "expert": the family's hand-written planner (no LLM; how a cache is built for a benchmark)
-PlannerName = Literal["central", "roco", "hmas2", "react", "expert"]
+PlannerName = Literal[PLANNERS]  # type: ignore[valid-type]
 Name = Annotated[str, Field(min_length=1, max_length=64)]
 JointValue = Annotated[float, Field(allow_inf_nan=False, ge=-100, le=100)]
 Fraction = Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]
@@ -128,8 +129,7 @@ class TaskCreate(SceneCreate):
                                                  "(warming a cache)")
     admit: bool = Field(True, description="false: use the cache but do not offer this task to it (a benchmark "
                                           "keeps its warm cache as it was)")
-    ablation: Literal["no-similarity", "no-splanner", "no-continuous", "no-selective", "no-splanner-example",
-                      "no-selective-fifo"] | None = Field(
+    ablation: Literal[ABLATIONS] | None = Field(  # type: ignore[valid-type]
         None, description="leave one MeCo mechanism out (the paper's ablations): no-similarity (the nearest cached "
                           "task is the reference, untested), no-splanner (the reference's plan replayed as it is, "
                           "the LLM continuing where a step fails), no-continuous (after an S-Planner failure the "
@@ -213,7 +213,7 @@ class ValidationCreate(SceneCreate):
 class ScenarioCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
     family: FamilyName
-    mode: Literal["random", "similar", "dissimilar", "near", "S1", "S2", "S3"] = Field(
+    mode: Literal[(*SCENARIO_MODES, *SCENARIO_ALIASES)] = Field(  # type: ignore[valid-type]
         description="S1 random: the sampler; S2 similar: a sampled task similar to a cache-table task (alpha >= "
                     "tau or Pi holds); S3 dissimilar: a sampled task nothing cached is similar to; near: a cached "
                     "task with its objects moved a little (an easier variant, not the paper's)")

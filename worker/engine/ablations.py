@@ -21,9 +21,6 @@ from worker.engine.ranking import Ranking, Tested
 from worker.engine.similarity import Match, Similarity, displacement, same_context
 from worker.engine.store import CacheStore, DecodedTasks
 
-PAPER_ABLATIONS = ("no-similarity", "no-splanner", "no-continuous", "no-selective")
-OUR_ABLATIONS = ("no-splanner-example", "no-selective-fifo")
-ABLATIONS = PAPER_ABLATIONS + OUR_ABLATIONS
 NO_SPLANNER = ("no-splanner", "no-splanner-example")  # no S-Planner, and so no identical shortcut either
 
 

@@ -13,12 +13,13 @@ from typing import Any
 from sim.errors import ErrorCode
 from sim.families import load
 from sim.families.family import Family
+from sim.names import ABLATIONS
 from sim.plan import Plan
 from sim.runner import Cell
 from sim.state import SceneState
 from sim.task import TaskSpec
 from sim.twin import Snapshot
-from worker.engine.ablations import ABLATIONS, NO_SPLANNER, nearest_reference
+from worker.engine.ablations import NO_SPLANNER, nearest_reference
 from worker.engine.caching import Admission, admit, admit_fifo, record_hit
 from worker.engine.continuous import continue_plan, plan_task, planner_named
 from worker.engine.plans import unreadable

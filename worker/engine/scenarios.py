@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sim.names import SCENARIO_ALIASES, SCENARIO_MODES
 from sim.runner import Cell
 from sim.task import SAMPLERS, ObjectPose, TaskSpec
 from worker.engine.ranking import Ranking, rank
@@ -21,8 +22,7 @@ from worker.engine.store import CacheStore, InMemoryStore
 from worker.engine.task_model import CachedTask
 from worker.engine.traces import TraceCache
 
-MODES = ("random", "similar", "dissimilar", "near")
-ALIASES = {"S1": "random", "S2": "similar", "S3": "dissimilar"}
+MODES, ALIASES = SCENARIO_MODES, SCENARIO_ALIASES
 SHIFT = 0.02  # [m] largest position change of a near task's object
 TURN = 0.15  # [rad] largest yaw change
 SETTLE_TOL = 0.01  # [m] a generated scene must rest where it was put
