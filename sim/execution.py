@@ -13,8 +13,8 @@ import numpy as np
 
 from sim.families.bodies import CableEnd
 from sim.plan import Trajectory
+from sim.reasons import Reason
 from sim.twin import GRIPPER_CLOSED, GRIPPER_OPEN, Twin
-from sim.validation import Reason
 
 HOLD_TOL = 0.003  # [rad] tracking error under which a robot counts as arrived
 MAX_HOLD_S = 1.0  # [s] longest wait for arrival before a grasp or at the end

@@ -12,12 +12,12 @@ from sim.families.family import Family
 from sim.fingerprint import fingerprint
 from sim.motion import SAFETY_S
 from sim.plan import Plan, Step
+from sim.reasons import Reason
 from sim.seeds import EXPERT, Seeds
 from sim.step_planning import Guide, StepPlan, plan_step
 from sim.task import TaskSpec
 from sim.twin import Settling, Twin
 from sim.validate import check_step
-from sim.validation import Reason
 
 
 @dataclass

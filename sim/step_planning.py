@@ -19,9 +19,9 @@ from sim.geometry import slerp
 from sim.ik import IKStatus, solve_ik
 from sim.motion import DENSE_STEP, first_collision, plan_motion
 from sim.plan import WAIT, Action, GraspEvent, PhaseMark, Point, Step, Trajectory
+from sim.reasons import Reason, evenness_reasons, fmt, reach_reasons, rule_reasons
 from sim.timing import Timed, chain, constant_timing, time_path
 from sim.twin import Twin
-from sim.validation import Reason, evenness_reasons, fmt, reach_reasons, rule_reasons
 
 
 class Guide(Protocol):

@@ -20,9 +20,9 @@ from sim.collision import Held
 from sim.execution import ExecutionTrace, execute
 from sim.motion import DENSE_STEP, densify, first_collision
 from sim.plan import Plan, Step, Trajectory
+from sim.reasons import Reason, rule_reasons
 from sim.task import TaskSpec
 from sim.twin import Twin
-from sim.validation import Reason, rule_reasons
 
 if TYPE_CHECKING:  # a Cell runs its steps through check_step (sim/runner.py)
     from sim.runner import Cell

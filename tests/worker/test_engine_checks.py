@@ -9,9 +9,9 @@ import time
 import pytest
 
 import worker.engine.engine
+from sim.reasons import Reason
 from sim.task import ObjectPose, TaskSpec
 from sim.validate import StepReason, validate_plan
-from sim.validation import Reason
 from tests.worker.rig import Rig, Unhelpful
 from worker.engine.engine import Engine, Solution
 from worker.engine.store import InMemoryStore

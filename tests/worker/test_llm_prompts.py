@@ -4,7 +4,7 @@ the feedback messages, and sizes in the range RoCoBench's prompts have (facts 11
 from __future__ import annotations
 
 from sim.plan import WAIT, Action, Step
-from sim.validation import Reason
+from sim.reasons import Reason
 from worker.llm.prompts import (
     FAILED_EXECUTION,
     RoundRecord,

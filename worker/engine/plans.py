@@ -9,8 +9,8 @@ import numpy as np
 
 from sim.families.family import Family
 from sim.plan import Plan, Step, Trajectory, public_step
+from sim.reasons import Reason
 from sim.validate import PlanVerdict, StepReason
-from sim.validation import Reason
 from worker.llm.parser import ParseFailure, parse_reply
 
 

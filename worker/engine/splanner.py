@@ -13,10 +13,10 @@ import numpy as np
 
 from sim.geometry import angle_between
 from sim.plan import Action, Step
+from sim.reasons import Reason
 from sim.runner import Cell
 from sim.seeds import SPLANNER, Seeds
 from sim.timing import SPLINE_STEP
-from sim.validation import Reason
 from worker.engine.similarity import Segment, replay
 from worker.engine.task_model import CachedTask
 

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 from sim.families.family import Family
 from sim.plan import Step
+from sim.reasons import Reason
 from sim.state import SceneState
-from sim.validation import Reason
 
 # Generic additions to the families' texts, so prompts carry what RoCoBench's do (facts 11.4 sizes).
 OUTPUT_RULES = (
