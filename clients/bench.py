@@ -20,7 +20,7 @@ from tqdm import tqdm
 from clients.carry import FORGOTTEN, arm_finished, same_fill
 from clients.interval import ratio_interval, wilson
 from clients.runlog import RunLog, RunLogError
-from clients.sdk import MeCoClient, ServerError
+from clients.sdk import ClientError, MeCoClient, ServerError
 from service.public import ScenarioPublic, TaskPublic
 from sim.names import ABLATIONS, SCENARIO_ALIASES, SCENARIO_MODES
 
@@ -143,7 +143,7 @@ def compare(family: str, scenario: str, planner: str, records: list[Record],
     return out
 
 
-class Stopped(Exception):
+class Stopped(ClientError):
     """The run is stopping (Ctrl-C, SIGTERM, an error in another thread): no further item starts."""
 
 

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from clients.sdk import MeCoClient
+from clients.sdk import ClientError, MeCoClient
 from service.public import TaskPublic
 
 RUN_DIR = "run"  # under a bench's --out: the log and its services' data dirs (kept out of git: .gitignore)
@@ -22,7 +22,7 @@ LOG_NAME = "results.jsonl"
 POLL_S = 0.05  # how often a submitted task is read until it ends (a hit takes a few hundredths of a second)
 
 
-class RunLogError(ValueError):
+class RunLogError(ClientError, ValueError):
     """The log cannot be used as asked: it holds another run, or a run was started over a log without --resume."""
 
 

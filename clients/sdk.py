@@ -27,7 +27,12 @@ from service.public import (
 FINISHED = ("succeeded", "failed")
 
 
-class APIError(Exception):
+class ClientError(Exception):
+    """Root of the SDK's and the clients' errors: the service refused or failed a call (APIError), or a wait
+    ran out (Timeout)."""
+
+
+class APIError(ClientError):
     """The service refused a call (4xx) or failed (5xx); `detail` is its message, `errors` the field errors."""
 
     def __init__(self, status: int, detail: str, errors: list[dict[str, Any]] | None = None) -> None:
@@ -51,7 +56,7 @@ class ServerError(APIError):
     pass
 
 
-class Timeout(Exception):
+class Timeout(ClientError):
     """A task did not finish within the time the caller gave it."""
 
 

@@ -28,6 +28,7 @@ from service.public import (
 )
 from service.schemas import ScenarioCreate, TaskCreate, ValidationCreate
 from service.security import Caller
+from sim.errors import MecoError
 from sim.plan import public_step
 from sim.task import SAMPLERS
 from worker.storage.exchange import digest
@@ -53,7 +54,7 @@ def _job(session: Session, job_id: str, kind: str, caller: Caller) -> JobRow | N
     return job if job is not None and job.kind == kind and caller.sees(job.tenant) else None
 
 
-class NoPlan(LookupError):
+class NoPlan(MecoError, LookupError):
     """A validation names a task that does not exist or has no plan."""
 
 

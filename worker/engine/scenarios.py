@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sim.errors import MecoError
 from sim.names import SCENARIO_ALIASES, SCENARIO_MODES
 from sim.runner import Cell
 from sim.task import SAMPLERS, ObjectPose, TaskSpec
@@ -29,7 +30,7 @@ SETTLE_TOL = 0.01  # [m] a generated scene must rest where it was put
 DRAWS = 400  # sampled scenes a similar or dissimilar scenario tries before it gives up
 
 
-class NoScenario(LookupError):
+class NoScenario(MecoError, LookupError):
     """The sampler gave no task of the scenario within its draws (a cache too small to be similar to)."""
 
 
