@@ -10,7 +10,7 @@ from tqdm import tqdm
 
 from clients.interval import rate_text, wilson
 from clients.paper import PAPER
-from worker.standin.calibration import measure
+from worker.calibration import measure
 
 
 def target(planner: str, family: str) -> tuple[float | None, str]:

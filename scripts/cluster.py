@@ -14,8 +14,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tests.servers import PostgresServer, RedisServer  # noqa: E402
-from tests.service.procs import MECO, service, standin, wait_http, worker  # noqa: E402
+from devtools.procs import MECO, service, standin, wait_http, worker  # noqa: E402
+from devtools.servers import PostgresServer, RedisServer  # noqa: E402
 
 
 def main(argv: list[str]) -> int:

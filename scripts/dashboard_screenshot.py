@@ -15,7 +15,7 @@ import httpx
 
 from clients.embedded import serve_embedded
 from clients.sdk import MeCoClient
-from tests.servers import chromium_screenshot
+from devtools.servers import chromium_screenshot
 from worker.storage.settings import get_settings
 
 

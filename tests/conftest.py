@@ -43,7 +43,7 @@ def cell_of(cells: dict[str, Cell]):
 def standin_url():
     """A stand-in LLM server process that never errs (no mistake, and any feedback fixed), so every outcome a
     service test asserts is the planner's, not the error model's luck."""
-    from tests.service.procs import standin
+    from devtools.procs import standin
 
     proc, url = standin(error_rate=0.0, fix_rate=1.0)
     yield url

@@ -1,4 +1,4 @@
-"""The real-server helpers of tests/servers.py work: Redis, PostgreSQL and headless Chromium."""
+"""The real-server helpers of devtools/servers.py work: Redis, PostgreSQL and headless Chromium."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import pytest
 import redis
 import sqlalchemy as sa
 
-from tests.servers import PostgresServer, RedisServer, chromium_dump_dom, chromium_screenshot, free_port
+from devtools.servers import PostgresServer, RedisServer, chromium_dump_dom, chromium_screenshot, free_port
 
 PAGE = """<!doctype html>
 <html><head><title>meco check</title></head>

@@ -7,8 +7,8 @@ from __future__ import annotations
 import pytest
 from sqlalchemy import func, select
 
+from devtools.procs import wait_status
 from sim.errors import ErrorCode
-from tests.service.procs import wait_status
 from worker.storage.models import JobRow
 
 HOME_ALICE = [0.0, -1.5708, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]  # Alice's home (rail first), Pack Grocery

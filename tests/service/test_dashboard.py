@@ -10,9 +10,9 @@ from html import unescape
 
 import httpx
 
+from devtools.servers import chromium_dump_dom, chromium_screenshot
 from service.dashboard import ROWS, SMALL, _fmt, _percentile_text
 from service.public import Percentiles
-from tests.servers import chromium_dump_dom, chromium_screenshot
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -14,8 +14,8 @@ import httpx
 import pytest
 import redis
 
-from tests.servers import PostgresServer, RedisServer
-from tests.service.procs import MECO, Proc, service, wait_http, wait_status, worker
+from devtools.procs import MECO, Proc, service, wait_http, wait_status, worker
+from devtools.servers import PostgresServer, RedisServer
 
 K = {"sort_cubes": 2, "pack_grocery": 2}  # small, so that the bound is exercised
 LEASE_S = 4

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import httpx
 
-from tests.servers import chromium_dump_dom
+from devtools.servers import chromium_dump_dom
 
 
 def test_the_api_docs_render_in_chromium_with_the_network_off(embedded) -> None:

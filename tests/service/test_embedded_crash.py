@@ -8,8 +8,8 @@ import os
 import signal
 import time
 
+from devtools.procs import wait_status
 from tests.embedded import running_service
-from tests.service.procs import wait_status
 from worker.jobs.dispatch import MAX_ATTEMPTS
 
 QUEUED_SEEDS = [1, 2, 3, 4, 5, 6]  # distinct scenes, so each is real work and not a cache hit

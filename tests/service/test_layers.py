@@ -3,6 +3,7 @@ them is a job), and the SDK has one method per API operation."""
 
 from __future__ import annotations
 
+import ast
 import subprocess
 import sys
 from pathlib import Path
@@ -10,7 +11,7 @@ from pathlib import Path
 import httpx
 
 from clients.sdk import MeCoClient
-from tests.service.procs import admin_key, service, wait_status
+from devtools.procs import admin_key, service, wait_status
 
 # The modules the service process must not load: physics, motion planning, the engine and the LLM planners.
 HEAVY = ("mujoco", "ompl", "worker.engine.engine", "worker.engine.similarity", "worker.llm.loop", "sim.twin",
@@ -60,3 +61,18 @@ def test_meco_serve_runs_tasks_without_loading_mujoco(tmp_path, standin_url) -> 
         assert "site-packages/mujoco/" not in maps and "site-packages/ompl/" not in maps
     finally:
         proc.stop()
+
+
+def test_the_llm_layer_and_the_stand_in_import_neither_each_other_and_scripts_no_tests() -> None:
+    root = Path(__file__).resolve().parents[2]
+
+    def imports(path: Path) -> set[str]:
+        tree = ast.parse(path.read_text())
+        return {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)} | \
+            {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+
+    for inner, other in (("worker/llm", "worker.standin"), ("worker/standin", "worker.llm")):
+        for path in (root / inner).glob("*.py"):
+            assert not {m for m in imports(path) if m.startswith(other)}, path
+    for path in (root / "scripts").glob("*.py"):
+        assert not {m for m in imports(path) if m.split(".")[0] == "tests"}, path

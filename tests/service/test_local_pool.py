@@ -10,10 +10,10 @@ from pathlib import Path
 
 import httpx
 
+from devtools.procs import admin_key, service, wait_status
 from service import crud
 from service.schemas import TaskCreate
 from tests.embedded import running_service
-from tests.service.procs import admin_key, service, wait_status
 
 TASK = {"family": "sort_cubes", "scene_seed": 9}
 

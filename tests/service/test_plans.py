@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import copy
 
-from tests.service.procs import wait_status
+from devtools.procs import wait_status
 
 
 def _validate(c, body: dict) -> dict:  # noqa: ANN001

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
+from devtools.procs import standin, wait_status
 from tests.embedded import running_service
-from tests.service.procs import standin, wait_status
 
 
 @pytest.fixture(scope="module")

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from sqlalchemy import inspect
 
+from devtools.procs import admin_key
 from service.runtime import start
 from service.security import caller_of, key_count
-from tests.service.procs import admin_key
 from worker.storage.session import make_engine
 from worker.storage.settings import Settings
 

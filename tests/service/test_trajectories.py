@@ -6,7 +6,7 @@ from __future__ import annotations
 from sqlalchemy import update
 
 from clients.sdk import MeCoClient
-from tests.service.procs import wait_status
+from devtools.procs import wait_status
 from worker.storage.models import JobRow
 
 UR5E = ["rail_joint", "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",

@@ -3,7 +3,7 @@ one control_msgs/JointTolerance per joint, named as its controller names it, wit
 
 from __future__ import annotations
 
-from tests.service.procs import wait_status
+from devtools.procs import wait_status
 
 PATH = {"position": 0.02, "velocity": 0.5, "acceleration": -1.0}  # [rad or m, /s, /s^2]; -1: not checked
 GOAL = {"position": 0.003, "velocity": 0.01, "acceleration": -1.0}

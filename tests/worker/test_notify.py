@@ -8,7 +8,7 @@ import threading
 
 import pytest
 
-from tests.servers import RedisServer
+from devtools.servers import RedisServer
 from worker.jobs.notify import Notices, RedisListener, publish
 from worker.storage.session import redis_client
 

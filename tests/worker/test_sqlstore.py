@@ -9,9 +9,9 @@ import threading
 import numpy as np
 import pytest
 
+from devtools.servers import PostgresServer, RedisServer
 from sim.plan import Action, GraspEvent, Plan, Step, Trajectory
 from sim.task import ObjectPose, TaskSpec
-from tests.servers import PostgresServer, RedisServer
 from worker.engine.task_model import CachedTask
 from worker.storage.session import make_engine, migrate, redis_client, sessions
 from worker.storage.sqlstore import SqlStore, TooManyPins, count_hits

@@ -13,8 +13,8 @@ from alembic import command
 from alembic.config import Config
 from sqlalchemy import func, insert, select, text
 
+from devtools.servers import PostgresServer
 from sim.plan import Plan
-from tests.servers import PostgresServer
 from worker.engine.engine import Metrics, Solution
 from worker.storage import tallies
 from worker.storage.models import ApiKeyRow, CacheEntryRow, JobRow, LfuClockRow, PlanRow

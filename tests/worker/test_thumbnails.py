@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.servers import PostgresServer
+from devtools.servers import PostgresServer
 from worker.storage import thumbnails
 from worker.storage.session import make_engine, migrate
 

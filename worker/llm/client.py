@@ -15,7 +15,7 @@ import httpcore
 import httpx
 
 from sim.errors import MecoError
-from worker.standin.config import LATENCY_KEY
+from worker.wire import LATENCY_KEY
 
 DEFAULT_BASE_URL = "https://api.deepseek.com"
 DEFAULT_MODEL = "deepseek-chat"

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from worker.llm.parser import ParseFailure, parse_reply
 from worker.llm.planner import Attempt, Chat, Planner, RoundView
-from worker.llm.prompts import AGENT_FEEDBACK, central_parse_feedback, central_prompt, chat_message, check_prompt
+from worker.llm.prompts import central_parse_feedback, central_prompt, chat_message, check_prompt
+from worker.wire import AGENT_FEEDBACK
 
 
 class HMAS2Planner(Planner):

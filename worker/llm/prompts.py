@@ -10,6 +10,7 @@ from sim.families.family import Family
 from sim.plan import Step
 from sim.reasons import Reason
 from sim.state import SceneState
+from worker.wire import CHECK_HEADING, REACT_GUIDE
 
 # Generic additions to the families' texts, so prompts carry what RoCoBench's do (facts 11.4 sizes).
 OUTPUT_RULES = (
@@ -130,16 +131,10 @@ def central_prompt(family: Family, state: SceneState, history: Sequence[RoundRec
     return "\n\n".join(p for p in parts if p)
 
 
-CHECK_HEADING = "[Assignment Check]"
-AGENT_FEEDBACK = "[Agent Feedback]:"
 CHECK_RULES = (
     "Check only your own action against the task rules, your reach and the scene. If it is right, reply with "
     "the single word AGREE. If it is wrong or missing, reply DISAGREE and say in one sentence what is wrong and "
     "which action you should take instead.")
-REACT_GUIDE = (
-    "[ReAct]\nAnswer in two parts. First 'Thought:' and your reasoning about the scene, the rules and any "
-    "Observation below. Then 'Action:' and the plan, starting with EXECUTE and following [Action Output "
-    "Instruction] strictly. After each Action you will see an Observation: the environment's feedback.")
 
 
 def check_prompt(family: Family, state: SceneState, agent: str, assigned: str) -> str:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from sim.families.profile import ErrorModel
+from worker.wire import LATENCY_KEY  # re-exported: the stand-in reports its latency under it
 
 if TYPE_CHECKING:  # the service reads MODEL from here and loads no family (and no MuJoCo)
     from sim.families.family import Family
@@ -21,7 +22,6 @@ LATENCY_PER_TOKEN_S = 1.0 / 60.0
 # off: answer at once; model: answer at once and report the modelled latency in `usage` (clients count it as
 # LLM time, so planning time means what it would with DeepSeek); sleep: really wait the modelled latency.
 LATENCY_MODES = ("off", "model", "sleep")
-LATENCY_KEY = "modelled_latency_s"  # the usage field the stand-in reports it in (no real backend has it)
 
 __all__ = ["LATENCY_KEY", "LATENCY_MODES", "MODEL", "ErrorModel", "StandinConfig", "latency_model"]
 

@@ -9,7 +9,7 @@ from functools import cache
 
 from sim.families import ALL, Family, load
 from sim.state import SceneState
-from worker.llm.prompts import AGENT_FEEDBACK, CHECK_HEADING, REACT_GUIDE
+from worker.wire import AGENT_FEEDBACK, CHECK_HEADING, REACT_GUIDE
 
 SCENE_HEADING = "[Scene description]"
 CURRENT_ROUND = "== Current Round =="

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import httpx
 
-from tests.servers import free_port
+from devtools.servers import free_port
 
 MECO = str(Path(sys.executable).with_name("meco"))
 

@@ -1,6 +1,7 @@
-"""Measuring plain LLM planning against the stand-in (no memoization: the feedback loop from a fresh scene),
-to calibrate a family's error model (Family.standin): `meco standin calibrate` for the table of every family
-against the paper, `python -m worker.standin.calibration --family <name> --seeds 30` to fit one."""
+"""Measuring plain LLM planning against the stand-in (no memoization: the feedback loop from a fresh scene; a
+module above both the LLM layer and the stand-in, which import neither each other nor it), to calibrate a
+family's error model (Family.standin): `meco standin calibrate` for the table of every family against the
+paper, `python -m worker.calibration --family <name> --seeds 30` to fit one."""
 
 from __future__ import annotations
 
