@@ -1,4 +1,5 @@
-"""Shared fixtures: one loaded cell per family for the whole session (as a worker keeps them)."""
+"""Shared fixtures: one loaded cell per family for the whole session (as a worker keeps them), a stand-in that
+never errs, and an engine with its own in-memory cache (the engine's and the families' reuse tests)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,11 @@ import pytest  # noqa: E402
 
 from sim.families import load  # noqa: E402
 from sim.runner import Cell  # noqa: E402
+from tests.worker.rig import Rig  # noqa: E402
+from worker.engine.engine import Engine  # noqa: E402
+from worker.engine.store import InMemoryStore  # noqa: E402
+from worker.llm.client import ChatClient  # noqa: E402
+from worker.standin.server import start_in_thread  # noqa: E402
 
 # The files that take longest (a core-minute or more), first: the suite's workers (pytest-xdist, a file each)
 # start them at once and fill the rest around them, rather than ending on them.
@@ -48,3 +54,18 @@ def standin_url():
     proc, url = standin(error_rate=0.0, fix_rate=1.0)
     yield url
     proc.stop()
+
+
+@pytest.fixture(scope="session")
+def standin():
+    """A stand-in that never errs, in a thread of the test process."""
+    url, stop = start_in_thread(seed=0, error_rate=0.0, fix_rate=1.0)
+    yield url
+    stop()
+
+
+@pytest.fixture
+def rig(standin, cells) -> Rig:  # noqa: ANN001
+    eng = Engine(ChatClient(standin, "meco-standin"), "central")
+    eng.cells = cells
+    return Rig(eng, InMemoryStore())

@@ -2,7 +2,7 @@
 45 ms for a 3,400-token prompt, twice or three times per call, nearly all of the stand-in's time (2026-12-22).
 Here the split is the tokenizer's own rules (its tokenizer.json) run by the regex module, and the words go through
 the package's byte-level BPE as before (each word's ids kept), so the ids are the package's for every prompt of
-ours (tests/worker/test_standin_tokens.py), and DeepSeek's own (HuggingFace tokenizers') where the package's
+ours (tests/worker/standin/test_standin_tokens.py), and DeepSeek's own (HuggingFace tokenizers') where the package's
 split is off: a run of spaces before a word, which no prompt of ours has."""
 
 from __future__ import annotations

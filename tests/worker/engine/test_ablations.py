@@ -6,8 +6,8 @@ import pytest
 
 from sim.families import load
 from sim.plan import Plan
+from tests.worker.engine.test_engine import Recording, _expert_reference, _nudged, broken_at_step_two
 from tests.worker.rig import Rig
-from tests.worker.test_engine import Recording, _expert_reference, _nudged, broken_at_step_two
 from worker.engine.caching import admit, admit_fifo
 from worker.engine.engine import Engine
 from worker.engine.similarity import point_mapping

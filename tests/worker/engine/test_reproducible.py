@@ -26,7 +26,7 @@ from worker.llm.planners import CentralPlanner
 from worker.standin.config import StandinConfig
 from worker.standin.responder import respond
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _start(families: list[str], hash_seed: int) -> subprocess.Popen:
