@@ -106,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--key", required=True)
     ap.add_argument("--family", default=None, help="default: the first family the service has registered")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--task", default=None, help="follow a task that has run (its id) instead of posting one")
     ap.add_argument("--plot", type=Path, default=None, help="PNG of one robot's commanded and followed joints")
     ap.add_argument("--step", type=int, default=1, help="the step to plot (1-based)")
     ap.add_argument("--robot", default=None, help="the robot to plot; default: the one that moves most in the step")
@@ -114,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
         family = args.family or sorted(client.info()["k"])[0]
         failed = False
         try:
-            task = client.run({"family": family, "scene_seed": args.seed})
+            task = client.get(args.task) if args.task else client.run({"family": family, "scene_seed": args.seed})
+            family = task.family
             m = task.metrics
             print(f"task {task.id}: {task.status}, source {task.source}, {len(task.plan.steps) if task.plan else 0} "
                   f"steps, planning {m.planning_time_s:.2f} s, {m.llm_calls} LLM calls" if m else
@@ -139,7 +141,8 @@ def main(argv: list[str] | None = None) -> int:
                 print_step(robot, servos[robot.robot], followed[step.step][robot.robot])
         goals_met = print_summary(trajectories, servos, followed, wall)
         try:
-            verdict = None if failed else client.validate({"family": family, "scene_seed": args.seed},
+            scene = task.spec if args.task else {"family": family, "scene_seed": args.seed}
+            verdict = None if failed else client.validate(scene,
                                                           plan=followed_plan(task.plan, columns, followed))
         except APIError as e:
             print(f"the validator refused the plan as followed: {e}", file=sys.stderr)

@@ -8,17 +8,33 @@ import re
 import subprocess
 import sys
 
+from sqlalchemy import update
+
 from tests.embedded import running_service
+from worker.storage.models import JobRow
 
 FLOAT = r"(\d+\.\d{4})"
 
 
+def _controller(svc, *args: str) -> subprocess.CompletedProcess:  # noqa: ANN001
+    return subprocess.run([sys.executable, "-m", "clients.examples.controller", "--url", svc.url, "--key",
+                           svc.submit_key, *args], capture_output=True, text=True, timeout=600, check=False)
+
+
 def test_controller_follows_each_robots_trajectory_and_the_validator_accepts_it(tmp_path, standin_url) -> None:
-    png = tmp_path / "step.png"
+    png, failed_png = tmp_path / "step.png", tmp_path / "failed.png"
     with running_service(tmp_path, standin_url) as svc:
-        run = subprocess.run([sys.executable, "-m", "clients.examples.controller", "--url", svc.url, "--key",
-                              svc.submit_key, "--family", "pack_grocery", "--seed", "3", "--plot", str(png)],
-                             capture_output=True, text=True, timeout=600, check=False)
+        run = _controller(svc, "--family", "pack_grocery", "--seed", "3", "--plot", str(png))
+        task_id = re.search(r"^task ([0-9a-f]{32}): ", run.stdout, flags=re.M).group(1)
+        with svc.runtime.sessions.begin() as s:  # the same task as if it had failed after its steps ran
+            s.execute(update(JobRow).where(JobRow.id == task_id).values(
+                status="failed", error="the task is not complete after the last step (8 executed): apple is not "
+                                       "in the bin", error_code="PLANNING_FAILED"))
+        failed = _controller(svc, "--task", task_id, "--plot", str(failed_png))
+    assert failed.returncode == 1 and "the task failed (PLANNING_FAILED): the task is not complete after the last " \
+        "step (8 executed): apple is not in the bin" in failed.stderr, failed.stdout + failed.stderr
+    assert "validator on the plan" not in failed.stdout and failed_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert re.search(r"^plot of (Alice|Bob) in step 1: ", failed.stdout, flags=re.M)
     assert run.returncode == 0, run.stdout + run.stderr
     out = run.stdout
     m = re.search(r"^task [0-9a-f]{32}: succeeded, source llm, (\d+) steps", out, flags=re.M)
