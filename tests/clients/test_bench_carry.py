@@ -5,7 +5,6 @@ copy of it, plain's finished tasks stay, and the run ends with the results of an
 from __future__ import annotations
 
 import shutil
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -13,41 +12,19 @@ import pytest
 from sqlalchemy import create_engine, func, select
 
 from clients.carry import FORGOTTEN, forget_lost
-from clients.embedded import DB_NAME, KeptStores, seeded
+from clients.embedded import DB_NAME, KeptStores
 from clients.paper import run_paper
 from clients.runlog import RunLog
-from clients.sdk import MeCoClient
-from tests.embedded import running_service
+from tests.clients.runs import Stop, rows, services, stopping_log
 from worker.storage.models import JobRow
 
 PARAMS = {"families": ["sort_cubes"], "tasks": 1, "warm": 2, "planners": ["central"]}  # plain and MeCo, S1-S3
-SAME = ("family", "scenario", "method", "pair", "success", "source", "llm_calls", "prompt_tokens",
-        "completion_tokens", "score", "verdict")  # not ids: each service names its entries
-
-
-class Stop(Exception):
-    """A stop in mid-run, the moment MeCo's S2 task has been submitted (its S1 task done)."""
-
-
-class StoppingLog(RunLog):
-    def put(self, kind: str, *key: Any, value: Any) -> Any:
-        out = super().put(kind, *key, value=value)
-        if kind == "submitted" and key[0] == "task" and key[2] == "similar" and key[-1] == "meco":
-            raise Stop
-        return out
+StoppingLog = stopping_log(lambda kind, key: kind == "submitted" and key[0] == "task" and key[2] == "similar"
+                           and key[-1] == "meco")  # MeCo's S2 task submitted, its S1 task done
 
 
 def _run(folder: Path, standin_url: str, log: RunLog) -> dict[str, Any]:
-    def path(name: str) -> Path:
-        (folder / name).mkdir(parents=True, exist_ok=True)
-        return folder / name
-
-    @contextmanager
-    def service(name: str, copy_of: str | None = None):
-        with running_service(seeded(path, name, copy_of), standin_url) as svc, \
-                MeCoClient(svc.url, svc.admin_key) as client:
-            yield client
-
+    path, service = services(folder, standin_url)
     return run_paper(service, PARAMS["families"], PARAMS["tasks"], PARAMS["warm"], PARAMS["planners"],
                      progress=False, protocol="deployed", log=log, fill="expert",
                      stores=lambda p: KeptStores(service, path, f"{p}-warm", f"{p}-"),
@@ -73,10 +50,8 @@ def test_a_run_carried_with_its_log_only_ends_as_an_uninterrupted_one(tmp_path, 
     log = RunLog(tmp_path / "carried.jsonl", PARAMS, resume=True)
     carried = _run(tmp_path / "carried", standin_url, log)
 
-    def rows(run: dict[str, Any]) -> list[tuple[Any, ...]]:
-        return sorted(tuple(t[f] for f in SAME) for t in run["runs"]["central"]["tasks"])
-
-    assert carried["complete"] and len(rows(whole)) == 6 and rows(carried) == rows(whole)
+    done, want = rows(carried["runs"]["central"]["tasks"]), rows(whole["runs"]["central"]["tasks"])
+    assert carried["complete"] and len(want) == 6 and done == want
     assert carried["runs"]["central"]["warm"] == whole["runs"]["central"]["warm"]
     mine = log.scope("central")
     assert mine.get(FORGOTTEN, "", "sort_cubes") == mine.get("warmed", "", "sort_cubes")  # filled again, the same

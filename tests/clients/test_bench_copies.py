@@ -4,33 +4,19 @@ The warm-up here is the expert's (planner "expert"): no LLM call fills the cache
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import create_engine, func, select
 
 from clients.bench import run_bench
-from clients.embedded import DB_NAME, KEPT, KeptStores, seeded
-from clients.sdk import MeCoClient
-from tests.embedded import running_service
+from clients.embedded import DB_NAME, KEPT, KeptStores
+from tests.clients.runs import rows, services
 from worker.storage.models import JobRow
-
-SAME = ("family", "scenario", "method", "pair", "success", "source", "llm_calls", "prompt_tokens",
-        "completion_tokens", "score", "verdict")  # not ids: each service names its entries
 
 
 def _run(folder: Path, standin_url: str, copies: bool) -> dict[str, Any]:
-    def path(name: str) -> Path:
-        (folder / name).mkdir(parents=True, exist_ok=True)
-        return folder / name
-
-    @contextmanager
-    def service(name: str, copy_of: str | None = None):
-        with running_service(seeded(path, name, copy_of), standin_url) as svc, \
-                MeCoClient(svc.url, svc.admin_key) as client:
-            yield client
-
+    path, service = services(folder, standin_url)
     stores = KeptStores(service, path, "warm") if copies else None
     with service("warm") as client:
         return run_bench(client, ["sort_cubes"], ["S2"], 2, 2, concurrency=2, progress=False,
@@ -47,10 +33,7 @@ def test_arms_on_copies_of_the_warm_store_end_as_on_imports(tmp_path, standin_ur
     imported = _run(tmp_path / "imported", standin_url, copies=False)
     copied = _run(tmp_path / "copied", standin_url, copies=True)
 
-    def rows(run: dict[str, Any]) -> list[tuple[Any, ...]]:
-        return sorted(tuple(t[f] for f in SAME) for t in run["tasks"])
-
-    assert len(copied["tasks"]) == 4 and rows(copied) == rows(imported)
+    assert len(copied["tasks"]) == 4 and rows(copied["tasks"]) == rows(imported["tasks"])
     assert copied["warm"] == imported["warm"] and copied["fill"] == "expert"
     held = imported["copies"]["meco"]["sort_cubes"]  # the arm held the warm cache, all of it
     assert copied["copies"]["meco"]["sort_cubes"]["copied"] == held["imported"] >= 2 and not held["refused"]

@@ -13,25 +13,14 @@ from sqlalchemy import create_engine, func, select
 from clients.bench import method_order, results_of, run_bench
 from clients.runlog import RunLog, RunLogError
 from clients.sdk import MeCoClient
+from tests.clients.runs import Stop, rows, stopping_log
 from tests.embedded import running_service
 from worker.storage.models import JobRow
 
 PARAMS = {"families": ["sort_cubes"], "scenarios": ["S2"], "tasks": 2, "warm": 2, "protocol": "deployed",
           "ablations": ["no-splanner"]}  # two arms: they run side by side, each on a service of its own
-SAME = ("family", "scenario", "method", "pair", "success", "source", "llm_calls", "prompt_tokens",
-        "completion_tokens", "score", "verdict")  # not ids: each service names its entries
-
-
-class Stop(Exception):
-    """A stop in mid-run, the moment MeCo's first task has been submitted (before it is waited for)."""
-
-
-class StoppingLog(RunLog):
-    def put(self, kind: str, *key: Any, value: Any) -> Any:
-        out = super().put(kind, *key, value=value)
-        if kind == "submitted" and key[0] == "task" and key[-1] == "meco":
-            raise Stop
-        return out
+# a stop in mid-run, the moment MeCo's first task has been submitted (before it is waited for)
+StoppingLog = stopping_log(lambda kind, key: kind == "submitted" and key[0] == "task" and key[-1] == "meco")
 
 
 def _run(folder: Path, standin_url: str, log: RunLog) -> dict[str, Any]:
@@ -70,10 +59,7 @@ def test_a_stopped_run_resumed_ends_as_an_uninterrupted_one(tmp_path, standin_ur
     assert not partial["complete"] and whole["complete"]
     resumed = _run(tmp_path / "cut", standin_url, log)
 
-    def rows(run: dict[str, Any]) -> list[tuple[Any, ...]]:
-        return sorted(tuple(t[f] for f in SAME) for t in run["tasks"])
-
-    assert len(whole["tasks"]) == 6 and rows(resumed) == rows(whole)
+    assert len(whole["tasks"]) == 6 and rows(resumed["tasks"]) == rows(whole["tasks"])
     assert resumed["warm"] == whole["warm"] and resumed["copies"] == whole["copies"]
     assert [{k: v for k, v in r.items() if "time" not in k} for r in resumed["results"]] == \
         [{k: v for k, v in r.items() if "time" not in k} for r in whole["results"]]
