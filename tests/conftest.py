@@ -20,7 +20,8 @@ from worker.standin.server import start_in_thread  # noqa: E402
 # The files that take longest (a core-minute or more), first: the suite's workers (pytest-xdist, a file each)
 # start them at once and fill the rest around them, rather than ending on them.
 LONGEST_FIRST = ("test_hits_under_load_sort.py", "test_hits_under_load_pack.py", "test_bench.py",
-                 "test_embedded_crash.py", "test_reproducible.py", "test_deployment.py", "test_search_bench.py")
+                 "test_bench_resume.py", "test_fuzz.py", "test_bench_copies.py", "test_embedded_crash.py",
+                 "test_reproducible.py", "test_deployment.py", "test_search_bench.py")
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
