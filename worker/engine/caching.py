@@ -45,8 +45,8 @@ def admit(store: CacheStore, task: CachedTask, s_base: int | None, k: int, succe
     if s_base is not None:
         if task.steps > s_base:
             return Admission(False, f"effective step count S={task.steps} > S_base={s_base}")
-        table = store.cache_table(task.family)
-        if len(table) >= k and any(t.signature == task.signature for t in table):
+        held = store.cache_signatures(task.family)
+        if len(held) >= k and task.signature in held:
             return Admission(False, f"duplicate of a cached task (signature {task.signature})")
     store.add(task)
     store.refresh(task.family, k)

@@ -211,8 +211,9 @@ class Engine:
         ids = set(self.fresh(store, cell, store.context_ids(family.name, context_key(family, spec), table)))
         tasks = [t for t in (self.decoded.get(store, i) for i in sorted(ids)) if t is not None]
         ranking = rank(cell, tasks, spec, 1, self.traces)
-        if not ranking.matches and not ranking.tested:
-            scenes = {i: t.spec for i in table if (t := self.decoded.get(store, i)) is not None}
+        if not ranking.matches and not ranking.tested:  # the scenes only: decoding the table's plans to say why
+            held = store.specs(table)  # took 10 s of a Make Sandwich miss (k 700, more than `decoded` keeps)
+            scenes = {i: held[i] for i in table if i in held}
             ranking.tested += why_missed(family, scenes, spec, ranking, self.regions)
         return ranking
 

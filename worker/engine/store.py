@@ -98,6 +98,11 @@ class CacheStore(ABC):
     def cache_table(self, family: str) -> list[CachedTask]:
         return [t for t in (self.get(i) for i in self.cache_ids(family)) if t is not None]
 
+    def cache_signatures(self, family: str) -> list[str]:
+        """The cache table's signatures, one an entry: what admission's de-duplication reads, without the
+        plans (decoding Make Sandwich's 700 took 5 s of every admitted task)."""
+        return [t.signature for t in self.cache_table(family)]
+
 
 class InMemoryStore(CacheStore):
     def __init__(self) -> None:

@@ -72,6 +72,9 @@ class JobEffects(CacheStore):
     def cache_ids(self, family: str) -> list[str]:
         return self.base.cache_ids(family)
 
+    def cache_signatures(self, family: str) -> list[str]:
+        return self.base.cache_signatures(family)  # as the base's cache table: the same ids, the same rows
+
     def exact_ids(self, family: str, key: str) -> list[str]:
         return self.base.exact_ids(family, key)
 

@@ -247,6 +247,13 @@ class SqlStore(CacheStore):
         with self.sessions() as s:
             return list(s.execute(top_k_query(self.tenant, family, self.k_of(family))).scalars())
 
+    def cache_signatures(self, family: str) -> list[str]:
+        ids = self.cache_ids(family)
+        with self.sessions() as s:
+            held = dict(s.execute(select(CacheEntryRow.id, CacheEntryRow.signature)
+                                  .where(self.mine, CacheEntryRow.id.in_(ids))).all())
+        return [held[i] for i in ids if i in held]  # in the cache table's order
+
     def set_cache_ids(self, family: str, ids: list[str]) -> None:
         """Nothing to store: the cache table is computed from the frequencies on every read."""
 

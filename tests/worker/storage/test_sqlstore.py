@@ -187,3 +187,16 @@ def test_a_tenant_sees_only_its_own_entries_in_sql_and_in_redis(hot) -> None:  #
     a.hot.r.flushall()  # rebuilt per tenant from SQL
     assert a.cache_ids("fam_a") == ["t01"] and b.cache_ids("fam_a") == ["b01"]
     assert [t.id for t in b.global_table("fam_a")] == ["b01"]
+
+
+def test_the_cache_tables_signatures_and_scenes_read_without_plans_are_the_decoded_ones(store: SqlStore) -> None:
+    """Admission's de-duplication and a miss's explanation read these instead of decoding every plan of the
+    table (Make Sandwich's 700: 5 s and 10 s of a task); they must be what the decoded table says."""
+    for i in range(5):
+        store.add(_task(i, frequency=i % 3))
+    store.add(_task(9, family="fam_b"))
+    table = store.cache_table("fam_a")
+    assert len(table) == K and store.cache_signatures("fam_a") == [t.signature for t in table]
+    held = store.specs(store.cache_ids("fam_a"))
+    assert held == {t.id: t.spec for t in table}
+    assert store.cache_signatures("fam_b") == ["sig9"] and store.cache_signatures("none") == []
