@@ -28,12 +28,12 @@ def nearest_reference(store: CacheStore, decoded: DecodedTasks, cell: Cell, spec
     """The ablation without similarity testing: the cache-table task of the same context (objects, C,
     obstacles) whose objects moved least on average, taken as similar untested; no next reference."""
     family = cell.family
-    tasks = [t for i in store.cache_ids(family.name) if (t := decoded.get(store, i)) is not None
-             and same_context(family, t.spec, spec) is None]
+    scenes = store.specs(store.cache_ids(family.name))  # the scenes only: the one chosen is decoded, not all k
+    near = [(displacement(s, spec), i) for i, s in scenes.items() if same_context(family, s, spec) is None]
     out = Ranking(pool=[])
-    if not tasks:
+    best = next((t for _, i in sorted(near) if (t := decoded.get(store, i)) is not None), None)
+    if best is None:
         return out
-    best = min(tasks, key=lambda t: (displacement(t.spec, spec), t.id))
     d = displacement(best.spec, spec)
     why = f"no similarity testing (ablation): the nearest cache-table task, objects moved {d:.3f} m on average"
     out.matches.append(Match(best, Similarity(True, round(1.0 / (1.0 + d), 4), why)))
