@@ -174,8 +174,9 @@ def markdown(report: dict[str, Any]) -> str:
     for family in dict.fromkeys(r["family"] for r in rows):
         for scenario in dict.fromkeys(r["scenario"] for r in rows if r["family"] == family):
             mine = [r for r in rows if (r["family"], r["scenario"]) == (family, scenario)]
+            warmed = report["warm"].get(family)  # none yet in a partial run's planner that has not started
             note = (" (the cache is empty, so these are random tasks)" if scenario == "similar"
-                    and not report["warm"][family]["global_table"] else "")
+                    and warmed is not None and not warmed["global_table"] else "")
             lines += [f"## {family}, {LABEL.get(scenario, scenario)}{note}", "",
                       "| method | tasks | success [95 % interval] | planning time s (mean / tstd / p50 / p95) "
                       "| LLM calls | tokens (mean / tstd) | sources | time s: LLM / twin planning / physics / sum |",
