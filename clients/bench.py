@@ -365,10 +365,11 @@ def results_of(log: RunLog, families: list[str], scenarios: list[str], tasks: in
         warmed[f"{family} {arm}" if arm else family] = value
     complete = True  # every scenario made (or known not to be) and every task of every method finished
     for family in families:
-        if said := same_draws({mode: scenarios_in(log, family, mode, tasks)[0] for mode in scenarios}):
+        held = {mode: scenarios_in(log, family, mode, tasks) for mode in scenarios}  # read once, used twice
+        if said := same_draws({mode: made for mode, (made, _) in held.items()}):
             same[family] = said
         for mode in scenarios:
-            made, why = scenarios_in(log, family, mode, tasks)
+            made, why = held[mode]
             if why:
                 missing[f"{family} {mode}"] = why
             recs = [Record.of(TaskPublic.model_validate(done), mode, method, made[i], i)
