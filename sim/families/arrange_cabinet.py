@@ -178,8 +178,7 @@ class ArrangeCabinet(Family):
             "whose handle you hold; you keep holding it.\n3) PICK <mug or cup> PLACE <mug_coaster or "
             "cup_coaster>: take the object out of the cabinet and put it on a coaster, in one action.\n"
             "4) WAIT: do nothing this round; a robot holding a door keeps it open by WAITing."),
-        output_instruction=(
-            "[Action Output Instruction]\nFirst output EXECUTE, then one line per robot:\nEXECUTE\n"
+        output_example=(
             "NAME Alice ACTION PICK left_door_handle\nNAME Bob ACTION OPEN right_door_handle\n"
             "NAME Chad ACTION PICK mug PLACE mug_coaster"),
         agent_goals={"Alice": "open the left door and hold it open", "Bob": "open the right door and hold it open",

@@ -94,7 +94,7 @@ class PromptTexts:
 
     task_context: str
     action_options: str
-    output_instruction: str
+    output_example: str  # the NAME ... ACTION ... lines under RoCo's output format (worker/llm/prompts.py)
     path_instruction: str = ""
     path_notes: str = ""  # after the generic PATH guide: what a PATH must keep clear of in this cell
     agent_goals: dict[str, str] = field(default_factory=dict)

@@ -146,9 +146,7 @@ class MoveRope(Family):
             "2) PUT <rope end> <groove_left_end or groove_right_end> PATH <path>: carry the end you hold to a groove "
             "end and let go; both robots PUT together, one groove end each.\n"
             "Only PICK and PUT are supported: both robots act in every step."),
-        output_instruction=(
-            "[Action Output Instruction]\nFirst output EXECUTE, then one line per robot with its action and a "
-            f"PATH of exactly {PATH_POINTS} (x, y, z) gripper positions:\nEXECUTE\n"
+        output_example=(
             "NAME Alice ACTION PICK rope_front_end PATH [(0.00, 0.10, 0.50), (-0.30, 0.25, 0.50), "
             "(-0.60, 0.40, 0.50), (-0.90, 0.50, 0.40), (-1.10, 0.50, 0.25)]\n"
             "NAME Bob ACTION PICK rope_back_end PATH [...]"),

@@ -106,9 +106,7 @@ class PackGrocery(Family):
             "2) PLACE <obj> <slot> PATH <path>: put the item you hold into a bin slot (bin_front_left, "
             "bin_front_middle, bin_front_right, bin_back_left, bin_back_middle, bin_back_right).\n"
             "3) WAIT PATH <path>: stay where you are."),
-        output_instruction=(
-            "[Action Output Instruction]\nFirst output EXECUTE, then one line per robot with its action and a "
-            "PATH of exactly 4 (x, y, z) gripper positions:\nEXECUTE\n"
+        output_example=(
             "NAME Alice ACTION PICK apple PATH [(0.10, 0.20, 0.50), (0.00, 0.30, 0.50), (-0.10, 0.35, 0.45), "
             "(-0.20, 0.40, 0.35)]\nNAME Bob ACTION PLACE banana bin_back_left PATH [...]"),
         path_instruction=(

@@ -109,8 +109,7 @@ class SortCubes(Family):
             "[Action Options]\n1) PICK <cube> PLACE <panel>: pick a cube from a panel you can reach and place it "
             "on a panel you can reach. A cube can only be placed on its own target panel, panel1, panel3, panel5 "
             "or panel7.\n2) WAIT: do nothing this round."),
-        output_instruction=(
-            "[Action Output Instruction]\nFirst output EXECUTE, then one line per robot:\nEXECUTE\n"
+        output_example=(
             "NAME Alice ACTION PICK red_square PLACE panel3\nNAME Bob ACTION WAIT\n"
             "NAME Chad ACTION PICK green_trapezoid PLACE panel6"),
         agent_goals={"Alice": "put blue_square on panel2", "Bob": "put pink_polygon on panel4",

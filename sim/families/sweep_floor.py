@@ -154,8 +154,7 @@ class SweepFloor(Family):
             "2) SWEEP <cube>: only Bob, only when both tools are at the cube: sweep it into the dustpan. Alice "
             "must WAIT while Bob SWEEPs.\n3) DUMP: only Alice, when the dustpan holds cubes: dump them into the "
             "trash_bin.\n4) WAIT: do nothing this round."),
-        output_instruction=(
-            "[Action Output Instruction]\nFirst output EXECUTE, then one line per robot:\nEXECUTE\n"
+        output_example=(
             "NAME Alice ACTION MOVE yellow_cube\nNAME Bob ACTION MOVE yellow_cube"),
         agent_goals={"Alice": "hold the dustpan in front of each cube, then dump the cubes into the trash_bin",
                      "Bob": "sweep each cube into the dustpan"},

@@ -79,8 +79,7 @@ class Toy(Family):
         action_options=(
             "[Action Options]\n1) STACK <block> <block>: pick up the first block and put it on the second.\n"
             "2) PLACE cap <block>: put the cap you hold on a block.\n3) WAIT: do nothing this round."),
-        output_instruction=(
-            "[Action Output Instruction]\nFirst output EXECUTE, then one line per robot:\nEXECUTE\n"
+        output_example=(
             "NAME Alice ACTION STACK block_x block_y\nNAME Bob ACTION WAIT"),
         agent_goals={"Alice": "stack block_a on block_b", "Bob": "put the cap on block_a once it is stacked"},
         agent_note="Only a robot with an empty gripper can STACK; the cap goes on last.",

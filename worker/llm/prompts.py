@@ -58,9 +58,19 @@ def executed_lines(step: Step) -> tuple[str, ...]:
     return tuple(f"{agent}: {action.text()}" for agent, action in step.actions.items())
 
 
+def output_instruction(family: Family) -> str:
+    """RoCo's [Action Output Instruction] (facts 11.2), one for every family: the format, then its example."""
+    line = "one line per robot"
+    if family.path_mode:
+        line += (f" with its action and a PATH of exactly {family.grammar.path_points} (x, y, z) gripper "
+                 "positions")
+    return (f"[Action Output Instruction]\nFirst output EXECUTE, then {line}:\nEXECUTE\n"
+            f"{family.texts.output_example}")
+
+
 def action_space(family: Family) -> str:
     t = family.texts
-    parts = [t.action_options, t.output_instruction, OUTPUT_RULES]
+    parts = [t.action_options, output_instruction(family), OUTPUT_RULES]
     if family.path_mode:
         parts.append("\n".join(p for p in (t.path_instruction, PATH_GUIDE, t.path_notes) if p))
     return "\n\n".join(p for p in parts if p)

@@ -107,8 +107,7 @@ class MakeSandwich(Family):
             "2) PUT <food> <target>: put the food you hold on a target: the cutting_board, another food, or table "
             "(a free place on your side).\n3) WAIT: do nothing this round.\n"
             "Only one robot can PUT in a round, and PICK and PUT can't be in one line."),
-        output_instruction=(
-            "[Action Output Instruction]\nFirst output EXECUTE, then one line per robot:\nEXECUTE\n"
+        output_example=(
             "NAME Chad ACTION PUT bread_slice1 cutting_board\nNAME Dave ACTION PICK tomato"),
         agent_goals={"Chad": "stack the foods on your side into the recipe, with Dave",
                      "Dave": "stack the foods on your side into the recipe, with Chad"},
