@@ -25,7 +25,7 @@ def test_the_build_context_leaves_out_the_hosts_venv_databases_and_secrets() -> 
 
     for path in (".venv/bin/python", "var/meco.db", ".env", ".env.local", "docs/bench/paper/run/results.jsonl"):
         assert ignored(path), path
-    for path in ("sim/families/sort_cubes.py", "pyproject.toml", "migrations/env.py"):
+    for path in ("sim/families/sort_cubes/__init__.py", "pyproject.toml", "migrations/env.py"):
         assert not ignored(path), path
 
 

@@ -16,8 +16,8 @@ from sim.errors import MecoError, UnknownName
 from sim.families.family import Family
 
 ENTRY_POINT_GROUP = "meco.families"
-# Named like entry points and loaded on first use, like them: importing the registry (or any family's facts
-# module) loads no family module and no MuJoCo.
+# Named like entry points and loaded on first use, like them: importing the registry loads no family module and no
+# MuJoCo.
 BUILT_IN = {"sort_cubes": "sim.families.sort_cubes:SortCubes", "pack_grocery": "sim.families.pack_grocery:PackGrocery",
             "move_rope": "sim.families.move_rope:MoveRope", "make_sandwich": "sim.families.make_sandwich:MakeSandwich",
             "sweep_floor": "sim.families.sweep_floor:SweepFloor",

@@ -8,7 +8,7 @@ import random
 
 import pytest
 
-from sim.families.arrange_cabinet import DOORS
+from sim.families.arrange_cabinet.layout import DOORS
 from sim.task import ObjectPose, TaskSpec
 from tests.worker.rig import expert_reference
 from worker.engine.similarity import point_mapping

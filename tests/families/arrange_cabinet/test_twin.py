@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.families.arrange_cabinet import DOORS, OPEN_BEYOND
+from sim.families.arrange_cabinet.layout import DOORS, OPEN_BEYOND
 from sim.plan import WAIT, Action, Step
 from sim.seeds import Seeds
 from sim.step_planning import plan_step

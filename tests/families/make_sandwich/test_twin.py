@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.families.make_sandwich.foods import BOARD, FOODS, LEFT, PANELS, RECIPES, RIGHT, recipe_of, side_of, table_spot
+from sim.families.make_sandwich.layout import BOARD, FOODS, LEFT, PANELS, RECIPES, RIGHT, recipe_of, side_of, table_spot
 from sim.geometry import quat_from_yaw
 from sim.ik import solve_ik
 from sim.plan import WAIT, Action, Step

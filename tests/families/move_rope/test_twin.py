@@ -1,11 +1,11 @@
-"""Tests for sim/families/move_rope.py: the cable, the grammar and rules, the wall's hand clearance, the expert."""
+"""Tests for sim/families/move_rope/: the cable, the grammar and rules, the wall's hand clearance, the expert."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from sim.families import load
-from sim.families.move_rope import ENDS, LINKS, SPACING, WALL_CLEARANCE
+from sim.families.move_rope.layout import ENDS, LINKS, SPACING, WALL_CLEARANCE
 from sim.plan import WAIT, Action, Step
 from sim.seeds import EXPERT, Seeds
 from sim.task import ObjectPose, TaskSpec

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from sim.families.sweep_floor import BIN_BOTTOM, CUBE_HALF
+from sim.families.sweep_floor.layout import BIN_BOTTOM, CUBE_HALF
 from sim.task import ObjectPose, TaskSpec
 from tests.worker.rig import expert_reference
 from worker.engine.similarity import point_mapping

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.families.sweep_floor import CUBES, PAN_ORIGIN_TCP
+from sim.families.sweep_floor.layout import CUBES, PAN_ORIGIN_TCP
 from sim.geometry import compose
 from sim.plan import WAIT, Action, Step
 from sim.seeds import EXPERT, Seeds

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.families.sort_cubes import PANEL_X, PLATE_HALF, TARGET_PANELS
+from sim.families.sort_cubes.layout import PANEL_X, PLATE_HALF, TARGET_PANELS
 from sim.plan import Plan
 from sim.task import ObjectPose, TaskSpec
 from sim.validate import validate_plan

@@ -1,6 +1,6 @@
-"""Make Sandwich's scene text (facts 4.7): each food on a side, on the cutting_board or atop another food, each
-gripper empty or holding one; an agent's partial view hides the foods on the other side. And its inverse, what the
-stand-in plans from."""
+"""Make Sandwich's prompt texts and scene text (facts 4.7): each food on a side, on the cutting_board or atop another
+food, each gripper empty or holding one; an agent's partial view hides the foods on the other side. And its inverse,
+what the stand-in plans from."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ import re
 
 import numpy as np
 
-from sim.families.make_sandwich.foods import (
+from sim.families.family import PromptTexts
+from sim.families.make_sandwich.layout import (
     BOARD,
     BOARD_SITE,
     BOARD_TOP,
@@ -27,6 +28,26 @@ from sim.families.make_sandwich.foods import (
 from sim.scene import TABLE_TOP_Z
 from sim.state import ObjectState, SceneState
 
+TEXTS = PromptTexts(
+    task_context=(
+        "[Task Description]\nTwo robots, Chad and Dave, make a sandwich together on a cutting_board in the "
+        "middle of the table, stacking the foods in the order of the recipe, bottom first: the first item goes "
+        "on the cutting_board, each next item on the one before it. Chad stands at the front and can only reach "
+        "the right side of the table (x > 0) and the cutting_board; Dave stands at the back and can only reach "
+        "the left side (x < 0) and the cutting_board. Only one robot can PUT in a round."),
+    action_options=(
+        "[Action Options]\n1) PICK <food>: pick a food from your side of the table, only when your gripper is "
+        "empty; a food already on the cutting_board or on another food can't be picked.\n"
+        "2) PUT <food> <target>: put the food you hold on a target: the cutting_board, another food, or table "
+        "(a free place on your side).\n3) WAIT: do nothing this round.\n"
+        "Only one robot can PUT in a round, and PICK and PUT can't be in one line."),
+    output_example=(
+        "NAME Chad ACTION PUT bread_slice1 cutting_board\nNAME Dave ACTION PICK tomato"),
+    agent_goals={"Chad": "stack the foods on your side into the recipe, with Dave",
+                 "Dave": "stack the foods on your side into the recipe, with Chad"},
+    agent_note="You can only PICK foods on your side of the table; you see only those, and the cutting_board.",
+)
+
 
 def _food_line(state: SceneState, food: str, viewer: str | None) -> str | None:
     """Where the food is, as the viewer (None: the Central planner, who sees all) may see it."""
@@ -44,7 +65,17 @@ def _food_line(state: SceneState, food: str, viewer: str | None) -> str | None:
     return f"{food} is on your side" if side == SIDE[viewer] else None
 
 
-def describe(state: SceneState, agents: tuple[str, ...], viewer: str | None) -> str:
+def describe(state: SceneState, agents: tuple[str, ...]) -> str:
+    """The Central planner's [Scene description]: every food."""
+    return _describe(state, agents, None)
+
+
+def describe_for(state: SceneState, agents: tuple[str, ...], agent: str) -> str:
+    """Facts 4.7: an agent sees only the foods on its side, on the board or the stack, and in the hands."""
+    return _describe(state, agents, agent)
+
+
+def _describe(state: SceneState, agents: tuple[str, ...], viewer: str | None) -> str:
     """The [Scene description]: the recipe, the foods (those the viewer sees), the grippers."""
     recipe = recipe_of(state.constraints)
     name = next((c.split(":")[0] for c in state.constraints if ":" in c), "bacon_sandwich")
@@ -61,7 +92,7 @@ def describe(state: SceneState, agents: tuple[str, ...], viewer: str | None) -> 
     return "\n".join(lines)
 
 
-def parse(text: str, family: str, agents: tuple[str, ...]) -> SceneState:
+def parse_description(text: str, family: str, agents: tuple[str, ...]) -> SceneState:
     """Foods back at their side's middle, on the board (or stack, each atop the one it names) or in a hand;
     a partial view's unseen foods lie on the other side. End effectors come back at the origin."""
     constraints: tuple[str, ...] = ()

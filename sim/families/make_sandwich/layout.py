@@ -48,6 +48,7 @@ DISCS = {"beef_patty": (0.06, 0.006, ((0, 0, 0),)), "tomato": (0.06, 0.004, ((0,
 
 
 def recipe_text(name: str, items: tuple[str, ...]) -> str:
+    """The recipe as a task constraint names it: "<name>_sandwich: item, item, ..."."""
     return f"{name}_sandwich: {', '.join(items)}"
 
 
@@ -70,7 +71,18 @@ def recipe_of(constraints: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def top_of(o: ObjectState, food: str) -> float:
+    """The height of a food's top face: where it is grasped and what is put on it rests."""
     return float(o.position[2]) + HALF[food][2]
+
+
+def region_of(position: Point) -> str:
+    """Pi's three regions (paper, appendix): the board's left, the board (the first item's place,
+    "cutting_board", or above it, "stack"), its right."""
+    x, y, z = position[0], position[1], position[2]
+    if abs(x - BOARD_CENTRE[0]) <= BOARD_HALF[0] and abs(y - BOARD_CENTRE[1]) <= BOARD_HALF[1]:
+        return BOARD if z < BOARD_TOP + 0.02 else "stack"
+    return "left" if x < BOARD_CENTRE[0] else "right"
+
 
 def support_of(state: SceneState, food: str) -> str | None:
     """What a resting food lies on: the board, the food it touches below it, or None (the table, or held)."""
