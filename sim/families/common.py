@@ -81,6 +81,9 @@ def even_path(p0: Point, p1: Point, z_travel: float, n: int = 4) -> tuple[Point,
     return tuple(out)
 
 
+# The agent note of RoCoBench's prompts in the families whose rules refuse a round where every robot WAITs
+# (facts 11.2: Sort Cubes and Arrange Cabinet).
+ALL_WAIT_NOTE = "At least one robot must act in every round; you can't all WAIT."
 POINT = r"\(\s*(-?\d+(?:\.\d+)?)\s*,\s*(-?\d+(?:\.\d+)?)\s*,\s*(-?\d+(?:\.\d+)?)\s*\)"  # "(x, y, z)"
 _GRIPPER = re.compile(rf"^(\w+)'s gripper: {POINT}, holding (\w+)$")
 

@@ -26,7 +26,7 @@ from sim.families.arrange_cabinet.layout import (
     is_open,
 )
 from sim.families.arrange_cabinet.rules import handle
-from sim.families.common import POINT
+from sim.families.common import ALL_WAIT_NOTE, POINT
 from sim.families.family import PromptTexts
 from sim.geometry import compose, quat_from_yaw
 from sim.state import ObjectState, SceneState
@@ -49,7 +49,7 @@ TEXTS = PromptTexts(
         "NAME Chad ACTION PICK mug PLACE mug_coaster"),
     agent_goals={"Alice": "open the left door and hold it open", "Bob": "open the right door and hold it open",
                  "Chad": "put the mug on mug_coaster and the cup on cup_coaster once both doors are open"},
-    agent_note="At least one robot must act in every round; you can't all WAIT.",
+    agent_note=ALL_WAIT_NOTE,
 )
 DOOR_LINE = re.compile(rf"(left|right) door is (open|closed), (\w+) is at {POINT}")
 ITEM_LINE = re.compile(rf"^(mug|cup) is (inside cabinet|on its coaster|at {POINT})$")

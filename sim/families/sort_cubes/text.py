@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from sim.families.common import ALL_WAIT_NOTE
 from sim.families.family import PromptTexts
 from sim.families.sort_cubes.layout import (
     CUBE_HEIGHT,
@@ -37,7 +38,7 @@ TEXTS = PromptTexts(
         "NAME Chad ACTION PICK green_trapezoid PLACE panel6"),
     agent_goals={"Alice": "put blue_square on panel2", "Bob": "put pink_polygon on panel4",
                  "Chad": "put yellow_trapezoid on panel6"},
-    agent_note="At least one robot must act in every round; you can't all WAIT.",
+    agent_note=ALL_WAIT_NOTE,
 )
 
 
