@@ -6,6 +6,8 @@ import numpy as np
 
 from sim.families.common import even_path
 from sim.families.family import Phase, Target
+from sim.families.pack_grocery.layout import item_top
+from sim.families.sort_cubes.layout import panel_of
 from sim.plan import WAIT, Action, Step
 from sim.seeds import Seeds
 from sim.step_planning import _phase_goals, plan_step
@@ -22,7 +24,7 @@ def _sort_cell(cell_of, seed=0):
 
 
 def _panel(cell, cube: str) -> str:
-    return cell.family._panel_of(cell.twin.state(), cube)
+    return panel_of(cell.twin.state(), cube)
 
 
 def test_expert_step_is_valid(cell_of) -> None:
@@ -64,7 +66,7 @@ def _pack_cell(cell_of, seed=0):
 
 def _pick_step(cell, alice_item: str, alice_path=None) -> Step:
     state = cell.twin.state()
-    top = cell.family._top(state, alice_item)
+    top = item_top(state, alice_item)
     goal = (float(top[0]), float(top[1]), float(top[2] - 0.015))
     path = alice_path or even_path(tuple(state.ee["Alice"][0]), goal, 0.5)
     stay = (tuple(float(v) for v in state.ee["Bob"][0]),) * 4
@@ -82,7 +84,7 @@ def test_path_point_out_of_reach(cell_of) -> None:
 def test_uneven_path_is_reported_with_its_distances(cell_of) -> None:
     cell = _pack_cell(cell_of)
     state = cell.twin.state()
-    top = cell.family._top(state, "apple")
+    top = item_top(state, "apple")
     p0 = state.ee["Alice"][0]
     path = (tuple(p0 + [0, 0, 0.01]), tuple(p0 + [0, 0, 0.02]), tuple(p0 + [0, 0, 0.03]),
             (float(top[0]), float(top[1]), 0.45))
@@ -96,7 +98,7 @@ def test_path_through_the_bin_wall_is_a_collision_naming_the_wall(cell_of, monke
     cell = _pack_cell(cell_of)
     monkeypatch.setattr(cell.family, "evenness_threshold", 10.0)  # judge the collision, not the spacing
     state = cell.twin.state()
-    top = cell.family._top(state, "apple")
+    top = item_top(state, "apple")
     p0 = tuple(float(v) for v in state.ee["Alice"][0])
     # The second waypoint lies inside the bin's front wall (y 0.29-0.31, z 0.13-0.25).
     path = (p0, (0.45, 0.30, 0.22), (0.2, 0.45, 0.5), (float(top[0]), float(top[1]), 0.45))

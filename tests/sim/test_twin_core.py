@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 
 from sim.execution import execute
+from sim.families.pack_grocery.layout import item_top
 from sim.geometry import quat_from_yaw
 from sim.ik import IKStatus, solve_ik
 from sim.motion import DENSE_STEP, MotionStatus, first_collision, plan_motion
@@ -44,7 +45,7 @@ def test_grasp_target_contact_is_allowed_only_for_the_grasping_robot(cell_of) ->
     cell = _cell(cell_of, "pack_grocery")
     ch, twin = cell.checker, cell.twin
     state = twin.state()
-    top = cell.family._top(state, "apple")
+    top = item_top(state, "apple")
     quat = quat_from_yaw(0.0)
     rng = np.random.default_rng(0)
     # Press the gripper 3 cm into the apple: a contact the grasp allowance must cover.
