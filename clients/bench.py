@@ -20,9 +20,8 @@ from tqdm import tqdm
 from clients.carry import FORGOTTEN, arm_finished, same_fill
 from clients.interval import ratio_interval, wilson
 from clients.runlog import RunLog, RunLogError
-from clients.sdk import ClientError, MeCoClient, ServerError
-from service.public import ScenarioPublic, TaskPublic
-from sim.names import ABLATIONS, SCENARIO_ALIASES, SCENARIO_MODES
+from clients.sdk import ClientError, MeCoClient, ServerError, scenario_task
+from service.public import ABLATIONS, SCENARIO_ALIASES, SCENARIO_MODES, ScenarioPublic, TaskPublic
 
 WARM_SEED = 10_000  # warm-up tasks use other seeds than the scenarios
 WARM_TRIES = 6  # warm-up seeds tried per wanted cache entry: at the paper's rates (Pack 0.24 plain success) and with
@@ -226,8 +225,9 @@ def run_pairs(client: MeCoClient, made: list[ScenarioPublic], scenario: str, pla
         options: dict[str, Any] = {"memoize": False} if method == "plain" else {"memoize": True, "admit": admit}
         if method in ABLATIONS or method in ENGINE_ABLATION:
             options["ablation"] = ENGINE_ABLATION.get(method, method)
-        return log.task(client, ("task", made[i].task.family, scenario, i, method), made[i].task.model_dump(),
-                        planner=planner, **options)
+        task = scenario_task(made[i])
+        return log.task(client, ("task", task.family, scenario, i, method), task.model_dump(), planner=planner,
+                        **options)
 
     tasks = parallel(one, jobs, concurrency, bar)
     return [Record.of(t, scenario, method, made[i], i) for t, (i, method) in zip(tasks, jobs, strict=True)]
@@ -240,6 +240,7 @@ def make_scenarios(client: MeCoClient, family: str, mode: str, tasks: int,
     log = log if log is not None else RunLog()
     for seed in range(tasks):
         if log.get("scenario", family, mode, seed) is None:
+            got: dict[str, dict[str, Any] | str]
             try:
                 got = {"made": client.make_scenario(family, mode, seed).model_dump(mode="json")}
             except ServerError as e:
@@ -290,6 +291,10 @@ class Stores(Protocol):
 
     def keep(self) -> None: ...
 
+    def kept_here(self) -> bool:
+        """Whether a kept copy is on this machine (a run carried here with its log only has none)."""
+        ...
+
     def start(self, name: str) -> AbstractContextManager[MeCoClient]: ...
 
 
@@ -337,6 +342,8 @@ def run_bench(client: MeCoClient, families: list[str], scenarios: list[str], tas
                 bar.update(per_task * len(why))
                 run_pairs(client, made, mode, planner, concurrency, bar, methods, log=log)
         for ablation in own:
+            if own_cache is None:  # own is empty without it
+                break
             with own_cache(ablation) as other:
                 for family in families:
                     bar.set_postfix_str(f"{family} warm-up, {ablation}")

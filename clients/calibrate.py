@@ -4,13 +4,13 @@ what the paper says that planner achieves (RoCo: Table 1's "w/o S-Planner" row; 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from tqdm import tqdm
 
 from clients.interval import rate_text, wilson
 from clients.paper import PAPER
-from worker.calibration import measure
 
 
 def target(planner: str, family: str) -> tuple[float | None, str]:
@@ -22,10 +22,10 @@ def target(planner: str, family: str) -> tuple[float | None, str]:
     return (value, "section 5.2") if value is not None else (None, "none in the paper")
 
 
-def calibrate(planner: str, families: list[str], seeds: int, workers: int = 2,
-              progress: bool = True) -> list[dict[str, Any]]:
+def calibrate(measure: Callable[..., dict[str, Any]], planner: str, families: list[str], seeds: int,
+              workers: int = 2, progress: bool = True) -> list[dict[str, Any]]:
     """One row per family: the paper's target, plain success over `seeds` fresh scenes, its 95 % interval, and
-    whether the target lies inside it."""
+    whether the target lies inside it. `measure`: the stand-in's plain planning (worker/calibration.py)."""
     rows = []
     with tqdm(total=len(families) * seeds, desc="meco standin calibrate", unit="task", disable=not progress) as bar:
         for family in families:

@@ -17,12 +17,11 @@ import numpy as np
 
 from clients.bench import ALIASES, FILLS, PROTOCOLS, Stores, Warm, kept_run, method_order, run_bench
 from clients.carry import arm_finished, forget_lost
-from clients.embedded import KEPT
 from clients.interval import paired_interval, ratio_of_sums, wilson
 from clients.report import METHOD_LABEL
 from clients.runlog import RunLog
 from clients.sdk import MeCoClient
-from sim.names import PAPER_ABLATIONS
+from service.public import PAPER_ABLATIONS
 
 PAPER = json.loads((Path(__file__).parent / "data" / "paper_numbers.json").read_text())
 SCENARIOS = ("S1", "S2", "S3")
@@ -70,7 +69,7 @@ def run_paper(service: Callable[..., AbstractContextManager[MeCoClient]], famili
         runs[planner] = kept_run(mine, own, list(SCENARIOS), tasks, planner, protocol, ablations, fill)
         finished = runs[planner]["complete"] and all(arm_finished(mine, m, own) for m in _arms(protocol, ablations))
         if report_only or finished:
-            source = source or (planner if present(f"{planner}-warm{KEPT}") else None)
+            source = source or (planner if stores is None or stores(planner).kept_here() else None)
             continue
         copy_of = (f"{source}-warm" if fill == "expert" and source is not None and stores is not None
                    and all(log.scope(source).get("warmed", "", f) is not None for f in own) else None)
@@ -86,10 +85,13 @@ def run_paper(service: Callable[..., AbstractContextManager[MeCoClient]], famili
                 made = log.scope(source).get("scenario", family, mode, seed)  # made from the same store and seed
                 if made is not None and mine.get("scenario", family, mode, seed) is None:
                     mine.put("scenario", family, mode, seed, value=made)
+        def arm(name: str, p: str = planner) -> AbstractContextManager[MeCoClient]:
+            return service(f"{p}-{name}")
+
         with service(f"{planner}-warm", copy_of) as client:
-            runs[planner] = run_bench(client, own, list(SCENARIOS), tasks, warm, planner, concurrency,
-                                      progress, ablations, lambda name, p=planner: service(f"{p}-{name}"), protocol,
-                                      mine, fill, stores(planner) if stores is not None else None)
+            runs[planner] = run_bench(client, own, list(SCENARIOS), tasks, warm, planner, concurrency, progress,
+                                      ablations, arm, protocol, mine, fill,
+                                      stores(planner) if stores is not None else None)
         source = source or planner
     return {"families": families, "tasks_per_scenario": tasks, "warm_per_family": warm, "planners": planners,
             "protocol": protocol, "runs": runs, "paper": PAPER,

@@ -234,7 +234,7 @@ def figure(results: list[dict[str, Any]], metrics: tuple = METRICS, title: str =
     for col, family in enumerate(families):
         for row, (key, label, value) in enumerate(metrics):
             ax = axes[row][col]
-            counts = {}
+            counts: dict[str, list[str]] = {}  # per scenario, each method's task count
             for i, method in enumerate(("meco", "plain")):
                 rows = [next(r for r in results if (r["family"], r["scenario"], r["method"]) == (family, s, method))
                         for s in scenarios]

@@ -20,6 +20,7 @@ from service.public import (
     RevalidationPublic,
     ScenarioPublic,
     TaskPublic,
+    TaskSpecPublic,
     TrajectoriesPublic,
     ValidationPublic,
 )
@@ -69,6 +70,13 @@ def _poll(read: Any, what: str, timeout_s: float, poll_s: float) -> Any:
         if time.monotonic() > deadline:
             raise Timeout(f"{what} is still {out.status} after {timeout_s} s")
         time.sleep(poll_s)
+
+
+def scenario_task(made: ScenarioPublic) -> TaskSpecPublic:
+    """The task a scenario job made (raises if it made none)."""
+    if made.task is None:
+        raise ServerError(500, f"scenario {made.id} failed: {made.error.message if made.error else made.status}")
+    return made.task
 
 
 def _raise_for(r: httpx.Response) -> None:
@@ -148,15 +156,14 @@ class MeCoClient:
                  sampler: str = "mecobench") -> dict[str, Any]:
         """A MeCoBench task (random, similar, dissimilar, near) made against the live cache, ready to submit;
         `sampler` rocobench draws RoCoBench's own layout instead."""
-        return self.make_scenario(family, mode, seed, timeout_s, sampler).task.model_dump()
+        return scenario_task(self.make_scenario(family, mode, seed, timeout_s, sampler)).model_dump()
 
     def make_scenario(self, family: str, mode: str, seed: int = 0, timeout_s: float = 900.0,
                       sampler: str = "mecobench") -> ScenarioPublic:
         """The scenario job as made: its task and what similarity testing said of it (raises if none was made)."""
         body = {"family": family, "mode": mode, "seed": seed, "sampler": sampler}
         out = ScenarioPublic.model_validate(self._finished("/v1/scenarios", body, self.scenario_job, timeout_s))
-        if out.task is None:
-            raise ServerError(500, f"scenario {out.id} failed: {out.error.message if out.error else out.status}")
+        scenario_task(out)
         return out
 
     def scenario_job(self, scenario_id: str) -> ScenarioPublic:

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import httpx
 
-from clients.embedded import serve_embedded
 from clients.sdk import MeCoClient
 from devtools.servers import chromium_screenshot
+from service.embedded import serve_embedded
 from worker.storage.settings import get_settings
 
 

@@ -8,6 +8,13 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from sim.errors import CODE_MEANINGS, ErrorCode
+
+# The names the API accepts, re-exported for clients (which reach the service over HTTP and import no sim/ module)
+from sim.names import ABLATIONS as ABLATIONS
+from sim.names import LLM_PLANNERS as LLM_PLANNERS
+from sim.names import PAPER_ABLATIONS as PAPER_ABLATIONS
+from sim.names import SCENARIO_ALIASES as SCENARIO_ALIASES
+from sim.names import SCENARIO_MODES as SCENARIO_MODES
 from sim.names import SOURCES, STATUSES
 from sim.task import SAMPLERS
 
@@ -206,7 +213,7 @@ class ErrorPublic(BaseModel):
     @classmethod
     def of(cls, message: str | None, code: str | None) -> ErrorPublic | None:
         """A stored failure; a message stored without a code (none should be) is an INTERNAL_ERROR."""
-        return cls(code=code or ErrorCode.INTERNAL_ERROR, message=message) if message else None
+        return cls(code=ErrorCode(code) if code else ErrorCode.INTERNAL_ERROR, message=message) if message else None
 
 
 class TaskPublic(BaseModel):
@@ -307,7 +314,7 @@ class Percentiles(BaseModel):
     count: int
     p50: float | None
     p95: float | None
-    exact: bool = Field(False, description="the times themselves (one task), not read from histogram buckets")
+    exact: bool = Field(default=False, description="the times themselves (one task), not read from histogram buckets")
 
 
 class FamilyStats(BaseModel):
@@ -341,8 +348,9 @@ class TopEntry(BaseModel):
 
 
 class CacheStats(BaseModel):
-    tenant: str | None = Field(None, description="whose numbers these are (the key's tenant; no key: the default "
-                                                 "tenant's); none for an operator's key, which sums every tenant")
+    tenant: str | None = Field(default=None, description="whose numbers these are (the key's tenant; no key: the "
+                                                         "default tenant's); none for an operator's key, which sums "
+                                                         "every tenant")
     families: dict[str, FamilyStats]
     top_entries: dict[str, list[TopEntry]] = Field(description="per family the most used entries; empty without a "
                                                                "key (a viewer, submit or admin key)")

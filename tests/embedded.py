@@ -7,7 +7,7 @@ from contextlib import contextmanager
 
 import httpx
 
-from clients.embedded import Embedded, serve_embedded
+from service.embedded import Embedded, serve_embedded
 from worker.storage.settings import Settings
 
 

@@ -9,7 +9,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from clients.examples.follow import StepFollowed
-from service.public import PlanPublic, TrajectoriesPublic
+from service.public import PlanPublic, TrajectoriesPublic, TrajectoryPublic
 
 
 class RobotColumns(NamedTuple):
@@ -26,7 +26,7 @@ def robot_columns(plan: PlanPublic, exported: TrajectoriesPublic) -> dict[str, R
     blocks: dict[str, list[int]] = {}
     for c, name in enumerate(names):
         blocks.setdefault(name.split("/", 1)[0], []).append(c)
-    planned = np.concatenate([[p.q for p in plan.steps[s.step].trajectory.points] for s in exported.steps])
+    planned = np.concatenate([[p.q for p in _trajectory(plan, s.step).points] for s in exported.steps])
     out: dict[str, RobotColumns] = {}
     for robot in exported.steps[0].robots if exported.steps else []:
         carried = np.concatenate([[p.positions for p in r.joint_trajectory.points]
@@ -39,6 +39,14 @@ def robot_columns(plan: PlanPublic, exported: TrajectoriesPublic) -> dict[str, R
                              f"exported positions ({', '.join(robot.joint_trajectory.joint_names)})")
         out[robot.robot] = RobotColumns(cols, [names[c].split("/", 1)[1] for c in cols])
     return out
+
+
+def _trajectory(plan: PlanPublic, step: int) -> TrajectoryPublic:
+    """The plan's trajectory of a step the export has (an exported step is one with a trajectory)."""
+    trajectory = plan.steps[step].trajectory
+    if trajectory is None:
+        raise ValueError(f"step {step + 1} of the plan has no trajectory, yet the export has the step")
+    return trajectory
 
 
 def followed_plan(plan: PlanPublic, columns: dict[str, RobotColumns],

@@ -132,8 +132,12 @@ def main(argv: list[str] | None = None) -> int:
         except APIError as e:
             print(f"the service refused the task: {e}", file=sys.stderr)
             return 1
+        plan = task.plan
+        if plan is None:  # not reached: the service exports the trajectories of a task with a plan only (409)
+            print(f"task {task.id} has no plan: nothing to follow or plot", file=sys.stderr)
+            return 1
         wall = time.perf_counter()
-        servos, columns, followed = follow_plan(task.plan, trajectories)
+        servos, columns, followed = follow_plan(plan, trajectories)
         wall = time.perf_counter() - wall
         for step in trajectories.steps:
             print(f"step {step.step + 1}: {step.duration_s:.2f} s")
@@ -143,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             scene = task.spec if args.task else {"family": family, "scene_seed": args.seed}
             verdict = None if failed else client.validate(scene,
-                                                          plan=followed_plan(task.plan, columns, followed))
+                                                          plan=followed_plan(plan, columns, followed))
         except APIError as e:
             print(f"the validator refused the plan as followed: {e}", file=sys.stderr)
             return 1

@@ -145,7 +145,7 @@ class StepFollowed:
         failed = next((n for n, r in enumerate(results) if r.code != "SUCCESSFUL"), None)
         if failed is not None:
             return GoalResult(results[failed].code, f"goal {failed + 1} of {len(results)}: {results[failed].message}")
-        slowest = max(f.arrived_s for f in self.pieces)
+        slowest = max(f.arrived_s for f in self.pieces if f.arrived_s is not None)  # all are: every goal met
         goals = "1 goal, within goal_tolerance" if len(results) == 1 else \
             f"{len(results)} goals, each within goal_tolerance at most"
         return GoalResult("SUCCESSFUL", f"{goals} {slowest:.3f} s after its last point")

@@ -8,7 +8,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from clients.embedded import seeded
+from cli.stores import seeded
 from clients.runlog import RunLog
 from clients.sdk import MeCoClient
 from tests.embedded import running_service

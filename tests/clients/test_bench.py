@@ -13,8 +13,8 @@ import png
 import pytest
 from tqdm import tqdm
 
+from cli.commands.bench import meco_as
 from clients.bench import IDENTICAL, format_table, run_bench, same_draws, warm_up
-from clients.commands.bench import meco_as
 from clients.interval import rate_text, ratio_interval, wilson
 from clients.report import extensions_line, header, write
 from clients.sdk import MeCoClient

@@ -1,4 +1,4 @@
-"""The deployed protocol's arms meet the warm cache as a copy of the warm service's store (clients.embedded
+"""The deployed protocol's arms meet the warm cache as a copy of the warm service's store (cli.stores
 KeptStores) instead of an export and an import that re-validates every entry: the same tasks end the same way.
 The warm-up here is the expert's (planner "expert"): no LLM call fills the cache."""
 
@@ -9,10 +9,11 @@ from typing import Any
 
 from sqlalchemy import create_engine, func, select
 
+from cli.stores import KEPT, KeptStores
 from clients.bench import run_bench
-from clients.embedded import DB_NAME, KEPT, KeptStores
 from tests.clients.runs import rows, services
 from worker.storage.models import JobRow
+from worker.storage.settings import DB_NAME
 
 
 def _run(folder: Path, standin_url: str, copies: bool) -> dict[str, Any]:

@@ -13,12 +13,13 @@ from typing import Any
 import pytest
 from sqlalchemy import create_engine, func, select
 
+from cli.stores import KeptStores
 from clients.carry import FORGOTTEN
-from clients.embedded import DB_NAME, KeptStores
 from clients.paper import run_paper
 from clients.runlog import RunLog, RunLogError
 from tests.clients.runs import Stop, rows, services, stopping_log
 from worker.storage.models import JobRow
+from worker.storage.settings import DB_NAME
 
 PARAMS = {"families": ["sort_cubes"], "tasks": 1, "warm": 2, "planners": ["central"]}  # plain and MeCo, S1-S3
 QUICK = {"job_lease_s": 2.0, "sweep_interval_s": 0.5}  # a job the stop left running is put back at once

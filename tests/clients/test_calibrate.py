@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 from clients.calibrate import calibrate, format_table, target
+from worker.calibration import measure
 
 
 def test_targets_are_the_papers_numbers_for_the_planner_and_none_where_it_gives_none() -> None:
@@ -17,7 +18,7 @@ def test_targets_are_the_papers_numbers_for_the_planner_and_none_where_it_gives_
 
 
 def test_a_calibration_row_is_measured_with_its_interval_beside_its_target() -> None:
-    rows = calibrate("roco", ["sort_cubes"], 1, workers=1, progress=False)
+    rows = calibrate(measure, "roco", ["sort_cubes"], 1, workers=1, progress=False)
     (row,) = rows
     assert row["tasks"] == 1 and 0 <= row["successes"] <= 1 and row["target"] == 0.51
     lo, hi = row["ci95"]
@@ -27,6 +28,6 @@ def test_a_calibration_row_is_measured_with_its_interval_beside_its_target() -> 
 
 
 def test_an_unknown_planner_is_refused_by_name() -> None:
-    out = subprocess.run([sys.executable, "-m", "clients.cli", "standin", "calibrate", "--planner", "nope"],
+    out = subprocess.run([sys.executable, "-m", "cli.main", "standin", "calibrate", "--planner", "nope"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "unknown planner 'nope'" in out.stderr

@@ -6,7 +6,7 @@ import argparse
 import subprocess
 from pathlib import Path
 
-from clients.commands.bench import scaled
+from cli.commands.bench import scaled
 from clients.paper import PAPER, families_of, headline, markdown, reductions, sensitivity, table1
 from clients.report import code
 from sim.families import ALL

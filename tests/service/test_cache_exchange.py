@@ -14,7 +14,7 @@ from worker.storage.exchange import digest
 
 
 def _meco(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "clients.cli", "cache", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "cli.main", "cache", *args], capture_output=True, text=True,
                           timeout=600, check=False)
 
 

@@ -24,7 +24,7 @@ def test_a_stale_entry_is_not_served_until_meco_cache_revalidate_keeps_it(tmp_pa
         assert c.get("/v1/cache/stats").json()["families"]["sort_cubes"]["stale"] == 1
         again = c.post("/v1/tasks", params={"wait": 60}, json={**task, "admit": False}).json()
         assert again["status"] == "succeeded" and again["source"] == "llm", again["source"]
-        run = subprocess.run([sys.executable, "-m", "clients.cli", "cache", "revalidate", "--url", svc.url, "--key",
+        run = subprocess.run([sys.executable, "-m", "cli.main", "cache", "revalidate", "--url", svc.url, "--key",
                               svc.admin_key, "--family", "sort_cubes", "--quiet"], capture_output=True, text=True,
                              timeout=600, check=False)
         assert run.returncode == 0 and "sort_cubes: 1 stale, 1 kept, 0 removed" in run.stdout, run.stdout + run.stderr

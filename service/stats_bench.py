@@ -11,11 +11,12 @@ import tempfile
 import time
 import uuid
 from pathlib import Path
+from typing import cast
 
 import httpx
-from sqlalchemy import insert
+from sqlalchemy import Table, insert
 
-from clients.embedded import serve_embedded
+from service.embedded import serve_embedded
 from worker.storage import tallies
 from worker.storage.models import JobRow
 from worker.storage.session import make_engine, migrate
@@ -54,7 +55,7 @@ def fill(url: str, n: int, families: list[str], seed: int = 0) -> None:
     t0 = time.time() - 3600.0
     with engine.begin() as conn:
         for start in range(0, n, BATCH):
-            conn.execute(insert(JobRow.__table__), _rows(min(BATCH, n - start), families, rng, t0))
+            conn.execute(insert(cast(Table, JobRow.__table__)), _rows(min(BATCH, n - start), families, rng, t0))
         tallies.backfill(conn)
     engine.dispose()
 

@@ -1,4 +1,4 @@
-"""The `meco` command line. The parser names each command's module and function (clients/commands/), and only
+"""The `meco` command line. The parser names each command's module and function (cli/commands/), and only
 the chosen one is imported, so `meco serve` loads no physics and `meco sim` no web server."""
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--seeds", default="0-9", help="e.g. 0-29 or 1,4,7-9")
     check.add_argument("--json", action="store_true")
     check.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    check.set_defaults(run="clients.commands.sim:check")
+    check.set_defaults(run="cli.commands.sim:check")
 
     rend = sim.add_parser("render", help="write a PNG of a seeded scene")
     rend.add_argument("--family", required=True)
@@ -41,7 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     rend.add_argument("--camera", default="teaser")
     rend.add_argument("--width", type=int, default=960)
     rend.add_argument("--height", type=int, default=720)
-    rend.set_defaults(run="clients.commands.sim:render")
+    rend.set_defaults(run="cli.commands.sim:render")
 
     mbench = sub.add_parser("bench", help="MeCoBench against the service: MeCo beside plain LLM planning")
     mbench.add_argument("--url", default=None, help="a running service; without it the embedded one is started")
@@ -80,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     mbench.add_argument("--report-only", action="store_true",
                         help="run nothing: the report of what the run kept under --out holds (a stopped run too)")
     mbench.add_argument("--json", action="store_true")
-    mbench.set_defaults(run="clients.commands.bench:bench")
+    mbench.set_defaults(run="cli.commands.bench:bench")
     bsub = mbench.add_subparsers(dest="bench_command")
     sweep = bsub.add_parser("sweep", help="MeCo against the cache's task count k (embedded service)")
     sweep.add_argument("--family", required=True)
@@ -95,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--llm-latency", choices=LATENCY_MODES, default="model")
     sweep.add_argument("--out", default=None, help="write sweep.json, sweep.md and sweep.png here")
     sweep.add_argument("--json", action="store_true")
-    sweep.set_defaults(run="clients.commands.bench:bench")
+    sweep.set_defaults(run="cli.commands.bench:bench")
     pap = bsub.add_parser("paper", help="every family x S1-S3 x MeCo, plain and the ablations, per planner, beside "
                                          "the paper's published numbers")
     pap.add_argument("--families", "--family", default=None, help="commas (default: every registered family)")
@@ -122,12 +122,12 @@ def build_parser() -> argparse.ArgumentParser:
     pap.add_argument("--report-only", action="store_true",
                      help="run nothing: the report of what the run kept under --out holds (a stopped run too)")
     pap.add_argument("--json", action="store_true")
-    pap.set_defaults(run="clients.commands.bench:bench")
+    pap.set_defaults(run="cli.commands.bench:bench")
     phys = bsub.add_parser("physics", help="physics time of similar tasks: constant beside time-optimal timing")
     phys.add_argument("--families", "--family", default=None, help="commas (default: every registered family)")
     phys.add_argument("--tasks", type=int, default=6, help="similar tasks per family and timing")
     phys.add_argument("--json", action="store_true")
-    phys.set_defaults(run="clients.commands.bench:bench")
+    phys.set_defaults(run="cli.commands.bench:bench")
     srch = bsub.add_parser("search", help="search time of hits and misses as the global table grows")
     srch.add_argument("--families", "--family", default=None, help="commas (default: every registered family)")
     srch.add_argument("--entries", default="10,100,1000", help="global-table sizes, commas")
@@ -138,7 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     srch.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                       help="processes solving the scenes that fill the table (once; kept under the data dir)")
     srch.add_argument("--json", action="store_true")
-    srch.set_defaults(run="clients.commands.bench:bench")
+    srch.set_defaults(run="cli.commands.bench:bench")
     alpha = bsub.add_parser("alpha", help="S-Planner success by a subtask's alpha_i, reuse forced (paper, Figure 2)")
     alpha.add_argument("--family", required=True, help="a family, best one of high overlap (the paper: Pack, Rope)")
     alpha.add_argument("--pairs", type=int, default=100, help="reference and fresh scene pairs")
@@ -147,7 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
     alpha.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     alpha.add_argument("--out", default=None, help="a folder for alpha.json and alpha.png")
     alpha.add_argument("--json", action="store_true")
-    alpha.set_defaults(run="clients.commands.bench:bench")
+    alpha.set_defaults(run="cli.commands.bench:bench")
     shift = bsub.add_parser("shift", help="hit rate when the task distribution shifts, plain LFU beside aging")
     shift.add_argument("--family", default=None, help="default: the first registered family")
     shift.add_argument("--k", type=int, default=3, help="the cache table's bound for the run")
@@ -160,24 +160,24 @@ def build_parser() -> argparse.ArgumentParser:
     shift.add_argument("--key", default=None)
     shift.add_argument("--out", default=None, help="a folder for shift.json and shift.png")
     shift.add_argument("--json", action="store_true")
-    shift.set_defaults(run="clients.commands.bench:bench")
+    shift.set_defaults(run="cli.commands.bench:bench")
     wait = bsub.add_parser("wait", help="?wait round trip of an identical task: end notice beside 0.2 s polling")
     wait.add_argument("--family", default=None, help="default: the first registered family")
     wait.add_argument("--scene-seed", type=int, default=5, help="the first seed tried for the task to repeat")
     wait.add_argument("--repeat", type=int, default=40, help="identical tasks per mode")
     wait.add_argument("--seed", type=int, default=0, help="the embedded stand-in's seed")
     wait.add_argument("--json", action="store_true")
-    wait.set_defaults(run="clients.commands.bench:bench")
+    wait.set_defaults(run="cli.commands.bench:bench")
     cls = bsub.add_parser("classes", help="tasks a family's sampler makes that similarity tells apart (Pi classes)")
     cls.add_argument("--families", "--family", default=None, help="commas (default: every registered family)")
     cls.add_argument("--samples", type=int, default=20000, help="sampler seeds drawn per family")
     cls.add_argument("--json", action="store_true")
-    cls.set_defaults(run="clients.commands.bench:bench")
+    cls.set_defaults(run="cli.commands.bench:bench")
     stats = bsub.add_parser("stats", help="GET /v1/cache/stats with few and with many finished jobs")
     stats.add_argument("--jobs", default="100,100000", help="finished jobs in the database, commas")
     stats.add_argument("--repeat", type=int, default=50, help="calls per size")
     stats.add_argument("--json", action="store_true")
-    stats.set_defaults(run="clients.commands.bench:bench")
+    stats.set_defaults(run="cli.commands.bench:bench")
 
     val = sim.add_parser("validate", help="check a plan exactly as it is on a scene (exit 1 if it may not run)")
     val.add_argument("plan", help="a task as GET /v1/tasks/{id} returns it, or a plan {\"steps\": [...]}")
@@ -185,13 +185,13 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("--scene", default=None, help="a TaskSpec JSON (family, objects); default: the task's own")
     val.add_argument("--seed", type=int, default=None, help="the family's seeded scene instead")
     val.add_argument("--json", action="store_true")
-    val.set_defaults(run="clients.commands.sim:validate")
+    val.set_defaults(run="cli.commands.sim:validate")
 
     bench = sim.add_parser("bench", help="medians of the twin's hot paths")
     bench.add_argument("--repeat", type=int, default=200, help="samples per micro-benchmark")
     bench.add_argument("--tasks", type=int, default=3, help="whole tasks per family")
     bench.add_argument("--json", action="store_true")
-    bench.set_defaults(run="clients.commands.sim:bench")
+    bench.set_defaults(run="cli.commands.sim:bench")
 
     standin = sub.add_parser("standin-llm", help="the offline LLM stand-in (OpenAI chat-completions protocol)")
     standin.add_argument("--port", type=int, required=True)
@@ -204,7 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help="model: report a DeepSeek-like latency per call in usage; sleep: wait it")
     standin.add_argument("--latency-fixed-s", type=float, default=LATENCY_FIXED_S)
     standin.add_argument("--latency-per-token-s", type=float, default=LATENCY_PER_TOKEN_S)
-    standin.set_defaults(run="clients.commands.standin:standin_llm")
+    standin.set_defaults(run="cli.commands.standin:standin_llm")
 
     sta = sub.add_parser("standin", help="the stand-in's calibration").add_subparsers(dest="standin_command",
                                                                                     required=True)
@@ -215,24 +215,24 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--seeds", type=int, default=30, help="fresh scenes per family, seeds 0 to N - 1")
     cal.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     cal.add_argument("--json", action="store_true")
-    cal.set_defaults(run="clients.commands.standin:calibrate")
+    cal.set_defaults(run="cli.commands.standin:calibrate")
 
     serve = sub.add_parser("serve", help="the HTTP service (settings: MECO_* variables, see the README)")
     serve.add_argument("--host", default=None)
     serve.add_argument("--port", type=int, default=None)
     serve.add_argument("--log-level", default="info")
     database_options(serve)
-    serve.set_defaults(run="clients.commands.serve:serve")
+    serve.set_defaults(run="cli.commands.serve:serve")
 
     work = sub.add_parser("worker", help="a Celery worker (needs MECO_REDIS_URL)")
     work.add_argument("--concurrency", type=int, default=min(2, os.cpu_count() or 1))
     work.add_argument("--name", default=None, help="Celery node name, e.g. w1@%%h")
     work.add_argument("--log-level", default="info")
-    work.set_defaults(run="clients.commands.worker:worker")
+    work.set_defaults(run="cli.commands.worker:worker")
 
     mig = sub.add_parser("migrate", help="bring the database's schema to this version (meco serve does it too)")
     database_options(mig)
-    mig.set_defaults(run="clients.commands.serve:migrate_database")
+    mig.set_defaults(run="cli.commands.serve:migrate_database")
 
     keys = sub.add_parser("keys", help="API keys").add_subparsers(dest="keys_command", required=True)
     kc = keys.add_parser("create", help="make a key and print it (it is stored hashed and shown only once)")
@@ -242,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     kc.add_argument("--tenant", default="default", help="whose key it is: a tenant's tasks, cache and stats are "
                                                         "its own (default: %(default)s, the embedded one)")
     database_options(kc)
-    kc.set_defaults(run="clients.commands.serve:keys_create")
+    kc.set_defaults(run="cli.commands.serve:keys_create")
 
     cache = sub.add_parser("cache", help="move a cache between services (an admin key)").add_subparsers(
         dest="cache_command", required=True)
@@ -255,18 +255,18 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--key", default=os.environ.get("MECO_API_KEY"), help="an admin key (or MECO_API_KEY)")
     cache.choices["export"].add_argument("--family", required=True)
     cache.choices["export"].add_argument("--out", type=Path, required=True)
-    cache.choices["export"].set_defaults(run="clients.commands.cache:export")
+    cache.choices["export"].set_defaults(run="cli.commands.cache:export")
     cache.choices["import"].add_argument("file", type=Path)
     cache.choices["import"].add_argument("--quiet", action="store_true", help="no progress bar")
-    cache.choices["import"].set_defaults(run="clients.commands.cache:import_")
+    cache.choices["import"].set_defaults(run="cli.commands.cache:import_")
     cache.choices["revalidate"].add_argument("--family", default=None, help="default: every family")
     cache.choices["revalidate"].add_argument("--quiet", action="store_true", help="no progress bar")
-    cache.choices["revalidate"].set_defaults(run="clients.commands.cache:revalidate")
+    cache.choices["revalidate"].set_defaults(run="cli.commands.cache:revalidate")
 
     demo = sub.add_parser("demo", help="start the embedded service and send it a short run of tasks")
     demo.add_argument("--family", default=None, help="commas (default: every family the service has registered)")
     demo.add_argument("--seed", type=int, default=0)
-    demo.set_defaults(run="clients.commands.demo:demo")
+    demo.set_defaults(run="cli.commands.demo:demo")
     return parser
 
 

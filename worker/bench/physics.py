@@ -9,14 +9,14 @@ from __future__ import annotations
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 from tqdm import tqdm
 
-from clients.interval import wilson
 from sim.families import load
 from sim.runner import Cell
-from sim.validate import validate_plan
+from sim.validate import StepReason, validate_plan
 from worker.engine.engine import Engine
 from worker.engine.plans import as_served
 from worker.engine.scenarios import similar_to_expert
@@ -55,13 +55,18 @@ def _sample(engine: Engine, cell: Cell, seed: int) -> Sample:
         return Sample(cell.family.name, cell.timing, seed, True, False, 0.0, 0.0)
     hit_wall = time.perf_counter() - t0
     plan = as_served(cell.family, sol.plan)
+    if isinstance(plan, StepReason):  # validating it would fail reading its steps
+        raise AttributeError(f"step {plan.step} of the served plan does not read back: {plan.reason.message}")
     verdict = validate_plan(cell, similar, plan)
     return Sample(cell.family.name, cell.timing, seed, True, sol.success and sol.source == "s_planner",
                   round(verdict.sim_time_s, 3), round(verdict.physics_s, 4), round(hit_wall, 4),
                   round(sol.metrics.search_time_s, 4))
 
 
-def run_physics_bench(families: list[str], tasks: int, progress: bool | None = None) -> dict:
+def run_physics_bench(families: list[str], tasks: int, interval: Callable[[int, int], tuple[float, float]],
+                      progress: bool | None = None) -> dict:
+    """Per family and timing, the twin's physics and a similar hit's wall time; `interval(successes, n)` is the
+    95 % interval the report gives a success rate (the clients' Wilson interval)."""
     show = sys.stderr.isatty() if progress is None else progress
     engine = Engine(ChatClient("http://127.0.0.1:9", "unused"), llm_budget_s=1.0)  # a hit that needs it fails
     runs = [(f, timing, seed) for f in families for timing in TIMINGS for seed in range(tasks)]
@@ -77,8 +82,8 @@ def run_physics_bench(families: list[str], tasks: int, progress: bool | None = N
             hits = [s for s in mine if s.similar_success]
             row[timing] = {"expert_success": sum(s.expert_success for s in mine) / len(mine),
                            "similar_success": len(hits) / len(mine), "n": len(mine),
-                           "expert_success_ci95": wilson(sum(s.expert_success for s in mine), len(mine)),
-                           "similar_success_ci95": wilson(len(hits), len(mine)),
+                           "expert_success_ci95": interval(sum(s.expert_success for s in mine), len(mine)),
+                           "similar_success_ci95": interval(len(hits), len(mine)),
                            "plan_sim_s_median": statistics.median(s.plan_sim_s for s in timed),
                            "physics_wall_s_median": statistics.median(s.physics_wall_s for s in timed),
                            "hit_wall_s_median": statistics.median(s.hit_wall_s for s in hits) if hits else None,

@@ -3,7 +3,7 @@ hits and misses."""
 
 from __future__ import annotations
 
-from clients.search_bench import _store, format_table, run_search_bench, solved_tasks
+from worker.bench.search import _store, format_table, run_search_bench, solved_tasks
 
 
 def test_every_size_searches_the_same_tasks(tmp_path) -> None:  # noqa: ANN001

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from clients.stats_bench import fill, format_table
+from service.stats_bench import fill, format_table
 from worker.storage import tallies
 from worker.storage.session import make_engine
 

@@ -7,18 +7,18 @@ are similar by alpha, not by class: their count is the contexts only."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from tqdm import tqdm
 
-from clients.paper import PAPER
 from sim.families import load
 from worker.engine.task_model import context_key
 
-PAPER_CLASSES = PAPER["scenario_classes"]["families"]  # clients/data/paper_numbers.json
 
-
-def run_classes_bench(families: list[str], samples: int, progress: bool = True) -> dict:
+def run_classes_bench(families: list[str], samples: int, paper: Mapping[str, int] | None = None,
+                      progress: bool = True) -> dict:
     """Per family: distinct classes among seeds 0..samples-1, and how many had been seen after each eighth of
-    them (a count still rising at the end has not saturated)."""
+    them (a count still rising at the end has not saturated); `paper`: the paper's count by family, if any."""
     rows = []
     with tqdm(total=samples * len(families), desc="meco bench classes", disable=not progress, unit="draw") as bar:
         for name in families:
@@ -29,7 +29,7 @@ def run_classes_bench(families: list[str], samples: int, progress: bool = True) 
                     curve.append([seed + 1, len(seen)])
                 bar.update()
             rows.append({"family": name, "overlap": family.overlap, "samples": samples, "classes": len(seen),
-                         "curve": curve, "paper": PAPER_CLASSES.get(name)})
+                         "curve": curve, "paper": (paper or {}).get(name)})
     return {"rows": rows}
 
 

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from clients.physics_bench import format_table, run_physics_bench
+from clients.interval import wilson
+from worker.bench.physics import format_table, run_physics_bench
 
 
 def test_the_physics_bench_compares_both_timings_on_the_same_task() -> None:
-    out = run_physics_bench(["sort_cubes"], 1, progress=False)
+    out = run_physics_bench(["sort_cubes"], 1, wilson, progress=False)
     samples = {s["timing"]: s for s in out["samples"]}
     assert set(samples) == {"constant", "optimal"} and samples["constant"]["seed"] == samples["optimal"]["seed"]
     assert all(s["expert_success"] for s in samples.values())

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from clients.demo import run_demo
+from cli.demo import run_demo
 
 
 def demo(args: argparse.Namespace) -> int:

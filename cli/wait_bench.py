@@ -9,11 +9,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from clients.embedded import serve_embedded
 from clients.sdk import MeCoClient
+from service.embedded import serve_embedded
 from worker.storage.settings import Settings
 
-MODES = {"notice": {"wait_notify": True}, "polling": {"wait_notify": False, "wait_poll_s": 0.2}}
+MODES: dict[str, dict[str, bool | float]] = {"notice": {"wait_notify": True},
+                                              "polling": {"wait_notify": False, "wait_poll_s": 0.2}}
 TARGET_P50_S = 0.03  # an identical hit through the SDK (issue: a hit as fast as its physics)
 
 
@@ -38,6 +39,8 @@ def _round_trips(settings: Settings, family: str, scene_seed: int, n: int) -> tu
             times.append(time.perf_counter() - t0)
             if task.source != "identical":
                 raise RuntimeError(f"an identical task was served as {task.source}, not from the cache")
+            if task.finished_at is None:  # a task client.run returned has ended
+                raise TypeError(f"task {task.id} is {task.status} without finished_at")
             jobs.append(task.finished_at - task.created_at)
     return seed, times, jobs
 

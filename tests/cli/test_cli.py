@@ -11,7 +11,7 @@ from pathlib import Path
 
 import png
 
-from clients.cli import main
+from cli.main import main
 
 MECO = shutil.which("meco") or str(Path(sys.executable).with_name("meco"))
 

@@ -6,9 +6,10 @@ It exits 1 only if no task at all succeeded."""
 from __future__ import annotations
 
 import sys
+from typing import TypeGuard
 
-from clients.embedded import serve_embedded
 from clients.sdk import MeCoClient, Timeout
+from service.embedded import serve_embedded
 from service.public import TaskPublic
 from worker.storage.settings import get_settings
 
@@ -41,7 +42,7 @@ def _run(client: MeCoClient, spec: dict, kind: str, wait_s: float, **options: ob
     return task
 
 
-def _ok(task: TaskPublic | None) -> bool:
+def _ok(task: TaskPublic | None) -> TypeGuard[TaskPublic]:
     return task is not None and task.status == "succeeded"
 
 

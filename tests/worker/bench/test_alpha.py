@@ -3,8 +3,8 @@ outcome; steps after the first failure are not counted."""
 
 from __future__ import annotations
 
-from clients.alpha_bench import FRESH_SEED, pair_records
 from tests.worker.rig import expert_reference
+from worker.bench.alpha import FRESH_SEED, pair_records
 from worker.engine.traces import TraceCache
 
 

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from clients.classes_bench import format_table, run_classes_bench
+from clients.paper import PAPER
+from worker.bench.classes import format_table, run_classes_bench
 
 
 def test_sort_draws_fall_into_its_24_layouts_and_sandwiches_into_fewer_classes_than_draws() -> None:
-    out = run_classes_bench(["sort_cubes", "make_sandwich"], 240, progress=False)
+    out = run_classes_bench(["sort_cubes", "make_sandwich"], 240, PAPER["scenario_classes"]["families"], progress=False)
     sort, sandwich = out["rows"]
     assert sort["classes"] == 24  # 3 cubes in 3 of MeCoBench's 4 regions: 4 x 3 x 2
     # 247 side assignments x 4 recipes: 240 draws share some classes and still find most of them new

@@ -22,9 +22,10 @@ from contextlib import ExitStack
 from dataclasses import replace
 from functools import cache
 from pathlib import Path
+from typing import cast
 
 import numpy as np
-from sqlalchemy import insert, select
+from sqlalchemy import Table, insert, select
 from tqdm import tqdm
 
 from sim.families import load
@@ -130,18 +131,19 @@ def _pad(url: str, tasks: list[CachedTask], n: int, rng: np.random.Generator) ->
                          "created_at": at, "last_used_at": None, "job_id": None, "exact_key": exact_key(spec),
                          "context_key": context_key(family, spec), "recency": at})
             if len(rows) == PAD_BATCH or i == n - 1:
-                conn.execute(insert(CacheEntryRow.__table__), rows)
+                conn.execute(insert(cast(Table, CacheEntryRow.__table__)), rows)  # typed as any FromClause
                 rows = []
     engine.dispose()
 
 
 def _queries(engine: Engine, stores: list[SqlStore], cell: Cell, rng: np.random.Generator,
-             n: int) -> dict[str, list]:
+             n: int) -> dict[str, list[TaskSpec]]:
     """n hit and n miss tasks, each a hit (or a miss) against every store: hits near an entry of the smallest
     cache table, which every larger one holds too, so that every size searches the same tasks (checked by the
     search itself, which also warms the traces of the cache tables' reference paths)."""
     table = min((s.cache_table(cell.family.name) for s in stores), key=len)
-    hits, misses = [], []
+    hits: list[TaskSpec] = []
+    misses: list[TaskSpec] = []
     for _ in range(20 * n):
         if len(hits) >= n:
             break

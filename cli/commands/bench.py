@@ -16,34 +16,36 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from clients.alpha_bench import format_table as format_alpha
-from clients.alpha_bench import plot as plot_alpha
-from clients.alpha_bench import run_alpha_bench
+from cli.stores import KeptStores, seeded
+from cli.wait_bench import format_table as format_wait
+from cli.wait_bench import run_wait_bench
+from clients.alpha_figure import plot as plot_alpha
 from clients.bench import PROTOCOLS, SAME_CACHE, format_table, kept_run, run_bench
-from clients.classes_bench import format_table as format_classes
-from clients.classes_bench import run_classes_bench
-from clients.embedded import DB_NAME, KeptStores, seeded, serve_embedded
+from clients.interval import wilson
 from clients.paper import PAPER, SCALES, run_paper
 from clients.paper import markdown as paper_markdown
-from clients.physics_bench import format_table as format_physics
-from clients.physics_bench import run_physics_bench
 from clients.report import code, header, warm_text, write
 from clients.runlog import LOG_NAME, RUN_DIR, RunLog, RunLogError
 from clients.sdk import MeCoClient
-from clients.search_bench import format_table as format_search
-from clients.search_bench import run_search_bench
 from clients.shift_bench import format_table as format_shift
 from clients.shift_bench import plot as plot_shift
 from clients.shift_bench import run_shift_bench
-from clients.stats_bench import format_table as format_stats
-from clients.stats_bench import run_stats_bench
 from clients.sweep import markdown, run_sweep
 from clients.sweep import write as write_sweep
-from clients.wait_bench import format_table as format_wait
-from clients.wait_bench import run_wait_bench
+from service.embedded import serve_embedded
+from service.stats_bench import format_table as format_stats
+from service.stats_bench import run_stats_bench
 from sim.families import ALL
+from worker.bench.alpha import format_table as format_alpha
+from worker.bench.alpha import run_alpha_bench
+from worker.bench.classes import format_table as format_classes
+from worker.bench.classes import run_classes_bench
+from worker.bench.physics import format_table as format_physics
+from worker.bench.physics import run_physics_bench
+from worker.bench.search import format_table as format_search
+from worker.bench.search import run_search_bench
 from worker.storage.models import DEFAULT_TENANT
-from worker.storage.settings import get_settings
+from worker.storage.settings import DB_NAME, get_settings
 
 
 def bench(args: argparse.Namespace) -> int:
@@ -192,7 +194,7 @@ def paper(args: argparse.Namespace) -> int:
 
 def physics(args: argparse.Namespace) -> int:
     families = args.families.split(",") if args.families else sorted(ALL)
-    out = run_physics_bench(families, args.tasks)
+    out = run_physics_bench(families, args.tasks, wilson)
     print(json.dumps(out) if args.json else format_physics(out))
     return 0
 
@@ -249,7 +251,8 @@ def stats(args: argparse.Namespace) -> int:
 
 def classes(args: argparse.Namespace) -> int:
     families = args.families.split(",") if args.families else sorted(ALL)
-    out = run_classes_bench(families, args.samples, progress=sys.stderr.isatty())
+    out = run_classes_bench(families, args.samples, PAPER["scenario_classes"]["families"],
+                            progress=sys.stderr.isatty())
     print(json.dumps(out) if args.json else format_classes(out))
     return 0
 

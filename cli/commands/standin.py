@@ -11,6 +11,7 @@ from dataclasses import asdict
 from clients.calibrate import calibrate as run_calibration
 from clients.calibrate import format_table
 from sim.families import ALL, load
+from worker.calibration import measure
 from worker.llm.planners import PLANNERS
 from worker.standin.config import StandinConfig
 from worker.standin.server import serve
@@ -30,6 +31,6 @@ def calibrate(args: argparse.Namespace) -> int:
         return 2
     errors = {name: ", ".join(f"{k.removesuffix('_rate')} {v:g}" for k, v in asdict(load(name).standin.errors).items())
               for name in families}  # also: an unknown family fails here
-    rows = run_calibration(args.planner, families, args.seeds, args.workers, progress=sys.stderr.isatty())
+    rows = run_calibration(measure, args.planner, families, args.seeds, args.workers, progress=sys.stderr.isatty())
     print(json.dumps(rows, indent=2) if args.json else format_table(rows, errors))
     return 0

@@ -12,19 +12,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+from tqdm import tqdm
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from tqdm import tqdm  # noqa: E402
-
-from clients.report import save_png  # noqa: E402
-from clients.search_bench import solved_tasks  # noqa: E402
-from sim.families import load  # noqa: E402
-from sim.runner import Cell  # noqa: E402
-from worker.engine.similarity import reuse_ratio, same_context  # noqa: E402
-from worker.engine.splanner import run_splanner  # noqa: E402
-from worker.engine.traces import TraceCache  # noqa: E402
+from sim.families import load
+from sim.runner import Cell
+from worker.bench.search import solved_tasks
+from worker.engine.similarity import reuse_ratio, same_context
+from worker.engine.splanner import run_splanner
+from worker.engine.traces import TraceCache
 
 BINS = 10  # intervals of alpha_i: [0, 0.1), ..., [0.9, 1.0]
 FRESH_SEED = 3_000_000  # fresh scenes come from seeds the references (0, 1, ...) never use
@@ -101,20 +96,3 @@ def format_table(out: dict[str, Any]) -> str:
             cells += f" {c['n']:9d} {c['success']:9.2f}" if c["success"] is not None else f" {c['n']:9d} {'-':>9s}"
         lines.append(f"[{row['lo']:.1f}, {row['hi']:.1f}){cells}")
     return "\n".join(lines)
-
-
-def plot(out: dict[str, Any], path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(7, 3.4))
-    mids = [(r["lo"] + r["hi"]) / 2 for r in out["bands"]]
-    for verb in [*out["verbs"], "task"]:
-        pts = [(m, r[verb]["success"]) for m, r in zip(mids, out["bands"], strict=True) if r[verb]["n"] >= 3]
-        if pts:
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o",
-                    label="whole task, by its alpha" if verb == "task" else f"{verb} subtasks")
-    if out["tau"]:
-        ax.axvline(out["tau"], color="grey", linestyle="--", linewidth=1, label=f"tau {out['tau']}")
-    ax.set_xlabel("alpha_i (intervals of 0.1; points with at least 3 subtasks)")
-    ax.set_ylabel("S-Planner success"), ax.set_xlim(0, 1), ax.set_ylim(-0.05, 1.05)
-    ax.set_title(f"{out['family']}: forced reuse by alpha_i ({out['pairs']} pairs)")
-    ax.legend(loc="lower right")
-    return save_png(fig, path)
