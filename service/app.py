@@ -39,7 +39,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                               "and every plan is validated in a MuJoCo twin of the cell.",
                   generate_unique_id_function=_operation_id, docs_url=None, redoc_url=None,  # service/docs.py
                   redirect_slashes=False)  # /v1/tasks/ names no task: a 404, not a redirect to another route
-    app.add_exception_handler(RequestValidationError, invalid_request)
+    app.add_exception_handler(
+        RequestValidationError, invalid_request)  # type: ignore[arg-type]  # Starlette types handlers for any Exception
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes)
     app.state.http_durations = request_durations()  # read by /metrics
     app.add_middleware(RequestTimer, histogram=app.state.http_durations)  # outermost: a refused body is timed too

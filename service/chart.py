@@ -12,8 +12,11 @@ LEFT, RIGHT, TOP, BOTTOM = 44, 64, 12, 26  # margins [px]
 
 
 class Minute(Protocol):
-    minute: int
-    tokens_saved: int
+    @property
+    def minute(self) -> int: ...
+
+    @property
+    def tokens_saved(self) -> int: ...
 
     @property
     def hit_rate(self) -> float | None: ...
@@ -41,7 +44,10 @@ def chart(family: str, points: Sequence[Minute]) -> str:
         parts.append(f'<line class="grid" x1="{LEFT}" x2="{LEFT + w}" y1="{y:.1f}" y2="{y:.1f}"/>'
                      f'<text class="axis" x="{LEFT - 4}" y="{y + 4:.1f}" text-anchor="end">{frac:.0%}</text>'
                      f'<text class="axis tok" x="{LEFT + w + 4}" y="{y + 4:.1f}">{round(most * frac):,}</text>')
-    bars, lines, dots, before = [], [], [], None
+    bars: list[str] = []
+    lines: list[list[str]] = []  # the hit rate's polylines, each a run of minutes with tasks
+    dots: list[str] = []
+    before: int | None = None
     for p in points:
         x = LEFT + step * (p.minute - first + 0.5)
         bar = h * p.tokens_saved / most

@@ -6,7 +6,7 @@ import threading
 import time
 import uuid
 from collections import OrderedDict
-from typing import Any
+from typing import Any, cast
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
@@ -18,10 +18,13 @@ from service.public import (
     ErrorPublic,
     ExportedEntry,
     ImportPublic,
+    LegacySource,
+    MetricsPublic,
     PlanPublic,
     RevalidationPublic,
     ScenarioPublic,
     ScenarioSimilarity,
+    SearchPublic,
     TaskPublic,
     TaskSpecPublic,
     ValidationPublic,
@@ -68,10 +71,19 @@ def create_validation(*, session: Session, body: ValidationCreate, caller: Calle
         if plan is None or not plan.steps:
             raise NoPlan(f"task_id: task {body.task_id} has no plan (status {task.status})")
         steps = plan_public(plan.steps).model_dump(mode="json")
-    else:
+    elif body.plan is not None:
         steps = body.plan.model_dump(mode="json")
+    else:  # what ValidationCreate's own check refuses
+        raise ValueError("give exactly one of plan and task_id")
     return queued(session, "validate", caller.tenant, body.family, body.spec_dict(),
                    {"plan": steps, "task_id": body.task_id})
+
+
+def _payload(job: JobRow) -> dict[str, Any]:
+    """The payload of a job that has one (a validation, scenario or import: queued() writes it)."""
+    if job.payload is None:
+        raise TypeError(f"{job.kind} job {job.id} has no payload")
+    return job.payload
 
 
 def queued(session: Session, kind: str, tenant: str, family: str, spec: dict[str, Any] | None = None,
@@ -95,8 +107,9 @@ def get_scenario(*, session: Session, job_id: str, caller: Caller) -> ScenarioPu
     if job is None:
         return None
     task, sim = (job.result or {}).get("task"), (job.result or {}).get("similarity")
-    return ScenarioPublic(id=job.id, status=job.status, family=job.family, mode=job.payload["mode"], seed=job.seed,
-                          sampler=job.payload.get("sampler", SAMPLERS[0]),
+    payload = _payload(job)
+    return ScenarioPublic(id=job.id, status=job.status, family=job.family, mode=payload["mode"], seed=job.seed,
+                          sampler=payload.get("sampler", SAMPLERS[0]),
                           task=TaskSpecPublic.model_validate(task) if task else None,
                           similarity=ScenarioSimilarity.model_validate(sim) if sim else None,
                           error=ErrorPublic.of(job.error, job.error_code),
@@ -134,7 +147,7 @@ def plan_json(*, session: Session, plan_id: str) -> bytes:
         if (body := _plans.get(plan_id)) is not None:
             _plans.move_to_end(plan_id)
             return body
-    body = plan_public(session.get(PlanRow, plan_id).steps).model_dump_json().encode()
+    body = plan_public(session.get_one(PlanRow, plan_id).steps).model_dump_json().encode()
     with _plans_lock:
         _plans[plan_id] = body
         while len(_plans) > PLANS_KEPT:
@@ -161,11 +174,13 @@ def task_public(*, session: Session, job: JobRow, with_plan: bool = True) -> Tas
     return TaskPublic(id=job.id, status=job.status, tenant=job.tenant, family=job.family, planner=job.planner,
                       memoize=job.memoize, search_cache=job.search_cache, admit=job.admit,
                       ablation=(job.payload or {}).get("ablation"),
-                      spec=job.spec, source=job.source,
-                      legacy_source=legacy, settled=job.settled or {}, reference_task=job.reference_task,
+                      spec=job.spec, source=job.source, legacy_source=cast(LegacySource | None, legacy),
+                      settled=job.settled or {}, reference_task=job.reference_task,
                       similarity=job.similarity, admitted=job.admitted,
                       admission=(job.result or {}).get("admission"), seed=job.seed,
-                      plan=plan_public(plan.steps) if plan else None, metrics=job.metrics, search=job.search,
+                      plan=plan_public(plan.steps) if plan else None,
+                      metrics=None if job.metrics is None else MetricsPublic.model_validate(job.metrics),
+                      search=None if job.search is None else SearchPublic.model_validate(job.search),
                       error=ErrorPublic.of(job.error, job.error_code),
                       attempt=job.attempt, created_at=job.created_at, finished_at=job.finished_at)
 
@@ -211,7 +226,7 @@ def get_entry(*, session: Session, entry_id: str, caller: Caller, cached: set[st
     row = entry_row(session, entry_id, caller)
     if row is None:
         return None
-    plan = session.get(PlanRow, row.plan_id)
+    plan = session.get_one(PlanRow, row.plan_id)
     return EntryDetail(**entry_public(row, cached).model_dump(), plan=plan_public(plan.steps))
 
 
@@ -240,7 +255,7 @@ def get_import(*, session: Session, job_id: str, caller: Caller) -> ImportPublic
     if job is None:
         return None
     out = job.result or {}
-    return ImportPublic(id=job.id, status=job.status, family=job.family, entries=len(job.payload["entries"]),
+    return ImportPublic(id=job.id, status=job.status, family=job.family, entries=len(_payload(job)["entries"]),
                         checked=out.get("checked", 0), imported=out.get("imported", []),
                         refused=out.get("refused", []), error=ErrorPublic.of(job.error, job.error_code),
                         created_at=job.created_at, finished_at=job.finished_at)

@@ -15,7 +15,14 @@ from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel
 from sqlalchemy.orm import Session
 
-from service.public import JobAccepted
+from service.public import (
+    ImportPublic,
+    JobAccepted,
+    RevalidationPublic,
+    ScenarioPublic,
+    TaskPublic,
+    ValidationPublic,
+)
 from service.runtime import Runtime
 from worker.storage.models import JobRow
 
@@ -24,7 +31,8 @@ JobId = Annotated[str, Path(min_length=1, max_length=64)]
 Wait = Annotated[float, Query(ge=0, le=MAX_WAIT_S, description="seconds to wait")]
 
 
-Read = Callable[[Session, str], BaseModel | tuple[str, bytes] | None]
+JobPublic = TaskPublic | ValidationPublic | ScenarioPublic | ImportPublic | RevalidationPublic  # each with a status
+Read = Callable[[Session, str], JobPublic | tuple[str, bytes] | None]
 
 
 async def submit(rt: Runtime, make: Callable[[Session], JobRow], read: Read, wait: float) -> Response:

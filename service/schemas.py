@@ -5,7 +5,8 @@ service/public.py."""
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal
+from collections.abc import Mapping, Sequence
+from typing import Annotated, Any, Literal, TypeAlias
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -14,7 +15,7 @@ from service.public import Pose
 from sim.names import ABLATIONS, PLANNERS, SCENARIO_ALIASES, SCENARIO_MODES
 from sim.task import SAMPLERS
 
-FamilyName = Literal[tuple(sorted(families()))]  # type: ignore[valid-type]
+FamilyName: TypeAlias = Literal[tuple(sorted(families()))]  # type: ignore[valid-type]
 # the LLM planners, and "expert": the family's hand-written planner (no LLM; how a cache is built for a benchmark)
 PlannerName = Literal[PLANNERS]  # type: ignore[valid-type]
 Name = Annotated[str, Field(min_length=1, max_length=64)]
@@ -25,8 +26,8 @@ MAX_STEPS = 64
 MAX_POINTS = 20_000  # trajectory points of one step
 
 
-def _check_poses(field: str, poses: dict[str, Pose], known: tuple[str, ...], lo: tuple, hi: tuple,
-                 require_all: bool) -> None:
+def _check_poses(field: str, poses: Mapping[str, Pose], known: Sequence[str], lo: Sequence[float],
+                 hi: Sequence[float], require_all: bool) -> None:
     unknown = sorted(set(poses) - set(known))
     if unknown:
         raise ValueError(f"{field}: unknown name(s) {', '.join(unknown)}; this family has: "

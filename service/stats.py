@@ -29,7 +29,7 @@ def _percentiles(t: tallies.Tallies, source: str) -> Percentiles:
     if count == 1:  # the sum is the one value: no bucket needs reading
         one = round(t.sums.get(source, 0.0), 4)
         return Percentiles(count=1, p50=one, p95=one, exact=True)
-    p50, p95 = (round(float(t.quantile(source, q)), 4) for q in QUANTILES)
+    p50, p95 = (None if (v := t.quantile(source, q)) is None else round(v, 4) for q in QUANTILES)  # not None: count > 1
     return Percentiles(count=count, p50=p50, p95=p95)
 
 

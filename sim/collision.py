@@ -203,12 +203,12 @@ class CollisionChecker:
         """The allowed-contact matrix of a phase: base rules plus each agent with what it holds or grasps."""
         allowed = self.base_allowed.copy()
         held = self.held if held is None else held
-        objs = list(self.object_entity.values())
+        entities = list(self.object_entity.values())
         for h in held.values():
             # Objects at rest may touch, and lie on their supports; a carried one may not sweep through either
             # (it may only rest on a support, see _bad).
             e = self.object_entity[h.obj]
-            allowed[e, objs] = allowed[objs, e] = False
+            allowed[e, entities] = allowed[entities, e] = False
             allowed[e, self._supports] = allowed[self._supports, e] = False
         for h in held.values():
             for o in self.twin.family.tool_contacts.get(h.obj, ()):

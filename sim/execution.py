@@ -127,7 +127,10 @@ def _set_points(twin: Twin, traj: Trajectory, dt: float) -> tuple[np.ndarray, np
 def _advance(twin: Twin, ctrl: np.ndarray | None, n: int | None = None, watch: _Watch | None = None
              ) -> tuple[int, Reason | None]:
     m, d = twin.model, twin.data
-    n = len(ctrl) if n is None else n
+    if n is None:
+        if ctrl is None:
+            raise TypeError("_advance needs the set points or a step count")
+        n = len(ctrl)
     for k in range(n):
         if ctrl is not None:
             d.ctrl[twin.ctrl_ids] = ctrl[k]

@@ -205,7 +205,7 @@ def plan_motion(checker: CollisionChecker, q_start: np.ndarray, via: list[np.nda
             status, seg, used = _segment(checker, q_from, q_to, allowed, held, threshold, seed, budget_s, planner,
                                          PLAN_STEP / 2**attempt)
             iterations += used
-            if status is not MotionStatus.EXACT:
+            if status is not MotionStatus.EXACT or seg is None:  # _segment returns a path exactly when EXACT
                 if status in (MotionStatus.INVALID_START, MotionStatus.INVALID_GOAL):
                     bad = q_from if status is MotionStatus.INVALID_START else q_to
                     return MotionResult(status, None, time.perf_counter() - t0,

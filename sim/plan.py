@@ -38,7 +38,7 @@ class Action:
         if self.path is None:
             return self
         return Action(self.verb, self.obj, self.target,
-                      tuple(tuple(float(f"{v:.2f}") for v in p) for p in self.path))
+                      tuple((float(f"{x:.2f}"), float(f"{y:.2f}"), float(f"{z:.2f}")) for x, y, z in self.path))
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {"verb": self.verb, "text": self.text()}
@@ -54,7 +54,7 @@ class Action:
     def from_dict(cls, raw: dict[str, Any]) -> Action:
         path = raw.get("path")
         return cls(raw["verb"], raw.get("obj"), raw.get("target"),
-                   tuple(tuple(float(v) for v in p) for p in path) if path is not None else None)
+                   tuple((float(x), float(y), float(z)) for x, y, z in path) if path is not None else None)
 
 
 @dataclass(frozen=True)
@@ -104,10 +104,12 @@ class Trajectory:
         return Trajectory.from_dict(self.to_dict())
 
     def to_dict(self) -> dict[str, Any]:
+        if self.qd is not None and self.qdd is None:
+            raise TypeError("a trajectory with velocities needs its accelerations")
         points = []
         for i, (t, q) in enumerate(zip(self.t, self.q, strict=True)):
             point: dict[str, Any] = {"t": round(float(t), T_DECIMALS), "q": [round(float(v), 6) for v in q]}
-            if self.qd is not None:
+            if self.qd is not None and self.qdd is not None:
                 point["qd"] = [round(float(v), 6) for v in self.qd[i]]
                 point["qdd"] = [round(float(v), 5) for v in self.qdd[i]]
             points.append(point)
@@ -129,7 +131,8 @@ class Trajectory:
                 return None
             return np.array([p[key] for p in points], dtype=float).reshape(shape)
 
-        return cls(list(raw["joint_names"]), np.array([p["t"] for p in points], dtype=float), column("q"),
+        return cls(list(raw["joint_names"]), np.array([p["t"] for p in points], dtype=float),
+                   np.array([p["q"] for p in points], dtype=float).reshape(shape),
                    [GraspEvent(**e) for e in raw.get("events", [])],
                    [PhaseMark(p["end"], {a: tuple(g) for a, g in p["goals"].items()}) for p in raw.get("phases", [])],
                    column("qd"), column("qdd"))

@@ -98,7 +98,10 @@ def build_model(family: Family) -> mujoco.MjModel:
         if not agent.rail:
             _exclude_fixed_base(spec, mount)
         elif agent.rail_range is not None:
-            rail = agent.prefix + robot_model(agent.robot).rail
+            rail_joint = robot_model(agent.robot).rail
+            if rail_joint is None:
+                raise TypeError(f"{agent.name}'s cell sets a rail travel, but robot {agent.robot} has no rail")
+            rail = agent.prefix + rail_joint
             spec.joint(rail).range = list(agent.rail_range)
             spec.actuator(rail).ctrlrange = list(agent.rail_range)
     family.build(spec)

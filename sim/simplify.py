@@ -142,7 +142,7 @@ def collapse_close_vertices(path: np.ndarray, free: Free) -> np.ndarray:
             for j in range(i + 2, n):
                 if (ids[i], ids[j]) in failed:
                     d[i, j] = np.inf
-        i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+        i, j = (int(k) for k in np.unravel_index(int(np.argmin(d)), d.shape))
         if not np.isfinite(d[i, j]):
             break
         if free(path[i], path[j]):

@@ -134,7 +134,7 @@ def plan_step(twin: Twin, checker: CollisionChecker, step: Step, rng: np.random.
             reused += 1
         else:
             motion = plan_motion(checker, q, vias, allowed, held, budget_s, planner, rng=rng)
-            if not motion:
+            if not motion or motion.path is None:  # an EXACT motion carries its path
                 motion_s += time.perf_counter() - t0
                 pairs = ", ".join(f"{x}-{y}" for x, y in motion.collisions)
                 msg = f"Motion planning failed: {motion.status.value}"
@@ -191,7 +191,7 @@ def _phase_goals(checker: CollisionChecker, cur: dict[str, Phase], q: np.ndarray
             if seed is not None:
                 context[sl] = seed[sl]
             res = solve_ik(checker, a, np.array(p.target.position), quats, context, allowed, rng, held)
-            if res.status is IKStatus.FAILED:
+            if res.status is IKStatus.FAILED or res.q is None:  # only a failed IK has no configuration
                 return Reason("ik", f"IK failed: on {a} {fmt(p.target.position)}; ", a)
             q_goal = res.q
             goal_quat[a] = quats[res.quat_index]
@@ -210,7 +210,7 @@ def _phase_goals(checker: CollisionChecker, cur: dict[str, Phase], q: np.ndarray
                 continue
             quat = slerp(start[a][1], goal_quat.get(a, start[a][1]), (j + 1) / (len(p.waypoints) + 1))
             res = solve_ik(checker, a, np.array(p.waypoints[j]), [quat], q_wp, allowed, rng, held)
-            if res.status is IKStatus.FAILED:
+            if res.status is IKStatus.FAILED or res.q is None:  # only a failed IK has no configuration
                 return Reason("ik", f"IK failed: on {a} {fmt(p.waypoints[j])}; ", a,
                               where=f"Waypoint Step {j + 1}")
             q_wp = res.q

@@ -161,7 +161,7 @@ def chain(pieces: list[Timed]) -> Timed:
         first = 0 if k == 0 else 1
         t.append(t0 + p.t[first:])
         q.append(p.q[first:])
-        if p.qd is not None:
+        if p.qd is not None and p.qdd is not None:  # a timed piece has both rates or neither
             qd.append(p.qd[first:])
             qdd.append(p.qdd[first:])
         t0 += float(p.t[-1])

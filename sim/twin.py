@@ -187,8 +187,8 @@ class Twin:
         max_steps = steps + int(MAX_SETTLE_S / m.opt.timestep)
         # Settling is measured from where the submission put each object, or where the family's reset physics
         # left it (a curved cable): that motion is the task's, not settling's.
-        start = {name: (d.xpos[self.objects[name].body].copy() if steps else np.array(pose.position))
-                 for name, pose in task.objects.items()}
+        origin = {name: (d.xpos[self.objects[name].body].copy() if steps else np.array(pose.position))
+                  for name, pose in task.objects.items()}
         while steps < max_steps:
             mujoco.mj_step(m, d)
             steps += 1
@@ -197,7 +197,7 @@ class Twin:
         self.task = task
         moved = {}
         for name in task.objects:
-            dist = math.dist(start[name], d.xpos[self.objects[name].body])
+            dist = math.dist(origin[name], d.xpos[self.objects[name].body])
             if dist > MOVED_TOL:
                 moved[name] = round(dist, 4)
         return Settling(round(steps * m.opt.timestep, 4), moved, penetrating, tuple(self.moving()),
@@ -273,10 +273,10 @@ class Twin:
         for name in self.objects if names is None else names:
             h = self.objects[name]
             if h.kind is BodyKind.FREE:
-                moving = (np.linalg.norm(d.qvel[h.dofadr:h.dofadr + 3]) > REST_SPEED
-                          or np.linalg.norm(d.qvel[h.dofadr + 3:h.dofadr + 6]) > REST_SPIN)
+                moving = bool(np.linalg.norm(d.qvel[h.dofadr:h.dofadr + 3]) > REST_SPEED
+                              or np.linalg.norm(d.qvel[h.dofadr + 3:h.dofadr + 6]) > REST_SPIN)
             else:
-                moving = h.kind is BodyKind.HINGE and abs(d.qvel[h.dofadr]) > REST_SPIN
+                moving = bool(h.kind is BodyKind.HINGE and abs(d.qvel[h.dofadr]) > REST_SPIN)
             if moving:
                 out.append(name)
         return out
@@ -295,8 +295,8 @@ class Twin:
                 continue
             if b1 not in objects:
                 b1, b2 = b2, b1
-            pair = tuple(sorted((objects[b1], self.entity_name(b2)))) if b2 in objects else (
-                objects[b1], self.entity_name(b2))
+            names = (objects[b1], self.entity_name(b2))
+            pair = (min(names), max(names)) if b2 in objects else names  # two objects: in name order
             deepest[pair] = max(deepest.get(pair, 0.0), round(-float(c.dist), 4))
         return tuple((a, b, depth) for (a, b), depth in sorted(deepest.items()))
 

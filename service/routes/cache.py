@@ -69,8 +69,11 @@ def _entry(session: SessionDep, caller: Caller, entry_id: str) -> CacheEntryRow:
 def read_entry(entry_id: EntryId, rt: RuntimeDep, session: SessionDep, caller: Viewer) -> EntryDetail:
     """One cached task with its plan (404 for another tenant's)."""
     row = _entry(session, caller, entry_id)
-    return crud.get_entry(session=session, entry_id=entry_id, caller=caller,
-                          cached=set(rt.store.scoped(row.tenant).cache_ids(row.family)))
+    out = crud.get_entry(session=session, entry_id=entry_id, caller=caller,
+                         cached=set(rt.store.scoped(row.tenant).cache_ids(row.family)))
+    if out is None:  # removed since _entry read it
+        raise HTTPException(404, f"no cache entry {entry_id}")
+    return out
 
 
 def _pin(entry_id: str, rt: RuntimeDep, session: SessionDep, caller: Caller, pinned: bool) -> EntryPublic:
@@ -81,7 +84,7 @@ def _pin(entry_id: str, rt: RuntimeDep, session: SessionDep, caller: Caller, pin
         raise HTTPException(409, str(e)) from e
     if task is None:
         raise HTTPException(404, f"no cache entry {entry_id}")
-    row = session.get(CacheEntryRow, entry_id)
+    row = session.get_one(CacheEntryRow, entry_id)
     session.refresh(row)
     return crud.entry_public(row, set(store.cache_ids(row.family)))
 

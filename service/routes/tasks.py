@@ -51,8 +51,9 @@ def read_trajectories(job_id: JobId, session: SessionDep, caller: Submitter,
     task = crud.get_task(session=session, job_id=job_id, caller=caller)
     if task is None:
         raise HTTPException(404, f"no task {job_id}")
-    failed_steps = partial and task.status == "failed" and task.plan is not None and bool(task.plan.steps)
-    if (task.status != "succeeded" or task.plan is None) and not failed_steps:
+    plan = task.plan
+    failed_steps = partial and task.status == "failed" and plan is not None and bool(plan.steps)
+    if plan is None or (task.status != "succeeded" and not failed_steps):
         raise HTTPException(409, f"task {job_id} has not succeeded ({task.status}"
                                  f"{': ' + task.error.message[:300] if task.error else ''}): no plan to follow")
-    return joint_trajectories(task.id, task.plan, families()[task.family].controller_joints)
+    return joint_trajectories(task.id, plan, families()[task.family].controller_joints)

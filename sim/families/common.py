@@ -4,17 +4,19 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
+from sim.families.bodies import Quat
 from sim.geometry import angle_between, quat_from_yaw
 from sim.plan import Point, Step
 from sim.state import SceneState
 
 
 def add_free_object(spec: mujoco.MjSpec, name: str, pos: list[float], geoms: list[dict],
-                    visuals: list[dict] = ()) -> mujoco.MjsBody:
+                    visuals: Sequence[dict] = ()) -> mujoco.MjsBody:
     """A movable object: one body with a free joint named like it, colliders and visual-only geoms."""
     body = spec.worldbody.add_body(name=name, pos=pos)
     body.add_freejoint(name=name)
@@ -25,7 +27,7 @@ def add_free_object(spec: mujoco.MjSpec, name: str, pos: list[float], geoms: lis
     return body
 
 
-def top_grasp_quats(yaw: float, symmetry: int, preferred_quat: np.ndarray) -> tuple[tuple[float, ...], ...]:
+def top_grasp_quats(yaw: float, symmetry: int, preferred_quat: np.ndarray) -> tuple[Quat, ...]:
     """End-effector orientations that grasp an object of yaw `yaw` from above, one per symmetric yaw,
     closest to the end effector's current orientation first (least wrist turn)."""
     quats = [quat_from_yaw(yaw + 2 * math.pi * k / symmetry) for k in range(symmetry)]
@@ -69,13 +71,14 @@ def even_path(p0: Point, p1: Point, z_travel: float, n: int = 4) -> tuple[Point,
     corners = [np.array(p0, float), np.array([p0[0], p0[1], z_travel]), np.array([p1[0], p1[1], z_travel]),
                np.array(p1, float)]
     seg = [float(np.linalg.norm(b - a)) for a, b in zip(corners[:-1], corners[1:], strict=True)]
-    out = []
+    out: list[Point] = []
     for k in range(1, n + 1):
         s = sum(seg) * k / (n + 1)
         for i, length in enumerate(seg):
             if s <= length or i == len(seg) - 1:
                 p = corners[i] + (corners[i + 1] - corners[i]) * (min(s / length, 1.0) if length > 0 else 0.0)
-                out.append(tuple(round(float(v), 3) for v in p))
+                x, y, z = (round(float(v), 3) for v in p)
+                out.append((x, y, z))
                 break
             s -= length
     return tuple(out)
@@ -97,7 +100,8 @@ def gripper_lines(state: SceneState, agents: tuple[str, ...]) -> list[str]:
     return out
 
 
-def read_gripper(line: str, agents: tuple[str, ...], ee: dict, held: dict) -> bool:
+def read_gripper(line: str, agents: tuple[str, ...], ee: dict[str, tuple[np.ndarray, np.ndarray]],
+                 held: dict[str, str | None]) -> bool:
     """Read one of `gripper_lines` back into `ee` (position, identity orientation) and `held`; False if the
     line is not one."""
     m = _GRIPPER.match(line.strip())

@@ -255,8 +255,8 @@ class Family(ABC):
         """WAIT, with a PATH that stays put where a WAIT takes one."""
         if not self.grammar.takes_path(WAIT):
             return Action(WAIT)
-        here = tuple(round(float(v), 3) for v in state.ee[agent][0])
-        return Action(WAIT, path=(here,) * self.grammar.path_points)
+        x, y, z = (round(float(v), 3) for v in state.ee[agent][0])
+        return Action(WAIT, path=((x, y, z),) * self.grammar.path_points)
 
     @abstractmethod
     def s_base(self, task: TaskSpec) -> int:

@@ -268,11 +268,13 @@ class Engine:
             ranking = (nearest_reference(store, self.decoded, cell, spec) if ablation == "no-similarity"
                        else self.rank_cache(store, cell, spec))
             m.search_time_s += time.perf_counter() - ts
-        match, attempts, failure = None, [], None
+        match: Match | None = None
+        attempts: list[Attempt] = []
+        failure = None
         loop: LoopResult | None = None  # the LLM's planning, if it had a part
         credited: CachedTask | None = None  # the reference that carried (part of) the plan, if it succeeds
         if ranking.matches and ablation == "no-splanner":  # the paper's: the reference's plan as it is
-            match = ranking.best
+            match = ranking.matches[0]  # the best
             credited = match.task
             run = replay_plan(cell, match.task)
             m.sim_time_s += run.sim_s + run.check_s
@@ -284,7 +286,7 @@ class Engine:
                 steps += loop.steps
                 m.add_llm(loop)
         elif ranking.matches and ablation == "no-splanner-example":  # ours: the LLM plans, shown the reference
-            match = ranking.best
+            match = ranking.matches[0]  # the best
             credited = match.task
             source = "llm"
             loop = plan_task(cell, llm_planner, client, seed, example=example_block(match.task.plan.steps))

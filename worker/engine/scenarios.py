@@ -77,10 +77,11 @@ def _best(ranking: Ranking, spec: TaskSpec, draws: int) -> tuple[bool, Scenario]
     if ranking.best is not None:
         m = ranking.best
         return True, Scenario(spec, m.task.id, round(m.similarity.score, 4), m.similarity.reason, draws)
-    top = max((t for t in ranking.tested if t.score is not None), key=lambda t: t.score, default=None)
+    top = max(((t, t.score) for t in ranking.tested if t.score is not None), key=lambda ts: ts[1], default=None)
     if top is None:
         return False, Scenario(spec, None, None, "nothing similar (no candidate shares its context)", draws)
-    return False, Scenario(spec, top.task_id, top.score, f"nothing similar; nearest: {top.reason}", draws)
+    nearest, score = top
+    return False, Scenario(spec, nearest.task_id, score, f"nothing similar; nearest: {nearest.reason}", draws)
 
 
 def scenario(cell: Cell, store: CacheStore, mode: str, seed: int, attempts: int = 30, draws: int = DRAWS,

@@ -20,7 +20,7 @@ from sim.runner import Cell
 from sim.state import SceneState
 from sim.task import ObjectPose, TaskSpec
 from worker.engine.task_model import CachedTask
-from worker.engine.traces import Measured, Trace, TraceCache, bound_alphas, trace_of
+from worker.engine.traces import Measured, Trace, TraceCache, bound_alphas, trace_of, trajectory_of
 
 
 @dataclass(frozen=True)
@@ -180,7 +180,7 @@ def _pick_pose_in_tcp(checker: CollisionChecker, agent: str, ref: CachedTask, st
     places, a hinged door, is taken where it is now)."""
     steps = ref.plan.steps
     nxt = steps[step_index + 1].trajectory if step_index + 1 < len(steps) else None
-    traj = steps[step_index].trajectory
+    traj = trajectory_of(steps[step_index])
     q_grasp = nxt.q[0] if nxt is not None else traj.q[traj.phase_slices()[0]][-1]
     checker.set_configuration(q_grasp, {})
     if obj not in ref.spec.objects:

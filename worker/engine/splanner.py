@@ -16,6 +16,7 @@ from sim.plan import Action, Step
 from sim.reasons import Reason
 from sim.runner import Cell
 from sim.seeds import SPLANNER, Seeds
+from sim.step_planning import Guide
 from sim.timing import SPLINE_STEP
 from worker.engine.similarity import Segment, replay
 from worker.engine.task_model import CachedTask
@@ -202,6 +203,7 @@ def run_splanner(cell: Cell, ref: CachedTask, seed: int) -> SPlannerRun:
     for j, ref_step in enumerate(ref.plan.steps):
         if family.success(cell.twin.state()):
             break
+        guide: Guide
         if family.overlap == "high":
             step, guide = _high_step(cell, ref_step, family.memo.eta)
         else:

@@ -12,7 +12,7 @@ import numpy as np
 from sim.collision import CollisionChecker
 from sim.families.family import Family
 from sim.motion import densify
-from sim.plan import Plan, Step
+from sim.plan import Plan, Step, Trajectory
 from worker.engine.task_model import CachedTask
 
 FINE_STEP = 0.01  # [rad] joint resolution at which a reference path is traced
@@ -59,8 +59,16 @@ class Trace:
         return self._even[agents]
 
 
+def trajectory_of(step: Step) -> Trajectory:
+    """A cached step's trajectory: every step the cache holds was planned (an AttributeError, as reading from its
+    None would be, if not)."""
+    if step.trajectory is None:
+        raise AttributeError("the cached step has no trajectory")
+    return step.trajectory
+
+
 def trace_of(checker: CollisionChecker, ref_step: Step) -> Trace:
-    traj = ref_step.trajectory
+    traj = trajectory_of(ref_step)
     fine = densify(traj.q[traj.phase_slices()[0]], FINE_STEP)
     sites = {a: r.ee_site for a, r in checker.twin.robots.items()}
     ee = {a: np.empty((len(fine), 3)) for a in sites}
@@ -117,7 +125,7 @@ class TraceCache:
         self.computed = 0  # traces computed (each moved the checker's robots)
 
     def get(self, checker: CollisionChecker, ref: CachedTask, j: int) -> Trace:
-        q = ref.plan.steps[j].trajectory.q
+        q = trajectory_of(ref.plan.steps[j]).q
         key = (ref.id, j, q.shape, float(q.sum()))  # an id reused for another plan (tests do) is another key
         if key in self._traces:
             self._traces.move_to_end(key)

@@ -23,6 +23,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from sim.errors import ErrorCode
 from worker.jobs.celery_app import JOB_TASK, make_app
+from worker.jobs.lease import changed
 from worker.jobs.notify import Notices
 from worker.process import exit_with_parent
 from worker.storage.models import JobRow
@@ -181,12 +182,10 @@ class LocalPool(Dispatcher):
                     if status == "queued":
                         again.append(job_id)
                     elif status == "running" and attempt >= MAX_ATTEMPTS:
-                        if s.execute(fence.values(status="failed", finished_at=time.time(), lease_until=None,
-                                                  error=GAVE_UP, error_code=ErrorCode.WORKER_LOST)
-                                      ).rowcount == 1:
+                        if changed(s, fence.values(status="failed", finished_at=time.time(), lease_until=None,
+                                                   error=GAVE_UP, error_code=ErrorCode.WORKER_LOST)) == 1:
                             log.error("local job %s lost its worker process again: %s", job_id, GAVE_UP)
-                    elif status == "running" and s.execute(fence.values(status="queued",
-                                                                        lease_until=None)).rowcount == 1:
+                    elif status == "running" and changed(s, fence.values(status="queued", lease_until=None)) == 1:
                         again.append(job_id)
         except Exception:
             with self._jobs_lock:
@@ -217,7 +216,10 @@ class CeleryDispatcher(Dispatcher):
         super().__init__()
         self.app = make_app(settings)
         self.task = JOB_TASK
-        self.redis = redis_client(settings.redis_url)
+        client = redis_client(settings.redis_url)
+        if client is None:  # make_dispatcher picks Celery only with a Redis URL
+            raise ValueError("the Celery dispatcher needs a Redis URL (MECO_REDIS_URL)")
+        self.redis = client
 
     def submit(self, job_id: str) -> None:
         self.app.send_task(self.task, args=[job_id])

@@ -6,8 +6,9 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from typing import Any, cast
 
-from sqlalchemy import Update, update
+from sqlalchemy import CursorResult, Update, update
 from sqlalchemy.orm import Session, sessionmaker
 
 from worker.storage.models import JobRow
@@ -54,3 +55,9 @@ class Lease(threading.Thread):
 def fenced(job_id: str, attempt: int) -> Update:
     """An update of the job that only the attempt holding it may make."""
     return update(JobRow).where(JobRow.id == job_id, JobRow.attempt == attempt, JobRow.status == "running")
+
+
+def changed(s: Session, stmt: Update) -> int:
+    """How many rows the UPDATE changed (the Session types every result as a plain Result; an UPDATE's is a
+    CursorResult, which has the count)."""
+    return cast(CursorResult[Any], s.execute(stmt)).rowcount

@@ -81,6 +81,8 @@ class RedisListener(threading.Thread):
     def run(self) -> None:
         while not self.stopped.is_set():
             client = redis_client(self.url)
+            if client is None:
+                raise ValueError("job notices need a Redis URL")
             try:
                 with client.pubsub(ignore_subscribe_messages=True) as sub:
                     sub.subscribe(CHANNEL)

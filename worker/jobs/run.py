@@ -15,6 +15,7 @@ import time
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
+from typing import Any
 
 import redis
 from sqlalchemy import delete, select, update
@@ -33,7 +34,7 @@ from worker.engine.revalidation import revalidate
 from worker.engine.scenarios import NoScenario, scenario
 from worker.engine.store import CacheStore
 from worker.engine.task_model import CachedTask
-from worker.jobs.lease import Lease, claim, fenced
+from worker.jobs.lease import Lease, changed, claim, fenced
 from worker.jobs.notify import publish
 from worker.llm.client import ChatClient, LLMError
 from worker.storage import thumbnails
@@ -158,7 +159,7 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
     """Result, hits and admission in one transaction; False if another attempt owns the job now."""
     m = sol.metrics
     store = effects.base
-    bumps: list[tuple[str, str, int, float]] = []
+    bumps: list[tuple[str, str, int, float, bool]] = []  # task id, family, f, recency, pinned
     with ctx.sessions.begin() as s:
         plan_id = None
         if sol.source == "identical":  # its plan is its reference's, row and all (plan rows are never deleted)
@@ -166,7 +167,7 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
         if plan_id is None:
             plan_id = insert_plan(s, job.family, sol.plan).id
             s.flush()
-        done = s.execute(fenced(job.id, attempt).values(
+        done = changed(s, fenced(job.id, attempt).values(
             status="succeeded" if sol.success else "failed", spec=spec.to_dict(), source=sol.source,
             reference_task=sol.reference_task, similarity=sol.similarity, plan_id=plan_id,
             metrics=asdict(m), planning_time_s=m.planning_time_s, llm_calls=m.llm_calls,
@@ -175,7 +176,7 @@ def commit(ctx: WorkerContext, job: JobRow, attempt: int, spec: TaskSpec, sol: S
             settled=sol.settled,
             result={"admission": sol.admission.reason} if sol.admission else None,
             search=sol.search, finished_at=time.time(), lease_until=None))
-        if done.rowcount != 1:
+        if done != 1:
             s.rollback()
             return False
         record_finished(s.connection(), job, sol)
@@ -240,15 +241,22 @@ def _task(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
 
 def _finish(ctx: WorkerContext, job: JobRow, attempt: int, result: dict) -> str:
     with ctx.sessions.begin() as s:
-        done = s.execute(fenced(job.id, attempt).values(status="succeeded", result=result, finished_at=time.time(),
-                                                        lease_until=None))
-    return "succeeded" if done.rowcount == 1 else "skipped"
+        done = changed(s, fenced(job.id, attempt).values(status="succeeded", result=result,
+                                                         finished_at=time.time(), lease_until=None))
+    return "succeeded" if done == 1 else "skipped"
+
+
+def _payload(job: JobRow) -> dict[str, Any]:
+    """The job's payload, which every kind but `task` is submitted with."""
+    if job.payload is None:
+        raise TypeError(f"job {job.id} of kind {job.kind} has no payload")
+    return job.payload
 
 
 def _validate(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """The payload's plan checked on the job's scene; the verdict is the job's result."""
     cell = ctx.engine.cell(job.family)
-    plan = plan_from_public(cell.family, job.payload["plan"]["steps"])
+    plan = plan_from_public(cell.family, _payload(job)["plan"]["steps"])
     verdict = (PlanVerdict(False, False, [plan]) if isinstance(plan, StepReason)
                else validate_plan(cell, _spec(job), plan))
     return _finish(ctx, job, attempt, verdict_public(verdict))
@@ -257,9 +265,9 @@ def _validate(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
 def _scenario(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """A MeCoBench task of the payload's mode, made against the tenant's live cache; the task is the job's
     result."""
-    made = scenario(ctx.engine.cell(job.family), ctx.store.scoped(job.tenant), job.payload["mode"],
-                    int(job.payload["seed"]), traces=ctx.engine.traces,
-                    sampler=job.payload.get("sampler", SAMPLERS[0]))
+    payload = _payload(job)
+    made = scenario(ctx.engine.cell(job.family), ctx.store.scoped(job.tenant), payload["mode"],
+                    int(payload["seed"]), traces=ctx.engine.traces, sampler=payload.get("sampler", SAMPLERS[0]))
     raw = made.spec.to_dict()
     raw.pop("scene_seed", None)
     return _finish(ctx, job, attempt, {"task": raw, "similarity": made.to_dict()})
@@ -267,7 +275,7 @@ def _scenario(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
 
 def _thumbnail(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """A picture of a cache entry's scene for the dashboard (the service loads no MuJoCo to draw it)."""
-    entry_id = job.payload["entry_id"]
+    entry_id = _payload(job)["entry_id"]
     with ctx.sessions() as s:
         row = s.get(CacheEntryRow, entry_id)
     if row is not None:
@@ -325,8 +333,9 @@ def _import(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """Each exported entry checked and, if it passes, added to the job's tenant with its frequency and pin (a
     pin past the family's k is dropped); progress is written as it goes, for the CLI's bar."""
     cell, store = ctx.engine.cell(job.family), ctx.store.scoped(job.tenant)
+    entries = _payload(job)["entries"]
     imported, refused = [], []
-    for n, raw in enumerate(job.payload["entries"], 1):
+    for n, raw in enumerate(entries, 1):
         out = _imported(ctx, store, cell, raw)
         if isinstance(out, str):
             refused.append({"id": raw.get("id", ""), "reason": out})
@@ -339,7 +348,7 @@ def _import(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
                     pass  # the family has k pinned entries already: this one competes by frequency
             imported.append(out.id)
         _progress(ctx, job, attempt, {"checked": n, "imported": imported, "refused": refused})
-    return _finish(ctx, job, attempt, {"checked": len(job.payload["entries"]), "imported": imported,
+    return _finish(ctx, job, attempt, {"checked": len(entries), "imported": imported,
                                        "refused": refused})
 
 
@@ -389,7 +398,7 @@ def run_job(job_id: str, ctx: WorkerContext | None = None) -> str:
     lease.start()
     try:
         with ctx.sessions() as s:
-            job = s.get(JobRow, job_id)
+            job = s.get_one(JobRow, job_id)  # the row `claim` just took
         outcome = KINDS[job.kind](ctx, job, attempt)
     except Exception as e:
         if isinstance(e, LLMError | CodedError | NoScenario):  # the job's error: one line, traceback in debug

@@ -61,7 +61,8 @@ def plan_with_llm(cell: Cell, planner: Planner, client: Chat, seed: int, *,
     failed_plan: tuple[str, ...] = ()
     while result.rounds < max_steps and not family.success(cell.twin.state()):
         result.rounds += 1
-        feedback, chat, pending = pending, [], []
+        chat: list[str] = []
+        feedback, pending = pending, []
         last_plan: tuple[str, ...] = ()
         for attempt_index in range(max_attempts):
             view = RoundView(family, cell.twin.state(), tuple(history), failed_plan, tuple(feedback), tuple(chat),

@@ -72,7 +72,7 @@ def parse_action(family: Family, text: str, path: tuple[Point, ...] | None) -> A
             got = args(verb, grammar.words_after(verb))
             if got is None:
                 return None
-            return Action(verb, *got, path=path)
+            return Action(verb, got[0] if got else None, got[1] if len(got) > 1 else None, path)
     return None
 
 

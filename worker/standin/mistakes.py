@@ -28,6 +28,7 @@ class Mistake:
 
 
 Maker = Callable[[Family, SceneState, Step, random.Random], Mistake | None]
+Free = Callable[[Family, SceneState, Step, str, Action], bool]  # whether an action's place is free for it
 
 
 def _acting(step: Step, pred: Callable[[Action], bool] = lambda a: True) -> list[str]:
@@ -38,6 +39,25 @@ def _with(step: Step, **actions: Action) -> Step:
     return Step({**step.actions, **actions})
 
 
+def _obj(act: Action) -> str:
+    """The object of an action picked for the object it names (a KeyError, as indexing by its None would be)."""
+    if act.obj is None:
+        raise KeyError(None)
+    return act.obj
+
+
+def _path(act: Action) -> tuple[Point, ...]:
+    """The PATH of an action picked for having one (a TypeError, as taking the length of its None would be)."""
+    if act.path is None:
+        raise TypeError(f"{act.verb} has no PATH")
+    return act.path
+
+
+def _point(p: np.ndarray) -> Point:
+    x, y, z = (float(v) for v in p)
+    return x, y, z
+
+
 def missing_line(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake:
     return Mistake("missing_line", step, rng.choice(list(step.actions)))
 
@@ -45,19 +65,19 @@ def missing_line(family: Family, state: SceneState, step: Step, rng: random.Rand
 def wrong_target(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
     """An object given a target the family says is wrong for it (Sort: a cube onto another cube's plate)."""
     wrong = family.standin.wrong_targets
-    agents = _acting(step, lambda a: bool(wrong.get(a.obj)) and a.target is not None)
+    agents = _acting(step, lambda a: a.obj is not None and bool(wrong.get(a.obj)) and a.target is not None)
     if not agents:
         return None
     agent = rng.choice(agents)
     act = step.actions[agent]
-    return Mistake("wrong_target", _with(step, **{agent: replace(act, target=rng.choice(wrong[act.obj]))}))
+    return Mistake("wrong_target", _with(step, **{agent: replace(act, target=rng.choice(wrong[_obj(act)]))}))
 
 
 def unreachable_pick(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
     """The cube handed to a robot that cannot reach where it lies."""
     moves = []
     for agent in _acting(step, lambda a: a.obj in state.objects):
-        where = state.objects[step.actions[agent].obj].position
+        where = state.objects[_obj(step.actions[agent])].position
         moves += [(agent, other.name) for other in family.agents
                   if other.name != agent and not other.reaches(where)]
     if not moves:
@@ -69,7 +89,8 @@ def unreachable_pick(family: Family, state: SceneState, step: Step, rng: random.
 def _path_edit(step: Step, agent: str, k: int, point: Point) -> Step:
     act = step.actions[agent]
     path = list(act.path or ())
-    path[k] = tuple(round(v, 3) for v in point)
+    x, y, z = point
+    path[k] = (round(x, 3), round(y, 3), round(z, 3))
     return _with(step, **{agent: replace(act, path=tuple(path))})
 
 
@@ -79,7 +100,7 @@ def too_high(family: Family, state: SceneState, step: Step, rng: random.Random) 
     if not agents:
         return None
     agent = rng.choice(agents)
-    path = step.actions[agent].path
+    path = _path(step.actions[agent])
     k = rng.randrange(len(path))
     x, y, _ = path[k]
     return Mistake("too_high", _path_edit(step, agent, k, (x, y, TOO_HIGH_Z)))
@@ -93,22 +114,22 @@ def wall_collision(family: Family, state: SceneState, step: Step, rng: random.Ra
     if not agents:
         return None
     agent = rng.choice(agents)
-    path = step.actions[agent].path
+    path = _path(step.actions[agent])
     k = len(path) - 1 - rng.randrange(2)
     lo, hi = walls[agent]
-    point = tuple(float(v) for v in np.clip(path[k], lo, hi))
+    point = _point(np.clip(path[k], lo, hi))
     return Mistake("wall_collision", _path_edit(step, agent, k, point))
 
 
 def robot_collision(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
     """A waypoint where the other robot's gripper is at that step."""
     pairs = [(a, b) for a in _acting(step, lambda act: bool(act.path)) for b in step.actions
-             if b != a and step.actions[b].path and len(step.actions[b].path) == len(step.actions[a].path)]
+             if b != a and len(step.actions[b].path or ()) == len(_path(step.actions[a]))]
     if not pairs:
         return None
     agent, other = rng.choice(pairs)
-    k = rng.randrange(len(step.actions[agent].path))
-    return Mistake("robot_collision", _path_edit(step, agent, k, step.actions[other].path[k]))
+    k = rng.randrange(len(_path(step.actions[agent])))
+    return Mistake("robot_collision", _path_edit(step, agent, k, _path(step.actions[other])[k]))
 
 
 def lone_actor(family: Family, state: SceneState, step: Step, rng: random.Random) -> Mistake | None:
@@ -130,7 +151,7 @@ def early_release(family: Family, state: SceneState, step: Step, rng: random.Ran
         return None
     agent = rng.choice(agents)
     act = step.actions[agent]
-    verb, target = releases[act.obj]
+    verb, target = releases[_obj(act)]
     return Mistake("early_release", _with(step, **{agent: Action(verb, act.obj, target, act.path)}))
 
 
@@ -156,14 +177,15 @@ def misplaced(family: Family, state: SceneState, step: Step, rng: random.Random)
 
 
 def _retargeted(kind: str, family: Family, state: SceneState, step: Step, rng: random.Random,
-                places: Mapping[str, tuple[str, ...]], free: Callable[..., bool]) -> Mistake | None:
+                places: Mapping[str, tuple[str, ...]], free: Free) -> Mistake | None:
     """One acting robot's object sent to another of its `places` (tried in a seeded order), where the robot
     reaches it, `free` says the place is free and the family's rules accept the step."""
     agents = _acting(step, lambda a: a.obj in places and a.target is not None)
     rng.shuffle(agents)
     for agent in agents:
         act = step.actions[agent]
-        for target in rng.sample(places[act.obj], len(places[act.obj])):
+        targets = places[_obj(act)]
+        for target in rng.sample(targets, len(targets)):
             if target == act.target:
                 continue
             other = Action(act.verb, act.obj, target, act.path)
@@ -184,12 +206,12 @@ def _free(family: Family, state: SceneState, step: Step, agent: str, act: Action
     place = [ph.target.position for ph in family.expand(state, agent, act) if ph.release and ph.target]
     if not place:
         return False
-    region = family.region_of(act.obj, place[-1])
+    region = family.region_of(_obj(act), place[-1])
     if region is None:
         return False
-    taken = {family.region_of(o, s.position) for o, s in state.objects.items() if o != act.obj}
+    taken = {family.region_of(o, _point(s.position)) for o, s in state.objects.items() if o != act.obj}
     taken |= {a.target for other, a in step.actions.items() if other != agent and a.target}
-    taken |= {family.region_of(a.obj, state.objects[a.obj].position) for other, a in step.actions.items()
+    taken |= {family.region_of(a.obj, _point(state.objects[a.obj].position)) for other, a in step.actions.items()
               if other != agent and a.obj in state.objects}
     return region not in taken
 

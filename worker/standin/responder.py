@@ -43,7 +43,7 @@ def respond(prompt: str, config: StandinConfig, request_seed: int | None = None)
         return Answer(_check(view.agent, view.check, step, errors.fix_rate, rng), family.name, view.agent, None,
                       False)
     final = view.agent is None or view.replan or view.last_call or view.agent == family.agents[-1].name
-    if not final:
+    if view.agent is not None and not final:  # not final: a dialog turn of a named robot
         return Answer(proposal(view.agent, step), family.name, view.agent, None, False)
     wrong = rng.random() < wrong_chance(errors, view.attempt, view.specific)
     mistake = None

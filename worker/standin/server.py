@@ -36,17 +36,18 @@ def completion(body: dict[str, Any], config: StandinConfig) -> tuple[dict[str, A
     delay = config.latency_s(completion_tokens)
     if config.latency == "sleep":
         time.sleep(delay)
+    usage: dict[str, float] = {"prompt_tokens": prompt_tokens, "completion_tokens": completion_tokens,
+                               "total_tokens": prompt_tokens + completion_tokens}
+    if config.latency == "model":
+        usage[LATENCY_KEY] = round(delay, 4)
     out = {
         "id": f"chatcmpl-{uuid.uuid4().hex[:24]}",
         "object": "chat.completion",
         "created": int(time.time()),
         "model": str(body.get("model") or MODEL),
         "choices": [{"index": 0, "message": {"role": "assistant", "content": text}, "finish_reason": finish}],
-        "usage": {"prompt_tokens": prompt_tokens, "completion_tokens": completion_tokens,
-                  "total_tokens": prompt_tokens + completion_tokens},
+        "usage": usage,
     }
-    if config.latency == "model":
-        out["usage"][LATENCY_KEY] = round(delay, 4)
     who = answer.speaker or "central"
     note = f"{answer.family} {who} {'plan' if answer.plan else 'talk'} mistake={answer.mistake or '-'} " \
            f"tokens={prompt_tokens}+{completion_tokens}"

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import logging
 from collections.abc import Callable, Iterable
+from typing import cast
 
 import redis
 
@@ -73,10 +74,13 @@ class HotTable:
 
     def top(self, family: str, k: int) -> list[str]:
         self.ensure()
-        return [i.decode() for i in self.r.zrevrange(self.rank_key(family), 0, k - 1)]
+        # the client does not decode responses and no scores are asked for: the members as bytes
+        ids = cast("list[bytes]", self.r.zrevrange(self.rank_key(family), 0, k - 1))
+        return [i.decode() for i in ids]
 
     def get(self, task_id: str) -> CachedTask | None:
         raw = self.r.get(self._ekey(task_id))
+        task: CachedTask | None
         if raw is not None:
             task = CachedTask.from_dict(json.loads(raw))
         else:

@@ -3,19 +3,20 @@ tables are made), and the one Redis client factory."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import redis
 from alembic import command
 from alembic.config import Config
 from pydantic_core import from_json
-from sqlalchemy import Connection, Engine, Insert, Table, create_engine, event
-from sqlalchemy.dialects.postgresql import insert as pg_insert
-from sqlalchemy.dialects.sqlite import insert as sqlite_insert
+from sqlalchemy import Connection, Engine, Table, create_engine, event
+from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session, sessionmaker
 
 MIGRATIONS = Path(__file__).resolve().parents[2] / "migrations"
-INSERTS = {"sqlite": sqlite_insert, "postgresql": pg_insert}  # the two dialects' INSERT ... ON CONFLICT
+Upsert = sqlite.Insert | postgresql.Insert  # the two dialects' INSERT ... ON CONFLICT
+INSERTS: dict[str, Callable[[Table], Upsert]] = {"sqlite": sqlite.insert, "postgresql": postgresql.insert}
 
 
 def make_engine(url: str) -> Engine:
@@ -59,6 +60,6 @@ def redis_client(url: str) -> redis.Redis | None:
     return redis.Redis.from_url(url, socket_timeout=5, socket_connect_timeout=5, health_check_interval=15)
 
 
-def upsert(conn: Connection, table: Table) -> Insert:
+def upsert(conn: Connection, table: Table) -> Upsert:
     """An INSERT on `table` that takes ON CONFLICT clauses, in the dialect of `conn` (SQLite or PostgreSQL)."""
     return INSERTS[conn.dialect.name](table)

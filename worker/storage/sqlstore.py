@@ -9,7 +9,7 @@ import logging
 import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any
+from typing import Any, TypeVar
 
 import redis
 from sqlalchemy import delete, func, select, update
@@ -26,6 +26,7 @@ from worker.storage.models import DEFAULT_TENANT, CacheEntryRow, LfuClockRow, Pl
 
 log = logging.getLogger(__name__)
 SPEC_BATCH = 500  # ids per IN (...) list: well under SQLite's bound on query parameters
+T = TypeVar("T")
 
 
 class TooManyPins(MecoError):
@@ -136,9 +137,9 @@ class SqlStore(CacheStore):
     def _load(self, task_id: str) -> CachedTask | None:
         with self.sessions() as s:
             row = self._row(s, task_id)
-            return None if row is None else task_of(row, s.get(PlanRow, row.plan_id))
+            return None if row is None else task_of(row, s.get_one(PlanRow, row.plan_id))  # plan_id: a foreign key
 
-    def _hot(self, what: str, fn: Callable[[HotTable], object]) -> object:
+    def _hot(self, what: str, fn: Callable[[HotTable], T]) -> T | None:
         """Run fn on the hot table; on a Redis error log it and return None so the caller falls back to SQL."""
         if self.hot is None:
             return None
@@ -243,7 +244,7 @@ class SqlStore(CacheStore):
     def cache_ids(self, family: str) -> list[str]:
         ids = self._hot("top", lambda h: h.top(family, self.k_of(family)))
         if ids is not None:
-            return ids  # type: ignore[return-value]
+            return ids
         with self.sessions() as s:
             return list(s.execute(top_k_query(self.tenant, family, self.k_of(family))).scalars())
 
@@ -303,5 +304,10 @@ class SqlStore(CacheStore):
                 if count >= k:
                     raise TooManyPins(f"{count} entries of {row.family} are pinned already, its k: unpin one first")
             row.pinned = pinned
-        self._hot("pin", lambda h: (h.forget(task_id), h.invalidate()))
+
+        def repin(h: HotTable) -> None:
+            h.forget(task_id)
+            h.invalidate()
+
+        self._hot("pin", repin)
         return self.get(task_id)

@@ -5,8 +5,9 @@ the service serves it from here. A request whose picture has not come within RET
 from __future__ import annotations
 
 import time
+from typing import cast
 
-from sqlalchemy import Connection, select, update
+from sqlalchemy import Connection, Table, select, update
 
 from worker.storage.models import EntryThumbnailRow
 from worker.storage.session import upsert
@@ -14,6 +15,7 @@ from worker.storage.session import upsert
 RETRY_S = 120.0  # a render asked for this long ago without a picture is asked for again [s]
 SIZE = (240, 180)  # width, height [px]
 CAMERA = "teaser"
+TABLE = cast(Table, EntryThumbnailRow.__table__)  # a declarative class's table is typed as any FromClause
 
 
 def wanted(conn: Connection, entry_ids: list[str], now: float | None = None) -> list[str]:
@@ -22,7 +24,7 @@ def wanted(conn: Connection, entry_ids: list[str], now: float | None = None) -> 
     now = time.time() if now is None else now
     out = []
     for entry_id in entry_ids:
-        added = conn.execute(upsert(conn, EntryThumbnailRow.__table__).values(entry_id=entry_id, requested_at=now)
+        added = conn.execute(upsert(conn, TABLE).values(entry_id=entry_id, requested_at=now)
                              .on_conflict_do_nothing(index_elements=["entry_id"])
                              .returning(EntryThumbnailRow.entry_id)).first()
         if added is not None:
@@ -37,7 +39,7 @@ def wanted(conn: Connection, entry_ids: list[str], now: float | None = None) -> 
 
 
 def save(conn: Connection, entry_id: str, png: bytes) -> None:
-    conn.execute(upsert(conn, EntryThumbnailRow.__table__)
+    conn.execute(upsert(conn, TABLE)
                  .values(entry_id=entry_id, png=png, requested_at=time.time(), rendered_at=time.time())
                  .on_conflict_do_update(index_elements=["entry_id"], set_={"png": png, "rendered_at": time.time()}))
 

@@ -5,12 +5,13 @@ Design, departures and calibration: README.md beside this file."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import mujoco
 
 from sim.families.arrange_cabinet import expert, rules, scene
 from sim.families.arrange_cabinet import text as scene_text
-from sim.families.arrange_cabinet.layout import ALIASES, CHAD_RAIL, DOORS, ITEMS, region_of
+from sim.families.arrange_cabinet.layout import CHAD_RAIL, DOORS, ITEMS, region_of, unalias
 from sim.families.bodies import Hinged
 from sim.families.family import AgentSpec, Family, MemoDefaults, Phase
 from sim.families.grammar import Grammar
@@ -94,12 +95,12 @@ class ArrangeCabinet(Family):
         a default cabinet, on their coasters or where the text says, grippers' positions and holds."""
         return scene_text.parse_description(text, self.name, self.movable, self._agent_names())
 
-    def held_after(self, step: Step, held: dict[str, str]) -> dict[str, str]:
+    def held_after(self, step: Step, held: Mapping[str, str]) -> dict[str, str]:
         """A handle stays held through OPEN and WAIT; PICK of a handle holds it; PICK ... PLACE leaves the hand
         empty."""
         out = dict(held)
         for a, act in step.actions.items():
-            obj = ALIASES.get(act.obj, act.obj)
+            obj = unalias(act.obj)
             if act.verb == "PICK" and obj in DOORS and not act.target:
                 out[a] = obj
             elif act.verb == "PICK" and act.target:

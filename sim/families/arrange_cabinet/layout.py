@@ -67,6 +67,11 @@ Q_SIDE = (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0)
 Q_FLIP = (0.0, 0.0, 0.0, 1.0)  # half a turn about the approach axis (the tool's z)
 
 
+def unalias(obj: str | None) -> str | None:
+    """The name the rules and the twin know an object by: a door's handle for the door (ALIASES), else as given."""
+    return ALIASES.get(obj, obj) if obj is not None else None
+
+
 def rot(yaw: float, v: tuple[float, float, float]) -> np.ndarray:
     """`v` turned by `yaw` about the vertical: a gripper's pose carried along a door's arc."""
     c, s = math.cos(yaw), math.sin(yaw)

@@ -4,11 +4,11 @@ task checks with RoCoBench's messages, success and what is unmet."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 import numpy as np
 
 from sim.families.arrange_cabinet.layout import (
-    ALIASES,
     APPROACH_YAW,
     COASTER_TOP,
     COASTERS,
@@ -31,12 +31,24 @@ from sim.families.arrange_cabinet.layout import (
     goal,
     in_place,
     rot,
+    unalias,
 )
+from sim.families.bodies import Quat
 from sim.families.common import hand_rules
 from sim.families.family import Phase, Target
 from sim.geometry import quat_from_yaw, quat_mul, quat_to_mat
 from sim.plan import WAIT, Action, Point, Step
 from sim.state import SceneState
+
+
+def _point(v: Iterable[float]) -> Point:
+    x, y, z = (float(c) for c in v)
+    return (x, y, z)
+
+
+def _quat(v: Iterable[float]) -> Quat:
+    w, x, y, z = (float(c) for c in v)
+    return (w, x, y, z)
 
 
 def handle(state: SceneState, door: str) -> np.ndarray:
@@ -45,7 +57,7 @@ def handle(state: SceneState, door: str) -> np.ndarray:
     return o.position + quat_to_mat(o.quat) @ np.array(GRIP[door])
 
 
-def side_quats(agent: str, item: str) -> tuple[tuple[float, ...], ...]:
+def side_quats(agent: str, item: str) -> tuple[Quat, ...]:
     """The side grasp in the world (the tool's z along the approach), fingers opening horizontally either way."""
     q = quat_mul(quat_from_yaw(math.pi / 2 + APPROACH_YAW.get((agent, item), 0.0)), Q_SIDE)
     return (tuple(q), tuple(quat_mul(q, Q_FLIP)))
@@ -54,21 +66,21 @@ def side_quats(agent: str, item: str) -> tuple[tuple[float, ...], ...]:
 def grasp_point(state: SceneState, robot: str, agent: str, obj: str) -> Point:
     """A handle's grasp site; an item's +x side at its middle height, less the depth the tool reaches in."""
     if obj in DOORS:
-        return tuple(float(v) for v in handle(state, obj))
+        return _point(handle(state, obj))
     p = state.objects[obj].position + (RADIUS - GRASP_DEPTH[robot]) * approach(agent, obj)
     return (float(p[0]), float(p[1]), float(p[2]))
 
 
 def expand(state: SceneState, robot: str, agent: str, action: Action) -> list[Phase]:
     """A handle's PICK from PRE_GRASP out, a door's OPEN along its arc, an item's PICK ... PLACE in five phases."""
-    obj = ALIASES.get(action.obj, action.obj)
+    obj = unalias(action.obj)
     if action.verb == "PICK" and obj in DOORS and not action.target:
         q_door = state.objects[obj].quat
         quats = tuple(tuple(quat_mul(q_door, q)) for q in (Q_SIDE, quat_mul(Q_SIDE, Q_FLIP)))
         grip = handle(state, obj)
         out = quat_to_mat(q_door) @ np.array([0.0, -1.0, 0.0])
-        pre = Target(tuple(float(v) for v in grip + PRE_GRASP * out), quats)
-        return [Phase(pre), Phase(Target(tuple(float(v) for v in grip), quats), grasp=obj)]
+        pre = Target(_point(grip + PRE_GRASP * out), quats)
+        return [Phase(pre), Phase(Target(_point(grip), quats), grasp=obj)]
     if action.verb == "OPEN" and obj in DOORS:
         return _open_phases(state, agent, obj)
     if action.verb == "PICK" and obj in ITEMS and action.target in COASTERS:
@@ -80,10 +92,10 @@ def expand(state: SceneState, robot: str, agent: str, action: Action) -> list[Ph
         z_centre = state.objects[obj].position[2]
         place = (x + (grip[0] - state.objects[obj].position[0]), y + (grip[1] - state.objects[obj].position[1]),
                  COASTER_TOP + HALF_H[obj] + DROP + (grip[2] - z_centre))
-        return [Phase(Target(tuple(float(v) for v in pre), quats)),
-                Phase(Target(tuple(float(v) for v in grip), quats), grasp=obj),
-                Phase(Target(tuple(float(v) for v in lifted))),
-                Phase(Target(tuple(float(v) for v in place)), release=obj), Phase(home=True)]
+        return [Phase(Target(_point(pre), quats)),
+                Phase(Target(_point(grip), quats), grasp=obj),
+                Phase(Target(_point(lifted))),
+                Phase(Target(_point(place)), release=obj), Phase(home=True)]
     return []
 
 
@@ -99,7 +111,7 @@ def _open_phases(state: SceneState, agent: str, door: str) -> list[Phase]:
         a = turn * k / OPEN_PHASES
         p = axis_point + rot(a, tuple(p_ee - axis_point))
         q = quat_mul(quat_from_yaw(a), q_ee)
-        out.append(Phase(Target(tuple(float(v) for v in p), (tuple(float(v) for v in q),))))
+        out.append(Phase(Target(_point(p), (_quat(q),))))
     return out
 
 
@@ -112,7 +124,7 @@ def rule_violations(state: SceneState, step: Step, movable: tuple[str, ...]) -> 
         if act.verb == WAIT:
             continue
         acting = True
-        obj = ALIASES.get(act.obj, act.obj)
+        obj = unalias(act.obj)
         if act.verb == "OPEN":
             if obj not in DOORS:
                 out.append(f"{agent}'s ACTION is invalid: Only left_door and right_door can be opened.")

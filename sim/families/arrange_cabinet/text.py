@@ -91,11 +91,11 @@ def parse_description(text: str, family: str, movable: tuple[str, ...], agents: 
     held: dict[str, str | None] = {}
     ee: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     cab_pos = np.array([*CABINET_XY, sum(CABINET_Z) / 2])
-    for m in DOOR_LINE.finditer(text):
-        door = m.group(3)
+    for door_m in DOOR_LINE.finditer(text):
+        door = door_m.group(3)
         if door not in DOORS:
             continue
-        angle = OPEN_ANGLE[door] if m.group(2) == "open" else 0.0
+        angle = OPEN_ANGLE[door] if door_m.group(2) == "open" else 0.0
         hinge, q = compose(cab_pos, quat_from_yaw(math.pi / 2), np.array([0.34 * SIDE[door], HINGE_Y, 0.0]),
                            quat_from_yaw(angle))
         objects[door] = ObjectState(hinge, q, frozenset(), angle)

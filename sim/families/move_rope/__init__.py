@@ -5,6 +5,7 @@ Design, departures and calibration: README.md beside this file."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import mujoco
 
@@ -21,7 +22,6 @@ from sim.families.move_rope.layout import (
     PUT_INSET,
     WALL_CLEARANCE,
     WALL_MISTAKE,
-    WALL_Z,
     grasp_point,
     put_point,
 )
@@ -30,8 +30,6 @@ from sim.families.subtasks import Measure
 from sim.plan import WAIT, Action, Point, Step
 from sim.state import SceneState
 from sim.task import TaskSpec
-
-__all__ = ["WALL_Z", "MoveRope"]  # WALL_Z: tests/sim/test_mecobench_scenes.py imports it from here
 
 
 class MoveRope(Family):
@@ -117,7 +115,7 @@ class MoveRope(Family):
     def measures(self, step: Step) -> dict[str, Measure]:
         return rules.measures(step)
 
-    def held_after(self, step: Step, held: dict[str, str]) -> dict[str, str]:
+    def held_after(self, step: Step, held: Mapping[str, str]) -> dict[str, str]:
         out = dict(held)
         for a, act in step.actions.items():
             if act.verb == "PICK" and act.obj:
@@ -127,8 +125,8 @@ class MoveRope(Family):
         return out
 
     def idle_action(self, state: SceneState, agent: str) -> Action:
-        here = tuple(round(float(v), 3) for v in state.ee[agent][0])
-        return Action(WAIT, path=(here,) * self.grammar.path_points)
+        x, y, z = (round(float(v), 3) for v in state.ee[agent][0])
+        return Action(WAIT, path=((x, y, z),) * self.grammar.path_points)
 
     def describe(self, state: SceneState) -> str:
         return text.describe(state, tuple(a.name for a in self.agents))

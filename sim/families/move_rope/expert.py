@@ -45,11 +45,12 @@ def expert_step(state: SceneState, agents: tuple[str, ...]) -> Step | None:
         return Step({a: Action("PICK", ends[a], path=even_path(
             tuple(state.ee[a][0]), grasp_point(state.objects[ends[a]].position), carry, PATH_POINTS))
             for a in ("Alice", "Bob")})
-    if any(h not in ENDS for h in held.values()) or len(set(held.values())) < 2:
+    ends_held = {a: h for a, h in held.items() if h in ENDS}
+    if len(ends_held) < len(held) or len(set(ends_held.values())) < 2:
         return None
-    order = sorted(held, key=lambda a: state.objects[held[a]].position[0])
+    order = sorted(ends_held, key=lambda a: state.objects[ends_held[a]].position[0])
     goals = dict(zip(order, GROOVE_ENDS, strict=True))
-    return Step({a: Action("PUT", held[a], goals[a], even_path(tuple(state.ee[a][0]), put_point(goals[a]),
+    return Step({a: Action("PUT", ends_held[a], goals[a], even_path(tuple(state.ee[a][0]), put_point(goals[a]),
                                                                carry, PATH_POINTS))
                  for a in ("Alice", "Bob")})
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+
 from sim.plan import Point
 from sim.task import ObjectPose
 
@@ -62,6 +64,6 @@ def put_point(groove_end: str, inset: float = PUT_INSET) -> Point:
     return (x + (inset if x < GROOVE[0] else -inset), y, PUT_Z)
 
 
-def grasp_point(end: Sequence[float]) -> Point:
+def grasp_point(end: Sequence[float] | np.ndarray) -> Point:
     """Where the end-effector site grasps a rope end at `end`: GRASP_LIFT above its centre (fingers clear the table)."""
     return (float(end[0]), float(end[1]), float(end[2] + GRASP_LIFT))

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from sim.families.bodies import Quat
 from sim.families.common import hand_rules
 from sim.families.family import Phase, Target
 from sim.families.move_rope.layout import ENDS, GROOVE_ENDS, HANGING_Z, SUCCESS_XY, grasp_point, put_point
@@ -23,9 +24,9 @@ def refusal(state: SceneState) -> str | None:
     return "; ".join(low) or None
 
 
-def grip_quats(state: SceneState, agent: str) -> tuple[tuple[float, ...], ...]:
+def grip_quats(state: SceneState, agent: str) -> tuple[Quat, ...]:
     """Pointing down, fingers across the rope's length (along x): yaw 0 or pi, the nearer first."""
-    quats = [tuple(quat_from_yaw(y)) for y in (0.0, math.pi)]
+    quats: list[Quat] = [tuple(quat_from_yaw(y)) for y in (0.0, math.pi)]
     cur = state.ee[agent][1]
     quats.sort(key=lambda q: -abs(float(np.dot(q, cur))))
     return tuple(quats)

@@ -72,7 +72,9 @@ def parse_description(text: str, family: str, agents: tuple[str, ...]) -> SceneS
     """Rope ends and grippers back from their coordinates; the rope counts as lying on the table."""
     end_re = re.compile(rf"^(rope_\w+_end|obstacle_wall_\w+_top): {POINT}$")
     identity = np.array([1.0, 0, 0, 0])
-    objects, held, ee = {}, {}, {}
+    objects: dict[str, ObjectState] = {}
+    held: dict[str, str | None] = {}
+    ee: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for line in text.splitlines():
         m = end_re.match(line.strip())
         if m:
@@ -82,10 +84,10 @@ def parse_description(text: str, family: str, agents: tuple[str, ...]) -> SceneS
     missing = [e for e in ENDS if e not in objects] + [a for a in agents if a not in ee]
     if missing:
         raise ValueError(f"scene description of {family} lacks {', '.join(missing)}")
-    corners = [objects.pop(f"obstacle_wall_{side}_top", None) for side in ("front", "back")]
+    front_top, back_top = (objects.pop(f"obstacle_wall_{side}_top", None) for side in ("front", "back"))
     obstacles = {}
-    if all(c is not None for c in corners):
-        front, back = (c.position for c in corners)
+    if front_top is not None and back_top is not None:
+        front, back = front_top.position, back_top.position
         centre = (front + back) / 2 - np.array([0, 0, 0.25])
         obstacles["obstacle_wall"] = ObjectState(centre, quat_from_yaw(math.atan2(front[0] - back[0],
                                                                                   back[1] - front[1])),

@@ -35,7 +35,8 @@ def expand(state: SceneState, agent: str, action: Action) -> list[Phase]:
         x, y, z = SLOTS[action.target]
         yaw = 0.0 if agent == "Alice" else math.pi / 2
         quats = tuple(tuple(quat_from_yaw(yaw + k * math.pi)) for k in range(2))
-        target = Target((x, y, z + PLACE_LIFT.get(action.obj, 0.0)), quats)
+        lift = PLACE_LIFT.get(action.obj, 0.0) if action.obj is not None else 0.0
+        target = Target((x, y, z + lift), quats)
         return [Phase(target, path, release=action.obj), Phase(home=True)]
     return []
 

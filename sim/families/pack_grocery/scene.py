@@ -32,8 +32,8 @@ def build(spec: mujoco.MjSpec) -> None:
     for pos, size in (([0, -0.2, 0.03], [0.35, 0.01, 0.06]), ([0, 0.2, 0.03], [0.35, 0.01, 0.06]),
                       ([-0.35, 0, 0.03], [0.01, 0.2, 0.06]), ([0.35, 0, 0.03], [0.01, 0.2, 0.06])):
         walls.add_geom(type=box, pos=pos, size=size, rgba=[0.70, 0.55, 0.36, 1])
-    for name, pos in SLOTS.items():
-        floor.add_site(name=name, pos=[pos[0] - BIN_CENTRE[0], pos[1] - BIN_CENTRE[1], pos[2] - BIN_CENTRE[2]],
+    for name, slot in SLOTS.items():
+        floor.add_site(name=name, pos=[slot[0] - BIN_CENTRE[0], slot[1] - BIN_CENTRE[1], slot[2] - BIN_CENTRE[2]],
                        size=[0.01, 0, 0], rgba=[1, 1, 1, 0.3], group=4)
     colours = {"apple": [0.85, 0.1, 0.1, 1], "banana": [0.95, 0.85, 0.1, 1], "milk": [0.95, 0.95, 0.95, 1],
                "soda_can": [0.8, 0.05, 0.1, 1], "bread": [0.72, 0.48, 0.22, 1], "cereal": [0.95, 0.5, 0.1, 1]}

@@ -57,7 +57,9 @@ def parse_description(text: str, agents: tuple[str, ...], family: str) -> SceneS
     orientations are not in the text and come back as identity."""
     item_re = re.compile(rf"^(\w+): {POINT}, (on table|inside slot \w+)$")
     identity = np.array([1.0, 0, 0, 0])
-    objects, held, ee = {}, {}, {}
+    objects: dict[str, ObjectState] = {}
+    held: dict[str, str | None] = {}
+    ee: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for line in text.splitlines():
         m = item_re.match(line.strip())
         if m and m.group(1) in ITEMS:

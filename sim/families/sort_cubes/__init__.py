@@ -10,12 +10,10 @@ from sim.families.family import AgentSpec, Family, MemoDefaults, Phase
 from sim.families.grammar import Grammar
 from sim.families.profile import ErrorModel, StandinProfile
 from sim.families.sort_cubes import expert, rules, scene, text
-from sim.families.sort_cubes.layout import GOAL, PANEL_X, REGION_X, SUCCESS_RADIUS, is_sorted, panel_of, region_of
+from sim.families.sort_cubes.layout import GOAL, REGION_X, SUCCESS_RADIUS, is_sorted, panel_of, region_of
 from sim.plan import WAIT, Action, Point, Step
 from sim.state import SceneState
 from sim.task import TaskSpec
-
-__all__ = ["PANEL_X", "REGION_X", "SortCubes"]
 
 
 class SortCubes(Family):

@@ -28,13 +28,13 @@ def expert_step(state: SceneState, agents: tuple[str, ...], cubes: tuple[str, ..
     return Step({a: moves[0].get(a, Action(WAIT)) for a in agents})
 
 
-def _moves_of(where: tuple[str, ...], cubes: tuple[str, ...]) -> list[dict[str, Action]]:
-    """Every set of simultaneous moves: each robot moves at most one cube between two panels it reaches;
-    no panel is touched by two robots; destinations are free and allowed for the cube."""
+def _moves_of(where: tuple[str, ...], cubes: tuple[str, ...]) -> list[tuple[dict[str, Action], tuple[str, ...]]]:
+    """Every set of simultaneous moves, with the layout it leaves: each robot moves at most one cube between two
+    panels it reaches; no panel is touched by two robots; destinations are free and allowed for the cube."""
     occupied = set(where)
-    per_robot: dict[str, list[tuple[int, str, str]]] = {}
+    per_robot: dict[str, list[tuple[int, str, str] | None]] = {}  # None: the robot moves no cube
     for agent, reach in REACH.items():
-        options = [(None, None, None)]
+        options: list[tuple[int, str, str] | None] = [None]
         for i, p in enumerate(where):
             if p not in reach:
                 continue
@@ -51,17 +51,20 @@ def _moves_of(where: tuple[str, ...], cubes: tuple[str, ...]) -> list[dict[str, 
         moved: set[int] = set()
         ok = True
         acts = {}
-        for agent, (i, p, q) in zip(per_robot, combo, strict=True):
-            if i is None:
+        nxt = list(where)
+        for agent, option in zip(per_robot, combo, strict=True):
+            if option is None:
                 continue
+            i, p, q = option
             if p in used or q in used or i in moved:
                 ok = False
                 break
             used |= {p, q}
             moved.add(i)
             acts[agent] = Action("PICK", cubes[i], q)
+            nxt[i] = q
         if ok and acts:
-            out.append(acts)
+            out.append((acts, tuple(nxt)))
     return out
 
 
@@ -78,15 +81,13 @@ def _solve(where: tuple[str, ...], cubes: tuple[str, ...]) -> list[dict[str, Act
             continue
         if layout == goal:
             path = []
-            while parent[layout] is not None:
-                layout, acts = parent[layout]
+            link = parent[layout]
+            while link is not None:
+                layout, acts = link
                 path.append(acts)
+                link = parent[layout]
             return path[::-1]
-        for acts in _moves_of(layout, cubes):
-            nxt = list(layout)
-            for act in acts.values():
-                nxt[cubes.index(act.obj)] = act.target
-            nxt_t = tuple(nxt)
+        for acts, nxt_t in _moves_of(layout, cubes):
             cost = (rounds + 1, nmoves + len(acts))
             if cost < best.get(nxt_t, (math.inf, math.inf)):
                 best[nxt_t] = cost

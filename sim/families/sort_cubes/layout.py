@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from sim.plan import Point
 from sim.scene import TABLE_TOP_Z
 from sim.state import SceneState
@@ -19,7 +21,7 @@ PLATE_COLOUR = {"panel2": (0.003, 0.451, 0.698, 1), "panel4": (0.984, 0.686, 0.8
                 "panel6": (0.8, 0.7, 0.0, 1)}
 GOAL = {"blue_square": "panel2", "pink_polygon": "panel4", "yellow_trapezoid": "panel6"}
 TARGET_PANELS = frozenset(GOAL.values())
-PLATES = tuple(sorted(TARGET_PANELS, key=PANEL_X.get))  # left to right
+PLATES = tuple(sorted(TARGET_PANELS, key=lambda p: PANEL_X[p]))  # left to right
 # The far lists of facts 5.4: every cube starts away from its own plate.
 FAR = {"blue_square": ("panel5", "panel7", "panel6"), "pink_polygon": ("panel1", "panel7", "panel2"),
        "yellow_trapezoid": ("panel1", "panel3", "panel2")}
@@ -45,7 +47,7 @@ def support_top(panel: str) -> float:
     return PLATE_TOP_Z if panel in TARGET_PANELS else TABLE_TOP_Z
 
 
-def region_of(position: Point) -> str:
+def region_of(position: Point | np.ndarray) -> str:
     """Pi's seven regions: a plate (its top, widened by a cube's half width), else the region between or
     beside the plates it falls in along the line, named by that region's panel."""
     x, y = float(position[0]), float(position[1])

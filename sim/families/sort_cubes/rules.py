@@ -36,6 +36,8 @@ def expand(state: SceneState, agent: str, robot: str, action: Action) -> list[Ph
         return []
     depth = GRASP_DEPTH[robot]
     cube, panel = action.obj, action.target
+    if cube is None:
+        raise KeyError("a PICK ... PLACE names the cube it moves")
     o = state.objects[cube]
     h = CUBE_HEIGHT[cube]
     yaw = yaw_from_quat(o.quat)

@@ -4,6 +4,8 @@ Design, departures and calibration: README.md beside this file."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import mujoco
 import numpy as np
 
@@ -100,7 +102,7 @@ class SweepFloor(Family):
         """Nearest cube to Alice first: both MOVE, Bob SWEEPs while Alice WAITs; then Alice DUMPs."""
         return expert.expert_step(state)
 
-    def held_after(self, step: Step, held: dict[str, str]) -> dict[str, str]:
+    def held_after(self, step: Step, held: Mapping[str, str]) -> dict[str, str]:
         """The tools stay welded whatever the robots do."""
         return dict(held)
 

@@ -86,12 +86,14 @@ def tilted(theta: float) -> tuple[float, float, float, float]:
     down by `theta` about world y."""
     yaw = np.array(yaw_quat(math.pi / 2))
     tilt = np.array([math.cos(-theta / 2), 0.0, math.sin(-theta / 2), 0.0])
-    return tuple(float(v) for v in quat_mul(tilt, quat_mul(yaw, np.array(ALICE_QUAT))))
+    w, x, y, z = (float(v) for v in quat_mul(tilt, quat_mul(yaw, np.array(ALICE_QUAT))))
+    return (w, x, y, z)
 
 
 def pt(p: np.ndarray | tuple) -> Point:
     """A point rounded to 0.1 mm, as plans and targets carry it."""
-    return tuple(round(float(v), 4) for v in p)
+    x, y, z = (round(float(v), 4) for v in p)
+    return (x, y, z)
 
 
 def in_bin(p: Point | np.ndarray) -> bool:

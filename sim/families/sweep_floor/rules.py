@@ -78,7 +78,7 @@ def rule_violations(state: SceneState, step: Step) -> list[str]:
             out.append(f"{agent}'s ACTION is invalid, {act.obj} does not exist in the environment")
         elif act.verb == "SWEEP" and state.held.get(agent) != "broom":
             out.append(f"{agent} can't SWEEP, only the robot holding the broom can SWEEP")
-        elif act.verb == "SWEEP" and where(state, act.obj) != "table":
+        elif act.verb == "SWEEP" and act.obj in CUBES and where(state, act.obj) != "table":
             out.append(f"{agent} can't SWEEP {act.obj}, it is not on the table")
         elif act.verb == "DUMP" and state.held.get(agent) != "dustpan":
             out.append(f"{agent} can't DUMP, only the robot holding the dustpan can DUMP")
