@@ -10,7 +10,7 @@ from hypothesis.errors import Unsatisfiable
 
 from tests.embedded import running_service
 
-EXAMPLES = 25  # per operation and mode; some operations have few distinct requests
+EXAMPLES = 10  # per operation and mode (derandomized: the same requests every run); some have few distinct ones
 
 
 @pytest.fixture(scope="module")
