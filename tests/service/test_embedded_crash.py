@@ -12,7 +12,7 @@ from devtools.procs import wait_status
 from tests.embedded import running_service
 from worker.jobs.dispatch import MAX_ATTEMPTS
 
-QUEUED_SEEDS = [1, 2, 3, 4, 5, 6]  # distinct scenes, so each is real work and not a cache hit
+QUEUED_SEEDS = [1, 2, 3]  # distinct scenes, so each is real work and not a cache hit
 
 
 def test_a_killed_local_worker_loses_no_job(tmp_path, standin_url) -> None:

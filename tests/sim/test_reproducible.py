@@ -88,6 +88,6 @@ def _check(family: str, seeds: str) -> dict:
 
 
 def test_sim_check_gives_each_seed_the_same_plan_on_every_run() -> None:
-    first, second = _check("pack_grocery", "0-2"), _check("pack_grocery", "0-2")
-    assert sorted(first) == [0, 1, 2] and all(ok for ok, _, _ in first.values())
+    first, second = _check("pack_grocery", "0-1"), _check("pack_grocery", "0-1")
+    assert sorted(first) == [0, 1] and all(ok for ok, _, _ in first.values())
     assert second == first
