@@ -116,8 +116,10 @@ def sweep(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     ks = [int(k) for k in args.k.split(",")]
+    store = Path(tempfile.mkdtemp(prefix="meco-sweep-"))  # one store: every k's service meets the warm cache
+
     def service(k: int) -> contextlib.AbstractContextManager[MeCoClient]:
-        return _service(args, {args.family: k}, standin_latency=args.llm_latency)
+        return _service(args, {args.family: k}, data_dir=store, standin_latency=args.llm_latency)
 
     out = run_sweep(service, args.family, ks, args.tasks, args.scenario, args.planner, args.concurrency,
                     fill=args.fill)

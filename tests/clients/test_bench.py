@@ -13,6 +13,7 @@ import png
 import pytest
 from tqdm import tqdm
 
+from cli.commands import bench as bench_command
 from cli.commands.bench import meco_as
 from clients.bench import IDENTICAL, format_table, run_bench, same_draws, warm_up
 from clients.interval import rate_text, ratio_interval, wilson
@@ -241,3 +242,28 @@ def test_two_scenario_tasks_of_one_scene_are_said_to_be_one() -> None:
     assert same_draws({"random": [made("random", 0, 0.1)], "dissimilar": [made("dissimilar", 0, 0.2)]}) == []
     assert same_draws({"random": [made("random", 0, 0.1), made("random", 1, 0.3)],
                        "dissimilar": [made("dissimilar", 0, 0.3)]}) == ["random seed 1 = dissimilar seed 0"]
+
+
+def test_meco_bench_sweep_serves_every_k_from_the_store_the_warm_up_filled(monkeypatch, tmp_path) -> None:
+    """Each k restarts the embedded service: on the one data dir, so every k meets the warm cache (a fresh dir a
+    start gave every k an empty cache, and the sweep measured plain planning seven times)."""
+    dirs = []
+
+    @contextmanager
+    def recorded(settings):  # noqa: ANN001
+        dirs.append(settings.data_dir)
+        yield argparse.Namespace(url="http://127.0.0.1:9", submit_key="k", admin_key="k")
+
+    def sweep_of(service, family, ks, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003
+        for k in [0, *ks]:
+            with service(k):
+                pass
+        raise SystemExit(0)
+
+    monkeypatch.setattr(bench_command, "serve_embedded", recorded)
+    monkeypatch.setattr(bench_command, "run_sweep", sweep_of)
+    args = argparse.Namespace(url=None, family="sort_cubes", k="1,5", tasks=1, scenario="random", planner="roco",
+                              concurrency=1, fill="expert", seed=0, llm_latency="model", out=None, json=False)
+    with pytest.raises(SystemExit):
+        bench_command.sweep(args)
+    assert len(dirs) == 3 and len(set(dirs)) == 1
