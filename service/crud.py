@@ -79,13 +79,6 @@ def create_validation(*, session: Session, body: ValidationCreate, caller: Calle
                    {"plan": steps, "task_id": body.task_id})
 
 
-def _payload(job: JobRow) -> dict[str, Any]:
-    """The payload of a job that has one (a validation, scenario or import: queued() writes it)."""
-    if job.payload is None:
-        raise TypeError(f"{job.kind} job {job.id} has no payload")
-    return job.payload
-
-
 def queued(session: Session, kind: str, tenant: str, family: str, spec: dict[str, Any] | None = None,
             payload: dict[str, Any] | None = None, seed: int = 0) -> JobRow:
     """A queued job of the tenant that is not a task (a validation, scenario, import, revalidation, picture):
@@ -107,7 +100,7 @@ def get_scenario(*, session: Session, job_id: str, caller: Caller) -> ScenarioPu
     if job is None:
         return None
     task, sim = (job.result or {}).get("task"), (job.result or {}).get("similarity")
-    payload = _payload(job)
+    payload = job.given()
     return ScenarioPublic(id=job.id, status=job.status, family=job.family, mode=payload["mode"], seed=job.seed,
                           sampler=payload.get("sampler", SAMPLERS[0]),
                           task=TaskSpecPublic.model_validate(task) if task else None,
@@ -255,7 +248,7 @@ def get_import(*, session: Session, job_id: str, caller: Caller) -> ImportPublic
     if job is None:
         return None
     out = job.result or {}
-    return ImportPublic(id=job.id, status=job.status, family=job.family, entries=len(_payload(job)["entries"]),
+    return ImportPublic(id=job.id, status=job.status, family=job.family, entries=len(job.given()["entries"]),
                         checked=out.get("checked", 0), imported=out.get("imported", []),
                         refused=out.get("refused", []), error=ErrorPublic.of(job.error, job.error_code),
                         created_at=job.created_at, finished_at=job.finished_at)

@@ -11,14 +11,13 @@ import tempfile
 import time
 import uuid
 from pathlib import Path
-from typing import cast
 
 import httpx
-from sqlalchemy import Table, insert
+from sqlalchemy import insert
 
 from service.embedded import serve_embedded
 from worker.storage import tallies
-from worker.storage.models import JobRow
+from worker.storage.models import JobRow, table_of
 from worker.storage.session import make_engine, migrate
 from worker.storage.settings import Settings
 
@@ -55,7 +54,7 @@ def fill(url: str, n: int, families: list[str], seed: int = 0) -> None:
     t0 = time.time() - 3600.0
     with engine.begin() as conn:
         for start in range(0, n, BATCH):
-            conn.execute(insert(cast(Table, JobRow.__table__)), _rows(min(BATCH, n - start), families, rng, t0))
+            conn.execute(insert(table_of(JobRow)), _rows(min(BATCH, n - start), families, rng, t0))
         tallies.backfill(conn)
     engine.dispose()
 

@@ -22,10 +22,9 @@ from contextlib import ExitStack
 from dataclasses import replace
 from functools import cache
 from pathlib import Path
-from typing import cast
 
 import numpy as np
-from sqlalchemy import Table, insert, select
+from sqlalchemy import insert, select
 from tqdm import tqdm
 
 from sim.families import load
@@ -34,7 +33,7 @@ from sim.task import ObjectPose, TaskSpec
 from worker.engine.engine import Engine
 from worker.engine.task_model import CachedTask, context_key, exact_key, signature
 from worker.llm.client import ChatClient
-from worker.storage.models import CacheEntryRow
+from worker.storage.models import CacheEntryRow, table_of
 from worker.storage.session import make_engine, migrate, sessions
 from worker.storage.sqlstore import SqlStore
 
@@ -131,7 +130,7 @@ def _pad(url: str, tasks: list[CachedTask], n: int, rng: np.random.Generator) ->
                          "created_at": at, "last_used_at": None, "job_id": None, "exact_key": exact_key(spec),
                          "context_key": context_key(family, spec), "recency": at})
             if len(rows) == PAD_BATCH or i == n - 1:
-                conn.execute(insert(cast(Table, CacheEntryRow.__table__)), rows)  # typed as any FromClause
+                conn.execute(insert(table_of(CacheEntryRow)), rows)
                 rows = []
     engine.dispose()
 

@@ -15,7 +15,6 @@ import time
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
-from typing import Any
 
 import redis
 from sqlalchemy import delete, select, update
@@ -246,17 +245,10 @@ def _finish(ctx: WorkerContext, job: JobRow, attempt: int, result: dict) -> str:
     return "succeeded" if done == 1 else "skipped"
 
 
-def _payload(job: JobRow) -> dict[str, Any]:
-    """The job's payload, which every kind but `task` is submitted with."""
-    if job.payload is None:
-        raise TypeError(f"job {job.id} of kind {job.kind} has no payload")
-    return job.payload
-
-
 def _validate(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """The payload's plan checked on the job's scene; the verdict is the job's result."""
     cell = ctx.engine.cell(job.family)
-    plan = plan_from_public(cell.family, _payload(job)["plan"]["steps"])
+    plan = plan_from_public(cell.family, job.given()["plan"]["steps"])
     verdict = (PlanVerdict(False, False, [plan]) if isinstance(plan, StepReason)
                else validate_plan(cell, _spec(job), plan))
     return _finish(ctx, job, attempt, verdict_public(verdict))
@@ -265,7 +257,7 @@ def _validate(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
 def _scenario(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """A MeCoBench task of the payload's mode, made against the tenant's live cache; the task is the job's
     result."""
-    payload = _payload(job)
+    payload = job.given()
     made = scenario(ctx.engine.cell(job.family), ctx.store.scoped(job.tenant), payload["mode"],
                     int(payload["seed"]), traces=ctx.engine.traces, sampler=payload.get("sampler", SAMPLERS[0]))
     raw = made.spec.to_dict()
@@ -275,7 +267,7 @@ def _scenario(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
 
 def _thumbnail(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """A picture of a cache entry's scene for the dashboard (the service loads no MuJoCo to draw it)."""
-    entry_id = _payload(job)["entry_id"]
+    entry_id = job.given()["entry_id"]
     with ctx.sessions() as s:
         row = s.get(CacheEntryRow, entry_id)
     if row is not None:
@@ -333,7 +325,7 @@ def _import(ctx: WorkerContext, job: JobRow, attempt: int) -> str:
     """Each exported entry checked and, if it passes, added to the job's tenant with its frequency and pin (a
     pin past the family's k is dropped); progress is written as it goes, for the CLI's bar."""
     cell, store = ctx.engine.cell(job.family), ctx.store.scoped(job.tenant)
-    entries = _payload(job)["entries"]
+    entries = job.given()["entries"]
     imported, refused = [], []
     for n, raw in enumerate(entries, 1):
         out = _imported(ctx, store, cell, raw)

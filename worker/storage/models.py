@@ -2,9 +2,23 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
-from sqlalchemy import JSON, Boolean, Float, ForeignKey, Index, Integer, LargeBinary, String, Text, false, text, true
+from sqlalchemy import (
+    JSON,
+    Boolean,
+    Float,
+    ForeignKey,
+    Index,
+    Integer,
+    LargeBinary,
+    String,
+    Table,
+    Text,
+    false,
+    text,
+    true,
+)
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 # The live jobs: a partial index on them keeps counting them O(live jobs), however many have finished.
@@ -21,6 +35,11 @@ def tenant_column() -> Mapped[str]:
 
 class Base(DeclarativeBase):
     pass
+
+
+def table_of(model: type[Base]) -> Table:
+    """A model's table, for Core statements (SQLAlchemy types `__table__` as any FromClause)."""
+    return cast(Table, model.__table__)
 
 
 class PlanRow(Base):
@@ -74,6 +93,12 @@ class JobRow(Base):
     created_at: Mapped[float] = mapped_column(Float)
     started_at: Mapped[float | None] = mapped_column(Float, nullable=True)
     finished_at: Mapped[float | None] = mapped_column(Float, nullable=True)
+
+    def given(self) -> dict[str, Any]:
+        """The payload of a job that has one (a validation, scenario, thumbnail or import: queued() writes it)."""
+        if self.payload is None:
+            raise TypeError(f"{self.kind} job {self.id} has no payload")
+        return self.payload
 
     __table_args__ = (Index("ix_jobs_status", "status"), Index("ix_jobs_family_status", "family", "status"),
                       Index("ix_jobs_kind_created_at", "kind", "created_at"),

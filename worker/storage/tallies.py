@@ -10,11 +10,11 @@ import math
 import time
 from collections import defaultdict
 from dataclasses import dataclass, field
-from typing import Any, cast
+from typing import Any
 
 from sqlalchemy import Connection, Table, func, select
 
-from worker.storage.models import JobRow, StatCounterRow, StatMinuteRow
+from worker.storage.models import JobRow, StatCounterRow, StatMinuteRow, table_of
 from worker.storage.session import upsert
 
 # Upper bounds of the planning-time buckets [s]: identical hits take milliseconds, LLM tasks up to minutes.
@@ -90,10 +90,10 @@ def _upsert(conn: Connection, table: Table, keys: list[str], rows: list[dict[str
 def apply(conn: Connection, tenant: str, counters: dict[Key, float],
           minutes: dict[tuple[str, int], dict[str, int]]) -> None:
     """Add these increments to the tenant's tallies (one statement per table)."""
-    _upsert(conn, cast(Table, StatCounterRow.__table__), ["tenant", "family", "name", "source", "le"],
+    _upsert(conn, table_of(StatCounterRow), ["tenant", "family", "name", "source", "le"],
             [{"tenant": tenant, "family": f, "name": n, "source": s, "le": le, "value": v}
              for (f, n, s, le), v in counters.items() if v], ["value"])
-    _upsert(conn, cast(Table, StatMinuteRow.__table__), ["tenant", "family", "minute"],
+    _upsert(conn, table_of(StatMinuteRow), ["tenant", "family", "minute"],
             [{"tenant": tenant, "family": f, "minute": m,
               **{c: v.get(c, 0) for c in ("hits", "misses", "near_misses", "tokens")}}
              for (f, m), v in minutes.items()], ["hits", "misses", "near_misses", "tokens"])

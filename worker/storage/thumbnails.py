@@ -5,17 +5,16 @@ the service serves it from here. A request whose picture has not come within RET
 from __future__ import annotations
 
 import time
-from typing import cast
 
-from sqlalchemy import Connection, Table, select, update
+from sqlalchemy import Connection, select, update
 
-from worker.storage.models import EntryThumbnailRow
+from worker.storage.models import EntryThumbnailRow, table_of
 from worker.storage.session import upsert
 
 RETRY_S = 120.0  # a render asked for this long ago without a picture is asked for again [s]
 SIZE = (240, 180)  # width, height [px]
 CAMERA = "teaser"
-TABLE = cast(Table, EntryThumbnailRow.__table__)  # a declarative class's table is typed as any FromClause
+TABLE = table_of(EntryThumbnailRow)
 
 
 def wanted(conn: Connection, entry_ids: list[str], now: float | None = None) -> list[str]:

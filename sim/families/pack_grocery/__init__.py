@@ -10,7 +10,6 @@ from sim.families.grammar import Grammar
 from sim.families.pack_grocery import expert, rules, scene
 from sim.families.pack_grocery import text as scene_text
 from sim.families.pack_grocery.layout import ITEMS, WALL_MISTAKE_BOX, grasp_point
-from sim.families.pack_grocery.text import TEXTS
 from sim.families.profile import ErrorModel, StandinProfile
 from sim.plan import WAIT, Action, Point, Step
 from sim.state import SceneState
@@ -34,7 +33,7 @@ class PackGrocery(Family):
     support_bodies = ("table", "bin")
     # eta: key points every tenth of the reference path keep an S-Planner PATH as even as the validator wants.
     memo = MemoDefaults(k=30, eta=0.1, tau=0.85)
-    texts = TEXTS
+    texts = scene_text.TEXTS
 
     def build(self, spec: mujoco.MjSpec) -> None:
         scene.build(spec)
